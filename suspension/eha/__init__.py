@@ -1,0 +1,6 @@
+"""Electro-hydrostatic actuator: parameters, drive, stepped model, the paper's analysis and benches."""
+
+from .params import EHAParams, ParameterError, PRESETS, preset
+from .model import EHA, EnergyAccount
+
+__all__ = ["EHA", "EHAParams", "EnergyAccount", "ParameterError", "PRESETS", "preset"]

@@ -1,0 +1,266 @@
+"""The EHA as a stepped model: exact ZOH linear core, physical limits applied per step.
+
+States of the linear core (Eq. 2, 3, 7-9), SI units:
+
+* ``i``  phase current, A;  L·di/dt = U − R·i − K_c·ω                       (Eq. 7-8)
+* ``ω``  rotor speed, rad/s; J·dω/dt = K_t·i − K_vm·ω − D·p                 (Eq. 9)
+* ``p``  load pressure p_1 − p_2, Pa; (V_1/B)·dp/dt = D·ω − A·v − (K_lk + K_b)·p (Eq. 1-2)
+
+and, on the bench (``load_mass_kg`` given), the load mass on the piston (Eq. 3):
+``x`` (m), ``v`` (m/s), M·dv/dt = A·p − K_vp·v − F_ext.
+
+Sign convention: + piston displacement/velocity = extension; + pressure pushes the piston out;
+the force returned to a strut mount is F = A·p − K_vp·v on the rod, + = extension.
+
+Between drive ticks the inputs (phase voltage U and piston velocity or external force) are held,
+so the linear core is advanced exactly by its zero-order-hold discretisation. Nonlinear limits act
+on top: the drive clamps voltage, current (torque), power and speed references; the cross-port
+relief valve caps |p| and dissipates the excess; the make-up check valves hold the low-pressure
+chamber at the boost pressure (so no chamber falls below vapour pressure); the bypass orifice is
+a laminar path between the chambers (linear, part of the core).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import expm
+
+from .drive import CascadeDrive
+from .params import EHAParams
+
+END_STOP_STIFFNESS_N_PER_M = 5.0e7  # bench rig end stops: steel-on-steel with an elastomer pad
+END_STOP_DAMPING_N_S_PER_M = 2.0e5
+
+
+def continuous_matrices(params: EHAParams, load_mass_kg: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(A_c, B_c) of the linear core; inputs are [U, v_piston] (strut) or [U, F_ext] (bench)."""
+    hyd, mot = params.hydraulic, params.motor
+    L, R, kc, kt = mot.inductance_h, mot.resistance_ohm, mot.back_emf_v_s_per_rad, mot.torque_constant_nm_per_a
+    J, kvm = mot.inertia, mot.viscous_nm_s_per_rad
+    D, A, C = hyd.displacement_m3_per_rad, hyd.piston_area_m2, hyd.oil_capacitance
+    k_flow = hyd.total_leakage + hyd.bypass_m3_per_s_pa
+    n = 3 if load_mass_kg is None else 5
+    a = np.zeros((n, n))
+    b = np.zeros((n, 2))
+    a[0, 0], a[0, 1], b[0, 0] = -R / L, -kc / L, 1.0 / L
+    a[1, 0], a[1, 1], a[1, 2] = kt / J, -kvm / J, -D / J
+    a[2, 1], a[2, 2] = D / C, -k_flow / C
+    if load_mass_kg is None:
+        b[2, 1] = -A / C
+    else:
+        M, kvp = load_mass_kg, hyd.piston_damping_n_s_per_m
+        a[2, 4] = -A / C
+        a[3, 4] = 1.0
+        a[4, 2], a[4, 4] = A / M, -kvp / M
+        b[4, 1] = -1.0 / M
+    return a, b
+
+
+def zoh(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact zero-order-hold discretisation (Ad, Bd) over dt seconds."""
+    n, m = b.shape
+    block = np.zeros((n + m, n + m))
+    block[:n, :n], block[:n, n:] = a, b
+    phi = expm(block * dt)
+    return phi[:n, :n], phi[:n, n:]
+
+
+@dataclass
+class EnergyAccount:
+    """Energy terms since the start, J. ``residual`` closes the balance; see ``residual_fraction``."""
+
+    electrical_in: float = 0.0
+    copper_loss: float = 0.0
+    motor_viscous_loss: float = 0.0
+    pump_leakage_loss: float = 0.0
+    cylinder_leakage_loss: float = 0.0
+    bypass_loss: float = 0.0
+    relief_loss: float = 0.0
+    piston_damping_loss: float = 0.0
+    mechanical_work_out: float = 0.0
+    stored_initial: float = 0.0
+    stored_final: float = 0.0
+
+    @property
+    def stored_change(self) -> float:
+        return self.stored_final - self.stored_initial
+
+    @property
+    def residual(self) -> float:
+        return (self.electrical_in - self.copper_loss - self.motor_viscous_loss - self.pump_leakage_loss
+                - self.cylinder_leakage_loss - self.bypass_loss - self.relief_loss - self.piston_damping_loss
+                - self.mechanical_work_out - self.stored_change)
+
+    @property
+    def residual_fraction(self) -> float:
+        """|residual| over the larger of |electrical in| and the total throughput of losses and work."""
+        scale = max(abs(self.electrical_in), self.copper_loss + self.motor_viscous_loss + self.pump_leakage_loss
+                    + self.cylinder_leakage_loss + self.bypass_loss + self.relief_loss
+                    + self.piston_damping_loss + abs(self.mechanical_work_out), 1e-300)
+        return abs(self.residual) / scale
+
+    def as_dict(self) -> dict[str, float]:
+        names = ("electrical_in", "copper_loss", "motor_viscous_loss", "pump_leakage_loss", "cylinder_leakage_loss",
+                 "bypass_loss", "relief_loss", "piston_damping_loss", "mechanical_work_out")
+        out = {f"{n}_j": getattr(self, n) for n in names}
+        out["stored_change_j"] = self.stored_change
+        out["residual_j"] = self.residual
+        out["residual_fraction"] = self.residual_fraction
+        return out
+
+
+class EHA:
+    """One electro-hydrostatic actuator with its drive, stepped at a fixed ``dt`` (s).
+
+    ``mode``: ``"force"`` (command = force demand on the piston, N) or ``"position"``
+    (command = piston position, m). ``load_mass_kg``: None for a strut (piston motion given from
+    outside each step), or the bench's load mass (the piston and mass are states here).
+    """
+
+    def __init__(self, params: EHAParams, dt: float, *, mode: str = "force",
+                 load_mass_kg: float | None = None) -> None:
+        if not (dt > 0 and math.isfinite(dt)):
+            raise ValueError(f"EHA step dt must be > 0 s, got {dt!r}")
+        if load_mass_kg is not None and not load_mass_kg > 0:
+            raise ValueError(f"load_mass_kg must be > 0 kg, got {load_mass_kg!r}")
+        self.params = params
+        self.dt = dt
+        self.bench = load_mass_kg is not None
+        self.load_mass = load_mass_kg
+        self.drive = CascadeDrive(params, dt, mode)
+        a, b = continuous_matrices(params, load_mass_kg)
+        self._ad, self._bd = zoh(a, b, dt)
+        hyd, mot, th = params.hydraulic, params.motor, params.thermal
+        self._R, self._L, self._J = mot.resistance_ohm, mot.inductance_h, mot.inertia
+        self._kvm, self._kt = mot.viscous_nm_s_per_rad, mot.torque_constant_nm_per_a
+        self._A, self._D, self._C = hyd.piston_area_m2, hyd.displacement_m3_per_rad, hyd.oil_capacitance
+        self._k_pump, self._k_cyl, self._k_byp = (hyd.pump_leakage_m3_per_s_pa, hyd.cylinder_leakage_m3_per_s_pa,
+                                                  hyd.bypass_m3_per_s_pa)
+        self._kvp = hyd.piston_damping_n_s_per_m
+        self._p_relief = hyd.relief_pressure
+        self._p_boost = hyd.reservoir_pressure_pa
+        self._stroke = hyd.stroke_half_m
+        self._th_decay = math.exp(-dt / (th.resistance_k_per_w * th.capacitance_j_per_k))
+        self._th_rth, self._th_amb = th.resistance_k_per_w, th.ambient_c
+        self.reset()
+
+    # -- state ---------------------------------------------------------------------------------
+    def reset(self, position: float = 0.0) -> None:
+        n = 5 if self.bench else 3
+        self.state = np.zeros(n)
+        if self.bench:
+            self.state[3] = position
+        self.drive.reset()
+        self.time = 0.0
+        self.winding_temperature_c = self.params.thermal.ambient_c
+        self.relief_flow = 0.0  # m³/s, mean over the last step
+        self.energy = EnergyAccount()
+        self.energy.stored_initial = self.energy.stored_final = self._stored(self.state)
+        self.voltage = 0.0
+
+    @property
+    def current(self) -> float:
+        return float(self.state[0])
+
+    @property
+    def speed(self) -> float:
+        return float(self.state[1])
+
+    @property
+    def pressure(self) -> float:
+        return float(self.state[2])
+
+    @property
+    def motor_torque(self) -> float:
+        """Electromagnetic torque K_t·i, N·m."""
+        return self._kt * float(self.state[0])
+
+    @property
+    def torque_limit(self) -> float:
+        """Torque the drive may command now (peak torque, or less under the power limit), N·m."""
+        return self._kt * self.drive.i_limit
+
+    @property
+    def pump_flow(self) -> float:
+        """Geometric pump flow D·ω, m³/s."""
+        return self._D * float(self.state[1])
+
+    @property
+    def chamber_pressures(self) -> tuple[float, float]:
+        """Absolute chamber pressures (Pa): the make-up valves hold the low side at boost pressure."""
+        p = float(self.state[2])
+        return self._p_boost + max(p, 0.0), self._p_boost + max(-p, 0.0)
+
+    @property
+    def electrical_power(self) -> float:
+        """U·i, W (negative = regeneration into the bus)."""
+        return self.voltage * float(self.state[0])
+
+    def _stored(self, s: np.ndarray) -> float:
+        e = 0.5 * self._L * s[0] ** 2 + 0.5 * self._J * s[1] ** 2 + 0.5 * self._C * s[2] ** 2
+        if self.bench:
+            e += 0.5 * self.load_mass * s[4] ** 2
+        return float(e)
+
+    def _powers(self, s: np.ndarray, u: float, v: float, f_ext: float) -> tuple[float, ...]:
+        i, w, p = s[0], s[1], s[2]
+        return (u * i, self._R * i * i, self._kvm * w * w, self._k_pump * p * p, self._k_cyl * p * p,
+                self._k_byp * p * p, self._kvp * v * v, f_ext * v if self.bench else (self._A * p - self._kvp * v) * v)
+
+    # -- stepping ------------------------------------------------------------------------------
+    def step(self, command: float, *, piston_velocity: float = 0.0, piston_position: float = 0.0,
+             load_force: float = 0.0) -> float:
+        """Advance one step of ``dt``; return the force on the piston rod (N, + = extension).
+
+        Strut: give ``piston_velocity``/``piston_position`` (m/s, m) measured at the step start.
+        Bench: give the external ``load_force`` (N, opposing extension when positive).
+        """
+        s = self.state
+        if self.bench:
+            x, v = float(s[3]), float(s[4])
+            over = abs(x) - self._stroke
+            f_ext = load_force
+            if over > 0:
+                f_ext += math.copysign(END_STOP_STIFFNESS_N_PER_M * over, x) + END_STOP_DAMPING_N_S_PER_M * v
+            exo = f_ext
+        else:
+            x, v, f_ext = piston_position, piston_velocity, 0.0
+            exo = v
+        u = self.drive.update(command, float(s[0]), float(s[1]), float(s[2]), x, v)
+        self.voltage = u
+        p_start = self._powers(s, u, v, f_ext)
+        new = self._ad @ s
+        new += self._bd[:, 0] * u
+        new += self._bd[:, 1] * exo
+        relief_loss = 0.0
+        p_new = new[2]
+        if abs(p_new) > self._p_relief:
+            p_cap = math.copysign(self._p_relief, p_new)
+            relief_loss = 0.5 * self._C * (p_new * p_new - p_cap * p_cap)
+            self.relief_flow = self._C * (abs(p_new) - self._p_relief) / self.dt
+            new[2] = p_cap
+        else:
+            self.relief_flow = 0.0
+        v_end = float(new[4]) if self.bench else v
+        p_end = self._powers(new, u, v_end, f_ext)
+        half_dt = 0.5 * self.dt
+        e = self.energy
+        e.electrical_in += half_dt * (p_start[0] + p_end[0])
+        copper = half_dt * (p_start[1] + p_end[1])
+        e.copper_loss += copper
+        e.motor_viscous_loss += half_dt * (p_start[2] + p_end[2])
+        e.pump_leakage_loss += half_dt * (p_start[3] + p_end[3])
+        e.cylinder_leakage_loss += half_dt * (p_start[4] + p_end[4])
+        e.bypass_loss += half_dt * (p_start[5] + p_end[5])
+        e.piston_damping_loss += half_dt * (p_start[6] + p_end[6])
+        e.mechanical_work_out += half_dt * (p_start[7] + p_end[7])
+        e.relief_loss += relief_loss
+        self.state = new
+        e.stored_final = self._stored(new)
+        steady = self._th_amb + (copper / self.dt) * self._th_rth
+        self.winding_temperature_c = steady + (self.winding_temperature_c - steady) * self._th_decay
+        self.time += self.dt
+        return self._A * float(new[2]) - self._kvp * v_end

@@ -1,0 +1,214 @@
+"""EHA parameters: the paper's Tables 1-2 and Section 3.2, plus what a real drive adds.
+
+All values are SI. Leakage coefficients are in m³/(s·Pa) (laminar, q = K·Δp).
+Presets: ``baseline`` (the paper's EHA), ``improved`` (Section 4: inertia −54 %,
+peak torque 20 N·m) and the paper's intermediate sweep points.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields, replace
+
+RPM = 2.0 * math.pi / 60.0  # rad/s per r/min
+
+
+class ParameterError(ValueError):
+    """A parameter is missing, of the wrong sign, or out of its physical range."""
+
+
+def _require_positive(obj: object, *names: str) -> None:
+    for name in names:
+        value = getattr(obj, name)
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            raise ParameterError(f"{type(obj).__name__}.{name} must be a finite number > 0, got {value!r}")
+
+
+def _require_non_negative(obj: object, *names: str) -> None:
+    for name in names:
+        value = getattr(obj, name)
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+            raise ParameterError(f"{type(obj).__name__}.{name} must be a finite number >= 0, got {value!r}")
+
+
+@dataclass(frozen=True)
+class HydraulicParams:
+    """Pump, cylinder and valve block (Table 1; valve block after Fig. 1)."""
+
+    stroke_half_m: float = 0.050  # end stops at ±stroke_half_m
+    max_force_n: float = 1.0e5
+    displacement_m3_per_rad: float = 1.5e-6  # "1.5 mL/r" read as per radian (paper-reading.md)
+    piston_area_m2: float = 7.1e-3
+    pump_leakage_m3_per_s_pa: float = 1.58e-12  # paper's total K_lk; exponent lost in print, see README
+    cylinder_leakage_m3_per_s_pa: float = 0.0
+    cylinder_volume_m3: float = 4.5e-4  # V_1 of Eq. 2
+    bulk_modulus_pa: float = 6.5e8
+    piston_damping_n_s_per_m: float = 150.0  # K_vp
+    bypass_m3_per_s_pa: float = 0.0  # laminar orifice between chambers; 0 = the paper's bench
+    relief_pressure_pa: float | None = None  # None: max_force_n / piston_area_m2
+    reservoir_pressure_pa: float = 1.0e6  # boost (make-up) pressure of the closed circuit
+    vapour_pressure_pa: float = 2.0e3
+
+    def __post_init__(self) -> None:
+        _require_positive(self, "stroke_half_m", "max_force_n", "displacement_m3_per_rad", "piston_area_m2",
+                          "cylinder_volume_m3", "bulk_modulus_pa", "reservoir_pressure_pa")
+        _require_non_negative(self, "pump_leakage_m3_per_s_pa", "cylinder_leakage_m3_per_s_pa",
+                              "piston_damping_n_s_per_m", "bypass_m3_per_s_pa", "vapour_pressure_pa")
+        if self.relief_pressure_pa is not None:
+            _require_positive(self, "relief_pressure_pa")
+        if self.reservoir_pressure_pa <= self.vapour_pressure_pa:
+            raise ParameterError(
+                f"HydraulicParams.reservoir_pressure_pa ({self.reservoir_pressure_pa}) must exceed "
+                f"vapour_pressure_pa ({self.vapour_pressure_pa}) so the make-up valves prevent cavitation")
+
+    @property
+    def relief_pressure(self) -> float:
+        """Cross-port relief setting in Pa (default: the rated force over the piston area)."""
+        return self.relief_pressure_pa if self.relief_pressure_pa is not None else self.max_force_n / self.piston_area_m2
+
+    @property
+    def total_leakage(self) -> float:
+        """K_lk = K_i + K_il of Eq. 4, in m³/(s·Pa)."""
+        return self.pump_leakage_m3_per_s_pa + self.cylinder_leakage_m3_per_s_pa
+
+    @property
+    def oil_capacitance(self) -> float:
+        """V_1/B of Eq. 2, in m³/Pa."""
+        return self.cylinder_volume_m3 / self.bulk_modulus_pa
+
+    @property
+    def oil_stiffness_n_per_m(self) -> float:
+        """Hydraulic spring seen by the piston, B·A²/V_1, in N/m."""
+        return self.piston_area_m2 ** 2 / self.oil_capacitance
+
+
+@dataclass(frozen=True)
+class MotorParams:
+    """BLDC motor and the pump rotor (Table 2, Section 3.2)."""
+
+    resistance_ohm: float = 1.5
+    inductance_h: float = 2.3e-3
+    back_emf_v_s_per_rad: float = 0.2
+    torque_constant_nm_per_a: float = 0.2
+    # Table 2's J = 1.2e-3 is motor + pump: Eq. 11 then gives 19.3 Hz; 22.6 Hz without the pump
+    # needs a motor-only inertia of 8.76e-4 (paper-reading.md).
+    motor_inertia_kg_m2: float = 8.76e-4
+    pump_inertia_kg_m2: float = 3.24e-4
+    inertia_scale: float = 1.0  # multiplies both rotor inertias (Section 4.1: 0.7, 0.46)
+    viscous_nm_s_per_rad: float = 4.2e-4
+    peak_torque_nm: float = 10.0
+    max_speed_rad_s: float = 10_000 * RPM
+    max_power_w: float = 10_000.0
+    bus_voltage_v: float = 300.0  # phase-voltage limit of the inverter
+
+    def __post_init__(self) -> None:
+        _require_positive(self, "resistance_ohm", "inductance_h", "back_emf_v_s_per_rad",
+                          "torque_constant_nm_per_a", "motor_inertia_kg_m2", "inertia_scale",
+                          "peak_torque_nm", "max_speed_rad_s", "max_power_w", "bus_voltage_v")
+        _require_non_negative(self, "pump_inertia_kg_m2", "viscous_nm_s_per_rad")
+
+    @property
+    def inertia(self) -> float:
+        """Motor-pump rotor inertia J of Eq. 9, kg·m²."""
+        return (self.motor_inertia_kg_m2 + self.pump_inertia_kg_m2) * self.inertia_scale
+
+    @property
+    def motor_only_inertia(self) -> float:
+        return self.motor_inertia_kg_m2 * self.inertia_scale
+
+    @property
+    def current_limit_a(self) -> float:
+        """Phase-current limit that realises the peak torque, A."""
+        return self.peak_torque_nm / self.torque_constant_nm_per_a
+
+
+@dataclass(frozen=True)
+class ThermalParams:
+    """Lumped winding thermal model: C·dT/dt = R·i² − (T − T_amb)/R_th (assumed values, see README)."""
+
+    capacitance_j_per_k: float = 800.0
+    resistance_k_per_w: float = 0.08
+    ambient_c: float = 40.0
+    limit_c: float = 155.0  # insulation class F
+
+    def __post_init__(self) -> None:
+        _require_positive(self, "capacitance_j_per_k", "resistance_k_per_w", "limit_c")
+
+
+@dataclass(frozen=True)
+class DriveParams:
+    """Cascade controller: discrete PI loops (current ⊂ speed ⊂ outer) at stated rates.
+
+    Gains come from loop bandwidths; the speed loop is tuned for ``tuned_inertia_kg_m2`` (the
+    baseline rotor) and kept for every variant, as the paper compares actuators under one drive.
+    """
+
+    current_loop_hz: float = 5000.0
+    speed_loop_hz: float = 2500.0
+    outer_loop_hz: float = 1000.0
+    current_bandwidth_hz: float = 250.0
+    speed_bandwidth_hz: float = 25.0
+    speed_integral_ratio: float = 0.2  # Ki/Kp as a fraction of the speed crossover
+    tuned_inertia_kg_m2: float = 1.2e-3
+    position_bandwidth_hz: float = 8.5  # outer position loop gain, 1/s = 2π·this
+    position_integral_per_s: float = 2.0
+    position_velocity_feedforward: float = 0.0  # 0 = the paper's plain cascade
+    pressure_bandwidth_hz: float = 30.0  # outer force loop (as load pressure)
+    pressure_integral_per_s: float = 20.0
+    braking_torque_fraction: float = 0.7  # position mode: speed ref ≤ the braking curve at this share of peak torque
+    pressure_feedback_m3_per_s_pa: float = 8.0e-11  # position mode: damps the oil-column resonance
+    inertia_feedforward: float = 1.0  # share of J·dω_ref/dt fed to the current reference
+    load_torque_feedforward: float = 0.0  # share of D·p fed to the current reference
+
+    def __post_init__(self) -> None:
+        _require_positive(self, "current_loop_hz", "speed_loop_hz", "outer_loop_hz", "current_bandwidth_hz",
+                          "speed_bandwidth_hz", "tuned_inertia_kg_m2", "position_bandwidth_hz",
+                          "pressure_bandwidth_hz")
+        _require_non_negative(self, "speed_integral_ratio", "position_integral_per_s",
+                              "position_velocity_feedforward", "pressure_integral_per_s",
+                              "pressure_feedback_m3_per_s_pa", "braking_torque_fraction", "inertia_feedforward", "load_torque_feedforward")
+        if self.current_bandwidth_hz * 5 > self.current_loop_hz:
+            raise ParameterError(
+                f"DriveParams.current_bandwidth_hz ({self.current_bandwidth_hz}) must be at most a fifth of "
+                f"current_loop_hz ({self.current_loop_hz})")
+
+
+@dataclass(frozen=True)
+class EHAParams:
+    hydraulic: HydraulicParams = field(default_factory=HydraulicParams)
+    motor: MotorParams = field(default_factory=MotorParams)
+    thermal: ThermalParams = field(default_factory=ThermalParams)
+    drive: DriveParams = field(default_factory=DriveParams)
+
+    def with_overrides(self, **overrides: float) -> "EHAParams":
+        """Flat overrides by field name, e.g. ``inertia_scale=0.46, peak_torque_nm=20``."""
+        groups = {"hydraulic": self.hydraulic, "motor": self.motor, "thermal": self.thermal, "drive": self.drive}
+        changes: dict[str, dict[str, float]] = {g: {} for g in groups}
+        for key, value in overrides.items():
+            owner = [g for g, obj in groups.items() if key in {f.name for f in fields(obj)}]
+            if not owner:
+                raise ParameterError(f"unknown EHA parameter {key!r}; allowed: {', '.join(sorted(override_names()))}")
+            changes[owner[0]][key] = value
+        return EHAParams(**{g: replace(obj, **changes[g]) for g, obj in groups.items()})
+
+
+def override_names() -> list[str]:
+    """Every flat EHA parameter name that ``with_overrides`` accepts."""
+    return sorted(f.name for cls in (HydraulicParams, MotorParams, ThermalParams, DriveParams) for f in fields(cls))
+
+
+PRESETS: dict[str, dict[str, float]] = {
+    "baseline": {},
+    "improved": {"inertia_scale": 0.46, "peak_torque_nm": 20.0},  # Section 4, both measures
+    "inertia_30": {"inertia_scale": 0.70},  # Section 4.1 sweep points
+    "inertia_54": {"inertia_scale": 0.46},
+    "torque_15": {"peak_torque_nm": 15.0},  # Section 4.2 sweep points
+    "torque_20": {"peak_torque_nm": 20.0},
+}
+
+
+def preset(name: str, **overrides: float) -> EHAParams:
+    """A named EHA preset with optional flat overrides."""
+    if name not in PRESETS:
+        raise ParameterError(f"unknown EHA preset {name!r}; allowed: {', '.join(PRESETS)}")
+    return EHAParams().with_overrides(**{**PRESETS[name], **overrides})
