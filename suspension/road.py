@@ -1,0 +1,296 @@
+"""Road profiles: ISO 8608 random roads, discrete events, measured CSV profiles.
+
+A road is a height profile z(x) along the track (m, + = up) with its slope dz/dx, both sampled on
+a fine grid; every component gives its slope analytically (the random profile by spectral
+differentiation), so the road velocity ż = dz/dx · v handed to the tyre damper is the exact
+derivative of the height at the grid points. ``RoadProfile.sample`` turns distance into time at a
+constant or time-varying speed.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+N0_CYCLES_PER_M = 0.1
+# ISO 8608 Table 1: geometric-mean Gd(n0) per class, m³ (= m²/(cycle/m)); each class is 4× the previous.
+ISO8608_GD_N0 = {c: 16e-6 * 4 ** k for k, c in enumerate("ABCDEFGH")}
+
+
+class RoadError(ValueError):
+    """A road parameter is invalid; the message names the field and its allowed values."""
+
+
+# -- components ---------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class ISO8608:
+    """Random profile of ISO 8608 class ``road_class``: Gd(n) = Gd(n0)·(n/n0)^−w on [n_min, n_max]."""
+
+    road_class: str = "C"
+    waviness: float = 2.0
+    n_min: float = 0.011  # cycle/m
+    n_max: float = 2.83
+    seed: int = 1
+    gd_n0: float | None = None  # overrides the class level, m³
+
+    def __post_init__(self) -> None:
+        if self.gd_n0 is None and self.road_class not in ISO8608_GD_N0:
+            raise RoadError(f"road.class must be one of {', '.join(ISO8608_GD_N0)}, got {self.road_class!r}")
+        if not 0.5 <= self.waviness <= 4.0:
+            raise RoadError(f"road.waviness must be in [0.5, 4], got {self.waviness!r}")
+        if not 0 < self.n_min < self.n_max:
+            raise RoadError(f"road band must satisfy 0 < n_min < n_max (cycle/m), got n_min={self.n_min}, "
+                            f"n_max={self.n_max}")
+
+    @property
+    def level(self) -> float:
+        return self.gd_n0 if self.gd_n0 is not None else ISO8608_GD_N0[self.road_class]
+
+    def psd(self, n: np.ndarray) -> np.ndarray:
+        """One-sided displacement PSD Gd(n), m³, zero outside the band."""
+        n = np.asarray(n, float)
+        out = np.zeros_like(n)
+        band = (n >= self.n_min) & (n <= self.n_max)
+        out[band] = self.level * (n[band] / N0_CYCLES_PER_M) ** (-self.waviness)
+        return out
+
+    def generate(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Height and slope on the uniform grid ``x`` by harmonic superposition via inverse FFT."""
+        n_pts = x.size
+        dx = float(x[1] - x[0])
+        spectrum = self._spectrum(n_pts, dx, np.random.default_rng(self.seed))
+        n = np.fft.rfftfreq(n_pts, dx)
+        z = np.fft.irfft(spectrum, n_pts)
+        slope = np.fft.irfft(spectrum * (2j * np.pi * n), n_pts)
+        return z, slope
+
+    def _spectrum(self, n_pts: int, dx: float, rng: np.random.Generator) -> np.ndarray:
+        n = np.fft.rfftfreq(n_pts, dx)
+        dn = 1.0 / (n_pts * dx)
+        amplitude = np.sqrt(2.0 * self.psd(n) * dn)  # cosine amplitude of each harmonic
+        phase = rng.uniform(0.0, 2 * np.pi, n.size)
+        return 0.5 * n_pts * amplitude * np.exp(1j * phase)
+
+
+@dataclass(frozen=True)
+class Bump:
+    """Speed bump starting at ``x_m``: half-sine or trapezoid (ramps of ``ramp_m``) of ``height_m``."""
+
+    x_m: float = 20.0
+    height_m: float = 0.08
+    length_m: float = 0.5
+    shape: str = "half_sine"
+    ramp_m: float = 0.1
+
+    def __post_init__(self) -> None:
+        if self.shape not in ("half_sine", "trapezoid"):
+            raise RoadError(f"bump shape must be one of half_sine, trapezoid, got {self.shape!r}")
+        if not self.length_m > 0:
+            raise RoadError(f"bump length_m must be > 0, got {self.length_m!r}")
+        if self.shape == "trapezoid" and not 0 < 2 * self.ramp_m <= self.length_m:
+            raise RoadError(f"bump ramp_m must be > 0 and at most half of length_m, got {self.ramp_m!r}")
+
+    def generate(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        u = x - self.x_m
+        inside = (u >= 0) & (u <= self.length_m)
+        z, s = np.zeros_like(x), np.zeros_like(x)
+        if self.shape == "half_sine":
+            k = np.pi / self.length_m
+            z[inside] = self.height_m * np.sin(k * u[inside])
+            s[inside] = self.height_m * k * np.cos(k * u[inside])
+        else:
+            r, L, h = self.ramp_m, self.length_m, self.height_m
+            up, top, down = inside & (u < r), inside & (u >= r) & (u <= L - r), inside & (u > L - r)
+            z[up], s[up] = h * u[up] / r, h / r
+            z[top] = h
+            z[down], s[down] = h * (L - u[down]) / r, -h / r
+        return z, s
+
+
+@dataclass(frozen=True)
+class Pothole:
+    """A cosine-shaped dip of ``depth_m`` (> 0 goes down) and ``length_m`` starting at ``x_m``."""
+
+    x_m: float = 20.0
+    depth_m: float = 0.05
+    length_m: float = 0.6
+
+    def __post_init__(self) -> None:
+        if not self.length_m > 0 or not self.depth_m > 0:
+            raise RoadError(f"pothole depth_m and length_m must be > 0, got {self.depth_m!r}, {self.length_m!r}")
+
+    def generate(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        u = x - self.x_m
+        inside = (u >= 0) & (u <= self.length_m)
+        k = 2 * np.pi / self.length_m
+        z, s = np.zeros_like(x), np.zeros_like(x)
+        z[inside] = -0.5 * self.depth_m * (1 - np.cos(k * u[inside]))
+        s[inside] = -0.5 * self.depth_m * k * np.sin(k * u[inside])
+        return z, s
+
+
+@dataclass(frozen=True)
+class Step:
+    """A step of ``height_m`` at ``x_m``, rising over ``rise_m`` along a half-cosine."""
+
+    x_m: float = 20.0
+    height_m: float = 0.03
+    rise_m: float = 0.05
+
+    def __post_init__(self) -> None:
+        if not self.rise_m > 0:
+            raise RoadError(f"step rise_m must be > 0, got {self.rise_m!r}")
+
+    def generate(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        u = np.clip((x - self.x_m) / self.rise_m, 0.0, 1.0)
+        z = self.height_m * 0.5 * (1 - np.cos(np.pi * u))
+        inside = (x > self.x_m) & (x < self.x_m + self.rise_m)
+        s = np.where(inside, self.height_m * 0.5 * np.pi / self.rise_m * np.sin(np.pi * u), 0.0)
+        return z, s
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """Swept sine from ``f_start_hz`` to ``f_end_hz`` (linear in time at ``speed_m_s``) of ``amplitude_m``,
+    from ``x_m`` over ``duration_s`` of driving."""
+
+    f_start_hz: float = 0.5
+    f_end_hz: float = 20.0
+    amplitude_m: float = 0.005
+    speed_m_s: float = 20.0
+    x_m: float = 10.0
+    duration_s: float = 20.0
+
+    def __post_init__(self) -> None:
+        if not 0 < self.f_start_hz < self.f_end_hz:
+            raise RoadError(f"sweep needs 0 < f_start_hz < f_end_hz, got {self.f_start_hz!r}, {self.f_end_hz!r}")
+        if not self.speed_m_s > 0 or not self.duration_s > 0:
+            raise RoadError("sweep speed and duration_s must be > 0")
+
+    def generate(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        t = (x - self.x_m) / self.speed_m_s
+        inside = (t >= 0) & (t <= self.duration_s)
+        rate = (self.f_end_hz - self.f_start_hz) / self.duration_s
+        phase = 2 * np.pi * (self.f_start_hz * t + 0.5 * rate * t * t)
+        freq = self.f_start_hz + rate * t
+        z = np.where(inside, self.amplitude_m * np.sin(phase), 0.0)
+        s = np.where(inside, self.amplitude_m * np.cos(phase) * 2 * np.pi * freq / self.speed_m_s, 0.0)
+        return z, s
+
+
+@dataclass(frozen=True)
+class Measured:
+    """A measured profile from a CSV with columns ``x_m,z_m`` (header required, x increasing)."""
+
+    path: str
+
+    def generate(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        xs, zs = read_profile_csv(self.path)
+        z = np.interp(x, xs, zs, left=zs[0], right=zs[-1])
+        return z, np.gradient(z, x)
+
+
+def read_profile_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
+    """Read ``x_m,z_m`` columns; raise RoadError naming the file and the problem."""
+    try:
+        with open(path, newline="") as fh:
+            rows = list(csv.reader(fh))
+    except OSError as exc:
+        raise RoadError(f"road.csv: cannot read {path}: {exc.strerror}") from None
+    if not rows or [c.strip() for c in rows[0][:2]] != ["x_m", "z_m"]:
+        raise RoadError(f"road.csv: {path} must start with the header 'x_m,z_m'")
+    try:
+        data = np.array([[float(r[0]), float(r[1])] for r in rows[1:] if r], float)
+    except (ValueError, IndexError):
+        raise RoadError(f"road.csv: {path} has a row that is not two numbers x_m,z_m") from None
+    if data.shape[0] < 2 or np.any(np.diff(data[:, 0]) <= 0):
+        raise RoadError(f"road.csv: {path} needs at least two rows with strictly increasing x_m")
+    return data[:, 0], data[:, 1]
+
+
+Component = ISO8608 | Bump | Pothole | Step | Sweep | Measured
+
+
+# -- the assembled profile ------------------------------------------------------------------------
+@dataclass
+class RoadProfile:
+    """Sum of components on a uniform grid from ``x_start`` to ``x_end`` (m), spacing ``dx`` (m)."""
+
+    components: Sequence[Component]
+    x_start: float
+    x_end: float
+    dx: float = 0.01
+    fade_in_m: float = 10.0  # raised-cosine fade of the random part, so a run does not start with a jolt
+    envelope_m: float = 0.0  # tyre contact-patch moving-average length (0 = point contact)
+    x: np.ndarray = field(init=False, repr=False)
+    z: np.ndarray = field(init=False, repr=False)
+    slope: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if not self.x_end > self.x_start:
+            raise RoadError(f"road length must be > 0 m, got {self.x_start}..{self.x_end}")
+        if not self.dx > 0:
+            raise RoadError(f"road grid dx must be > 0, got {self.dx}")
+        n = int(math.ceil((self.x_end - self.x_start) / self.dx)) + 1
+        n += n % 2  # an even count keeps the real FFT symmetric
+        self.x = self.x_start + self.dx * np.arange(n)
+        z, s = np.zeros(n), np.zeros(n)
+        for comp in self.components:
+            zc, sc = comp.generate(self.x)
+            if isinstance(comp, ISO8608) and self.fade_in_m > 0:
+                zc, sc = _fade_in(self.x - self.x_start, zc, sc, self.fade_in_m)
+            z += zc
+            s += sc
+        if self.envelope_m > self.dx:
+            width = int(round(self.envelope_m / self.dx)) | 1
+            kernel = np.ones(width) / width
+            z = np.convolve(np.pad(z, width // 2, mode="edge"), kernel, mode="valid")
+            s = np.convolve(np.pad(s, width // 2, mode="edge"), kernel, mode="valid")
+        self.z, self.slope = z, s
+
+    def height(self, x: np.ndarray | float) -> np.ndarray:
+        return np.interp(x, self.x, self.z)
+
+    def sample(self, time: np.ndarray, speed_m_s: float | np.ndarray, *, offset_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """Height (m) and its time derivative (m/s) under a wheel ``offset_m`` behind the front one.
+
+        ``speed_m_s`` is a constant or an array like ``time`` (time-varying speed, m/s).
+        """
+        time = np.asarray(time, float)
+        speed = np.broadcast_to(np.asarray(speed_m_s, float), time.shape)
+        if np.any(speed < 0):
+            raise RoadError("road.speed must be >= 0")
+        if speed.ndim and speed.size > 1 and not np.all(speed == speed.flat[0]):
+            dist = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(time))]) + speed[0] * time[0]
+        else:
+            dist = speed * time
+        x = self.x_start + dist - offset_m
+        return np.interp(x, self.x, self.z), np.interp(x, self.x, self.slope) * speed
+
+
+def _fade_in(u: np.ndarray, z: np.ndarray, s: np.ndarray, length: float) -> tuple[np.ndarray, np.ndarray]:
+    w = np.where(u < length, 0.5 * (1 - np.cos(np.pi * np.clip(u / length, 0, 1))), 1.0)
+    dw = np.where(u < length, 0.5 * np.pi / length * np.sin(np.pi * np.clip(u / length, 0, 1)), 0.0)
+    return z * w, s * w + z * dw
+
+
+def coherent_track(base: ISO8608, x: np.ndarray, track_width_m: float, coherence_length_m: float = 5.0,
+                   other_seed: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Left and right random tracks (m, on ``x``) of the same class with a coherence model.
+
+    γ(n) = exp(−B·n / (L_c·n0)) with track width B and coherence length L_c: wavelengths much
+    longer than the track are shared by both wheels, short ones are independent.
+    """
+    n_pts = x.size
+    dx = float(x[1] - x[0])
+    n = np.fft.rfftfreq(n_pts, dx)
+    left = base._spectrum(n_pts, dx, np.random.default_rng(base.seed))
+    indep = base._spectrum(n_pts, dx, np.random.default_rng(base.seed + 1 if other_seed is None else other_seed))
+    gamma = np.exp(-track_width_m * n / (coherence_length_m * N0_CYCLES_PER_M))
+    right = gamma * left + np.sqrt(1 - gamma ** 2) * indep
+    return np.fft.irfft(left, n_pts), np.fft.irfft(right, n_pts)

@@ -1,0 +1,166 @@
+"""Roads against ISO 8608 and metrics against ISO 2631-1 and closed forms."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy import signal
+
+from suspension import metrics
+from suspension.metrics import Result, comfort_label, mtvv, rms, vdv, weighting_gain, weighting_sos
+from suspension.road import (ISO8608, ISO8608_GD_N0, Bump, Pothole, RoadError, RoadProfile, Step, Sweep,
+                             coherent_track, read_profile_csv)
+
+
+def _welch_fit(road: ISO8608, length_m: float = 20000.0, dx: float = 0.05):
+    prof = RoadProfile([road], 0.0, length_m, dx=dx, fade_in_m=0.0)
+    n, g = signal.welch(prof.z, fs=1 / dx, nperseg=2 ** 14)
+    band = (n >= 0.02) & (n <= 2.0)
+    slope, intercept = np.polyfit(np.log10(n[band]), np.log10(g[band]), 1)
+    level_n0 = 10 ** (intercept + slope * np.log10(0.1))
+    return level_n0, slope
+
+
+@pytest.mark.parametrize("road_class", list("ABCDEFGH"))
+def test_psd_level_and_slope_match_class(road_class):
+    level, slope = _welch_fit(ISO8608(road_class=road_class, seed=7))
+    assert level == pytest.approx(ISO8608_GD_N0[road_class], rel=0.15)
+    assert slope == pytest.approx(-2.0, abs=0.1)
+
+
+@pytest.mark.parametrize("w", [1.5, 2.5, 3.0])
+def test_psd_slope_for_other_waviness(w):
+    level, slope = _welch_fit(ISO8608(road_class="C", waviness=w, seed=3))
+    assert slope == pytest.approx(-w, abs=0.1)
+    assert level == pytest.approx(ISO8608_GD_N0["C"], rel=0.15)
+
+
+def test_same_seed_same_road_different_seed_uncorrelated():
+    a = RoadProfile([ISO8608(seed=1)], 0, 2000).z
+    b = RoadProfile([ISO8608(seed=1)], 0, 2000).z
+    c = RoadProfile([ISO8608(seed=2)], 0, 2000).z
+    assert np.array_equal(a, b)
+    assert abs(np.corrcoef(a, c)[0, 1]) < 0.15
+
+
+def test_slope_is_the_derivative_of_height():
+    prof = RoadProfile([ISO8608(seed=4), Bump(x_m=50), Pothole(x_m=80), Step(x_m=120), Sweep(x_m=150)], 0, 600, dx=0.005)
+    # Slopes jump at event edges, so compare the integral of the slope with the height instead;
+    # each kink costs the trapezoid at most slope·dx/2 (here 1.3e-3 m at the bump's edge).
+    integral = np.concatenate([[0.0], np.cumsum(0.5 * (prof.slope[1:] + prof.slope[:-1]) * prof.dx)])
+    assert np.max(np.abs(integral - (prof.z - prof.z[0]))) < 0.02 * np.ptp(prof.z)
+
+
+def test_sample_in_time_and_rear_delay():
+    prof = RoadProfile([ISO8608(seed=5)], 0, 500)
+    t = np.arange(0, 10, 1e-3)
+    zf, vf = prof.sample(t, 20.0)
+    zr, _ = prof.sample(t, 20.0, offset_m=4.0)
+    lag = int(round(4.0 / 20.0 / 1e-3))
+    np.testing.assert_allclose(zr[lag:], zf[:-lag], atol=1e-12)
+    np.testing.assert_allclose(vf[1:-1], np.gradient(zf, 1e-3)[1:-1], atol=0.02 * np.max(np.abs(vf)))
+
+
+def test_fade_in_starts_at_rest():
+    prof = RoadProfile([ISO8608(road_class="D", seed=1)], 0, 500, fade_in_m=10)
+    assert prof.z[0] == 0.0 and prof.slope[0] == 0.0
+
+
+def test_bump_height_and_enveloping_smooths_it():
+    sharp = RoadProfile([Bump(x_m=10, height_m=0.1, length_m=0.3)], 0, 30, dx=0.005)
+    soft = RoadProfile([Bump(x_m=10, height_m=0.1, length_m=0.3)], 0, 30, dx=0.005, envelope_m=0.2)
+    assert sharp.z.max() == pytest.approx(0.1, rel=1e-3)
+    assert soft.z.max() < sharp.z.max()
+    assert np.sum(soft.z) == pytest.approx(np.sum(sharp.z), rel=1e-3)  # a moving average keeps the area
+
+
+def test_coherent_tracks_share_long_waves():
+    x = np.arange(0, 4000, 0.05)
+    left, right = coherent_track(ISO8608(seed=3), x, track_width_m=2.0)
+    assert np.corrcoef(left, right)[0, 1] > 0.8  # long waves dominate the variance
+    d = np.diff(left), np.diff(right)
+    assert np.corrcoef(*d)[0, 1] < 0.3  # short waves are nearly independent
+
+
+@pytest.mark.parametrize("make, match", [
+    (lambda: ISO8608(road_class="Z"), "road.class must be one of A, B, C, D, E, F, G, H, got 'Z'"),
+    (lambda: ISO8608(n_min=2.0, n_max=1.0), "n_min < n_max"),
+    (lambda: RoadProfile([ISO8608()], 0, 100).sample(np.arange(3.0), -1.0), "speed must be >= 0"),
+    (lambda: Bump(shape="cube"), "half_sine, trapezoid"),
+])
+def test_bad_road_input(make, match):
+    with pytest.raises(RoadError, match=match):
+        make()
+
+
+def test_csv_profiles(tmp_path):
+    good = tmp_path / "p.csv"
+    good.write_text("x_m,z_m\n0,0\n1,0.01\n2,0\n")
+    xs, zs = read_profile_csv(good)
+    assert list(zs) == [0, 0.01, 0]
+    bad = tmp_path / "bad.csv"
+    bad.write_text("x_m,z_m\n0,0\n1,abc\n")
+    with pytest.raises(RoadError, match="not two numbers"):
+        read_profile_csv(bad)
+    with pytest.raises(RoadError, match="cannot read"):
+        read_profile_csv(tmp_path / "missing.csv")
+
+
+# -- ISO 2631-1 ------------------------------------------------------------------------------------
+# ISO 2631-1:1997 Table 3, Wk weighting factors.
+WK_TABLE = {0.5: .418, 0.63: .459, 0.8: .477, 1: .482, 1.25: .484, 1.6: .494, 2: .531, 2.5: .631, 3.15: .804,
+            4: .967, 5: 1.039, 6.3: 1.054, 8: 1.036, 10: .988, 12.5: .902, 16: .768, 20: .636, 25: .513,
+            31.5: .405, 40: .314, 50: .246, 63: .186, 80: .132}
+
+
+def test_wk_gain_matches_the_standards_table():
+    f = np.array(list(WK_TABLE))
+    np.testing.assert_allclose(weighting_gain(f, "Wk"), list(WK_TABLE.values()), rtol=0.01)
+    assert weighting_gain(1.0, "Wd") == pytest.approx(1.011, rel=0.01)
+
+
+@pytest.mark.parametrize("fs", [1000.0, 2000.0, 5000.0, 10000.0])
+@pytest.mark.parametrize("w", ["Wk", "Wd"])
+def test_digital_filter_matches_analogue_within_2_percent(fs, w):
+    f = np.logspace(np.log10(0.5), np.log10(80), 300)
+    _, h = signal.sosfreqz(weighting_sos(fs, w), worN=f, fs=fs)
+    np.testing.assert_allclose(np.abs(h), weighting_gain(f, w), rtol=0.02)
+
+
+def test_rms_vdv_of_analytic_signals():
+    dt = 1e-3
+    t = np.arange(0, 10, dt)
+    a = 2.0 * np.sin(2 * np.pi * 3.0 * t)
+    assert rms(a) == pytest.approx(2.0 / math.sqrt(2), rel=1e-6)
+    # ∫ (A sin)^4 dt = 3/8·A⁴·T over whole periods
+    assert vdv(a, dt) == pytest.approx((3 / 8 * 2.0 ** 4 * 10) ** 0.25, rel=1e-6)
+    c = np.full_like(t, 0.7)
+    assert rms(c) == pytest.approx(0.7) and vdv(c, dt) == pytest.approx((0.7 ** 4 * 10) ** 0.25, rel=1e-9)
+    assert mtvv(c, dt) == pytest.approx(0.7)
+
+
+def test_weighted_rms_of_a_sine_is_gain_times_rms():
+    fs = 2000.0
+    t = np.arange(0, 40, 1 / fs)
+    for f in (1.0, 6.3, 20.0):
+        a = np.sin(2 * np.pi * f * t)
+        aw = metrics.weighted(a, fs)[int(10 * fs):]
+        assert rms(aw) == pytest.approx(weighting_gain(f) / math.sqrt(2), rel=0.01)
+
+
+def test_comfort_labels_follow_annex_c():
+    assert comfort_label(0.2) == "not uncomfortable"
+    assert comfort_label(0.5) == "a little uncomfortable"
+    assert comfort_label(3.0) == "extremely uncomfortable"
+
+
+def test_vehicle_metrics_keys_and_values():
+    dt = 1e-3
+    t = np.arange(0, 5, dt)
+    res = Result(time=t, signals={"body_accel": np.sin(2 * np.pi * 2 * t), "suspension_travel": 0.01 * np.cos(t),
+                                  "tyre_load": 1000 + 100 * np.sin(t)},
+                 info={"tyre_load_static_n": 1000.0, "stroke_half_m": 0.05})
+    m = metrics.vehicle_metrics(res)
+    assert m["suspension_travel_max"] == pytest.approx(0.01, rel=1e-6)
+    assert m["tyre_load_rms_ratio"] == pytest.approx(rms(100 * np.sin(t)) / 1000)
+    assert m["tyre_liftoff_fraction"] == 0.0 and m["end_stop_time_fraction"] == 0.0
