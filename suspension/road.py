@@ -257,7 +257,8 @@ class RoadProfile:
         return np.interp(x, self.x, self.z)
 
     def sample(self, time: np.ndarray, speed_m_s: float | np.ndarray, *, offset_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-        """Height (m) and its time derivative (m/s) under a wheel ``offset_m`` behind the front one.
+        """Height (m) and its time derivative (m/s) under a wheel ``offset_m`` behind the front one,
+        the front wheel starting at x = 0.
 
         ``speed_m_s`` is a constant or an array like ``time`` (time-varying speed, m/s).
         """
@@ -269,7 +270,7 @@ class RoadProfile:
             dist = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(time))]) + speed[0] * time[0]
         else:
             dist = speed * time
-        x = self.x_start + dist - offset_m
+        x = dist - offset_m  # the front wheel is at x = 0 at t = 0
         return np.interp(x, self.x, self.z), np.interp(x, self.x, self.slope) * speed
 
 

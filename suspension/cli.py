@@ -1,0 +1,394 @@
+"""Command line: ``suspension run|compare|road|eha …`` (also ``python -m suspension``).
+
+Exit codes: 0 all expectations hold, 1 an expectation failed, 2 bad input. Output files are
+written to a temporary name and renamed when complete, so a failed run leaves none behind.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any, Callable
+
+EXIT_OK, EXIT_EXPECT, EXIT_BAD_INPUT = 0, 1, 2
+
+
+class UsageError(Exception):
+    """Bad input at the CLI edge: printed as one line, exit code 2."""
+
+
+def _atomic_write(path: str | Path, writer: Callable[[Path], None]) -> None:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        writer(Path(tmp))
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _write_json(path: str | Path, payload: Any) -> None:
+    _atomic_write(path, lambda p: p.write_text(json.dumps(_jsonable(payload), indent=2) + "\n"))
+
+
+def _jsonable(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {k: _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if hasattr(x, "tolist"):
+        return _jsonable(x.tolist())
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+# -- vehicle runs ------------------------------------------------------------------------------------
+def _run_variants(args: argparse.Namespace, names: list[str] | None) -> int:
+    from . import scenario as sc
+    from .metrics import actuator_metrics, vehicle_metrics
+    from .sim import DivergenceError, simulate
+
+    sets = list(args.set or [])
+    if args.duration is not None:
+        sets.append(f"duration_s={args.duration}")
+    if args.seed is not None:
+        sets.append(f"road.seed={args.seed}")
+    spec, _ = sc.load(args.scenario, sets)
+    if names:
+        unknown = [n for n in names if n not in sc.variant_names()]
+        if unknown:
+            raise UsageError(f"unknown variant {unknown[0]!r}; allowed: {', '.join(sc.variant_names())}")
+        spec = spec.model_copy(update={"variants": names,
+                                       "expect": [e for e in spec.expect if e.variant in names
+                                                  and (e.below_variant is None or e.below_variant in names)]})
+    cfg = sc.build_config(spec, progress=True)
+    variants = [sc.build_variant(spec, n) for n in spec.variants]
+    metrics = {}
+    for v in variants:
+        try:
+            res = simulate(cfg, v)
+        except DivergenceError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return EXIT_EXPECT
+        m = {**vehicle_metrics(res), **actuator_metrics(res)}
+        if "eha_energy_residual_fraction" in res.info:
+            m["eha_energy_residual_fraction"] = res.info["eha_energy_residual_fraction"]
+        metrics[v.name] = m
+    expect = sc.check_expectations(spec, metrics)
+    payload = {"scenario": spec.model_dump(by_alias=True), "variants": {n: {"metrics": m} for n, m in metrics.items()},
+               "expect": expect}
+    _print_table(spec.name, metrics)
+    for e in expect:
+        print(("PASS " if e["passed"] else "FAIL ") + e["message"])
+    if args.json:
+        _write_json(args.json, payload)
+    return EXIT_OK if all(e["passed"] for e in expect) else EXIT_EXPECT
+
+
+TABLE_ROWS = [("body_accel_rms", "body accel RMS", "m/s²", 1), ("body_accel_wk_rms", "body accel Wk RMS", "m/s²", 1),
+              ("body_accel_vdv", "body accel VDV", "m/s^1.75", 1), ("pitch_accel_rms", "pitch accel RMS", "rad/s²", 1),
+              ("suspension_travel_rms", "travel RMS", "mm", 1e3), ("suspension_travel_max", "travel max", "mm", 1e3),
+              ("tyre_load_rms", "dyn. tyre load RMS", "N", 1), ("tyre_liftoff_fraction", "tyre lift-off", "%", 100),
+              ("power_mean_w", "mean electrical power", "W", 1), ("energy_electrical_j", "electrical energy", "kJ", 1e-3),
+              ("current_limit_time_fraction", "time at current limit", "%", 100),
+              ("speed_limit_time_fraction", "time at speed limit", "%", 100),
+              ("winding_temperature_peak_c", "peak winding temp.", "°C", 1)]
+
+
+def _print_table(name: str, metrics: dict[str, dict[str, float]]) -> None:
+    names = list(metrics)
+    ref = metrics.get("passive")
+    print(f"scenario {name}")
+    print(f"{'metric':26s}{'unit':>9s}" + "".join(f"{n:>18s}" for n in names))
+    for key, label, unit, scale in TABLE_ROWS:
+        if not any(key in m for m in metrics.values()):
+            continue
+        cells = []
+        for n in names:
+            v = metrics[n].get(key)
+            if v is None:
+                cells.append(f"{'–':>18s}")
+                continue
+            cell = f"{v * scale:.4g}"
+            if ref is not None and n != "passive" and key in ref and ref[key] and unit not in ("%", "W", "kJ", "°C"):
+                cell += f" ({(v / ref[key] - 1) * 100:+.0f}%)"
+            cells.append(f"{cell:>18s}")
+        print(f"{label:26s}{unit:>9s}" + "".join(cells))
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    return _run_variants(args, [args.variant] if args.variant else None)
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    return _run_variants(args, [s.strip() for s in args.variants.split(",")] if args.variants else None)
+
+
+def cmd_road(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from . import scenario as sc
+
+    spec, _ = sc.load(args.scenario, args.set)
+    if args.length_m is not None and not args.length_m > 0:
+        raise UsageError(f"--length-m must be > 0, got {args.length_m}")
+    length = args.length_m if args.length_m is not None else spec.road.speed_kmh / 3.6 * spec.duration_s
+    prof = sc.build_road(spec, length_m=length)
+    keep = (prof.x >= 0) & (prof.x <= length)
+    x, z = prof.x[keep], prof.z[keep]
+    _atomic_write(args.out, lambda p: np.savetxt(p, np.column_stack([x, z]), delimiter=",", header="x_m,z_m",
+                                                 comments="", fmt="%.6f"))
+    print(f"wrote {x.size} points over {length:.0f} m to {args.out}")
+    if args.plot:
+        from .plots import plot_road_psd
+
+        _atomic_write(args.plot, lambda p: plot_road_psd(p, x, z, spec.road.road_class if spec.road.type == "iso8608" else None,
+                                                          spec.road.waviness))
+        print(f"wrote {args.plot}")
+    return EXIT_OK
+
+
+# -- EHA study ----------------------------------------------------------------------------------------
+def _eha_variants(text: str | None, default: str = "baseline,improved") -> list[str]:
+    from .eha.params import PRESETS
+
+    names = [s.strip() for s in (text or default).split(",") if s.strip()]
+    for n in names:
+        if n not in PRESETS:
+            raise UsageError(f"unknown EHA variant {n!r}; allowed: {', '.join(PRESETS)}")
+    return names
+
+
+def cmd_eha_analyze(args: argparse.Namespace) -> int:
+    from .eha import preset
+    from .eha.analysis import PAPER_FIGURES, analyze
+
+    name = _eha_variants(args.variant, "baseline")[0]
+    out = analyze(preset(name))
+    notes = {
+        "hydraulic_natural_frequency_hz": "Eq. 5 with Table 1 (M = 2000 kg) gives ~30 Hz; 250 Hz needs M ≈ 30 kg",
+        "actuator_torque_nm": "Eq. 13 at the operating point; the paper's 0.049 N·m does not follow from it",
+        "motor_power_w": "Eq. 18 gives ½·J(A/D)²(aη)²ω³; the paper prints 3.8 kW",
+        "actuator_power_w": "Eq. 14 gives ½·M(aη)²ω³; the paper prints 33.8 W",
+    }
+    flat = {**{k: v for k, v in out.items() if k != "power_demand"}, **out["power_demand"]}
+    print(f"EHA variant {name}: Sections 2-3 from the parameters (operating point a1 = 0.75 mm, η = 0.89125, 10 Hz)")
+    print(f"{'figure':36s}{'ours':>14s}{'paper':>12s}  note")
+    for key, val in flat.items():
+        paper = PAPER_FIGURES.get(key)
+        ps = f"{paper:.4g}" if paper is not None else ""
+        note = notes.get(key, "") if name == "baseline" else ""
+        if paper is not None and not note and abs(val / paper - 1) < 0.01:
+            note = "agrees"
+        print(f"{key:36s}{val:14.4g}{ps:>12s}  {note}")
+    if args.json:
+        _write_json(args.json, {"variant": name, **out, "paper": PAPER_FIGURES})
+    return EXIT_OK
+
+
+PAPER_STEP = {0.02: {"baseline": (0.46, 2.3, 0.82), "improved": (0.47, 0.0, 0.58)},
+              0.04: {"baseline": (0.48, 2.1, 0.85), "improved": (0.51, 0.0, 0.61)}}
+PAPER_SINE = {"baseline": (18.24, 3.1), "improved": (15.12, 2.6)}
+
+
+def cmd_eha_bench(args: argparse.Namespace) -> int:
+    from .eha import preset
+    from .eha.bench import sine_test, step_test
+
+    names = _eha_variants(args.variants)
+    if args.test == "step":
+        amp = (args.amplitude_mm if args.amplitude_mm is not None else 20.0) / 1000
+        if not 0 < amp <= 0.05:
+            raise UsageError(f"--amplitude-mm must be in (0, 50] for a step, got {amp * 1000:g}")
+    else:
+        amp = (args.amplitude_mm if args.amplitude_mm is not None else 10.0) / 1000
+        if not 0 < amp <= 0.05:
+            raise UsageError(f"--amplitude-mm must be in (0, 50], got {amp * 1000:g}")
+    freq = args.frequency_hz if args.frequency_hz is not None else 2.0
+    if not 0 < freq <= 100:
+        raise UsageError(f"--frequency-hz must be in (0, 100], got {freq:g}")
+    payload: dict[str, Any] = {"test": args.test, "amplitude_mm": amp * 1000, "variants": {}}
+    traces = {}
+    for n in names:
+        if args.test == "step":
+            res, k = step_test(preset(n), amp)
+            kpis = {"rise_time_s": k["rise_time_s"], "overshoot_pct": k["overshoot_pct"],
+                    "settling_time_s": k["settling_time_s"], "disturbance_peak_mm": k["disturbance_peak_m"] * 1000}
+        else:
+            res, k = sine_test(preset(n), amp, freq)
+            payload["frequency_hz"] = freq
+            kpis = {"phase_lag_deg": k["phase_lag_deg"], "max_tracking_error_mm": k["max_tracking_error_m"] * 1000,
+                    "rms_tracking_error_mm": k["rms_tracking_error_m"] * 1000, "gain": k["gain"]}
+        kpis["current_limit_time_fraction"] = res.time_at_current_limit_fraction
+        kpis["peak_winding_temperature_c"] = float(res.winding_temperature_c.max())
+        kpis["energy"] = res.energy
+        payload["variants"][n] = kpis
+        traces[n] = res
+    _print_bench(args.test, amp, payload["variants"])
+    if args.json:
+        _write_json(args.json, payload)
+    if args.plot:
+        from .plots import plot_bench
+
+        plot_bench(Path(args.plot), args.test, amp, traces)
+        print(f"wrote figures to {args.plot}")
+    return EXIT_OK
+
+
+def _print_bench(test: str, amp: float, variants: dict[str, dict[str, Any]]) -> None:
+    if test == "step":
+        paper = PAPER_STEP.get(round(amp, 4), {})
+        print(f"{amp * 1000:g} mm step, 5 kN load at 2.5 s   (paper: Table {3 if amp == 0.02 else 4})")
+        print(f"{'variant':10s}{'rise s':>9s}{'paper':>7s}{'overshoot %':>13s}{'paper':>7s}{'settling s':>12s}"
+              f"{'paper':>7s}{'dist. mm':>10s}")
+        for n, k in variants.items():
+            p = paper.get(n, (math.nan,) * 3)
+            print(f"{n:10s}{k['rise_time_s']:9.3f}{p[0]:7.2f}{k['overshoot_pct']:13.2f}{p[1]:7.1f}"
+                  f"{k['settling_time_s']:12.3f}{p[2]:7.2f}{k['disturbance_peak_mm']:10.3f}")
+    else:
+        print(f"{amp * 1000:g} mm sine   (paper: Table 5, 10 mm at 2 Hz)")
+        print(f"{'variant':10s}{'lag deg':>9s}{'paper':>7s}{'max err mm':>12s}{'paper':>7s}{'rms err mm':>12s}")
+        for n, k in variants.items():
+            p = PAPER_SINE.get(n, (math.nan, math.nan))
+            print(f"{n:10s}{k['phase_lag_deg']:9.2f}{p[0]:7.2f}{k['max_tracking_error_mm']:12.3f}{p[1]:7.1f}"
+                  f"{k['rms_tracking_error_mm']:12.3f}")
+    for n, k in variants.items():
+        print(f"{n}: energy residual {k['energy']['residual_fraction']:.2e}, "
+              f"time at current limit {k['current_limit_time_fraction'] * 100:.1f} %")
+
+
+BODE_FREQUENCIES_HZ = [0.5, 1, 2, 3, 4, 5, 6, 8, 10, 12, 15, 20, 25, 30, 40, 50, 60]
+
+
+def cmd_eha_bode(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from .eha import preset
+    from .eha.bench import bandwidths, frequency_response
+
+    names = _eha_variants(args.variants)
+    amp = (args.amplitude_mm if args.amplitude_mm is not None else 0.75) / 1000
+    if not 0 < amp <= 0.05:
+        raise UsageError(f"--amplitude-mm must be in (0, 50], got {amp * 1000:g}")
+    f = np.array(BODE_FREQUENCIES_HZ, float)
+    payload: dict[str, Any] = {"amplitude_mm": amp * 1000, "variants": {}}
+    curves = {}
+    print(f"closed-loop position response; small signal = 1e-3 mm (no limit acts), large signal = {amp * 1000:g} mm")
+    print(f"{'variant':10s}{'small -3dB Hz':>15s}{'small -90° Hz':>15s}{'large -3dB Hz':>15s}{'large -90° Hz':>15s}")
+    for n in names:
+        small = frequency_response(preset(n), 1e-6, f)
+        large = frequency_response(preset(n), amp, f)
+        bs, bl = bandwidths(small), bandwidths(large)
+        payload["variants"][n] = {"small_signal": {**bs, "frequency_hz": f, "gain_db": 20 * np.log10(small["gain"]),
+                                                   "phase_deg": small["phase_deg"],
+                                                   "limits_active": bool(small["current_limit_fraction"].max() > 0)},
+                                  "large_signal": {**bl, "frequency_hz": f, "gain_db": 20 * np.log10(large["gain"]),
+                                                   "phase_deg": large["phase_deg"],
+                                                   "current_limit_fraction": large["current_limit_fraction"]}}
+        curves[n] = (small, large)
+        fmt = lambda v: f"{v:15.2f}" if math.isfinite(v) else f"{'> ' + str(f[-1]):>15s}"  # noqa: E731
+        print(f"{n:10s}{fmt(bs['bandwidth_hz'])}{fmt(bs['phase_90_hz'])}{fmt(bl['bandwidth_hz'])}{fmt(bl['phase_90_hz'])}")
+    print("paper (Figs. 4-5): about 5 Hz (baseline) and about 10 Hz (improved)")
+    if args.json:
+        _write_json(args.json, payload)
+    if args.plot:
+        from .plots import plot_bode
+
+        plot_bode(Path(args.plot), curves)
+        print(f"wrote figures to {args.plot}")
+    return EXIT_OK
+
+
+# -- parser ---------------------------------------------------------------------------------------------
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2
+        raise UsageError(f"{self.prog}: {message}")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="suspension", description="EHA active suspension simulator")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    def vehicle_args(sp: argparse.ArgumentParser) -> None:
+        sp.add_argument("scenario", help="YAML path or the name of a shipped scenario in roads/")
+        sp.add_argument("--duration", type=float, help="simulated seconds (overrides duration_s)")
+        sp.add_argument("--seed", type=int, help="road seed (overrides road.seed)")
+        sp.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario field by dotted path")
+        sp.add_argument("--json", metavar="PATH", help="write metrics and expectations as JSON")
+
+    run = sub.add_parser("run", help="run one variant of a scenario")
+    vehicle_args(run)
+    run.add_argument("--variant", help="variant name (default: the scenario's first)")
+    run.set_defaults(func=lambda a: cmd_run(a if a.variant else _first_variant(a)))
+    cmp_ = sub.add_parser("compare", help="run all variants on the same road")
+    vehicle_args(cmp_)
+    cmp_.add_argument("--variants", help="comma-separated variant names (default: the scenario's)")
+    cmp_.set_defaults(func=cmd_compare)
+
+    road = sub.add_parser("road", help="export a scenario's front-track road profile")
+    road.add_argument("scenario")
+    road.add_argument("--set", action="append", metavar="KEY=VALUE")
+    road.add_argument("--length-m", type=float)
+    road.add_argument("--out", required=True, help="CSV path (x_m,z_m)")
+    road.add_argument("--plot", metavar="PATH", help="PNG of the PSD against the ISO 8608 class bands")
+    road.set_defaults(func=cmd_road)
+
+    eha = sub.add_parser("eha", help="the paper's actuator study")
+    esub = eha.add_subparsers(dest="eha_command", required=True, parser_class=_Parser)
+    an = esub.add_parser("analyze", help="Sections 2-3 figures from the parameters")
+    an.add_argument("--variant", default="baseline")
+    an.add_argument("--json", metavar="PATH")
+    an.set_defaults(func=cmd_eha_analyze)
+    be = esub.add_parser("bench", help="the paper's step / sine rig (Fig. 6)")
+    be.add_argument("--test", choices=["step", "sine"], required=True)
+    be.add_argument("--amplitude-mm", type=float)
+    be.add_argument("--frequency-hz", type=float)
+    be.add_argument("--variants")
+    be.add_argument("--json", metavar="PATH")
+    be.add_argument("--plot", metavar="DIR")
+    be.set_defaults(func=cmd_eha_bench)
+    bo = esub.add_parser("bode", help="closed-loop position frequency response")
+    bo.add_argument("--variants")
+    bo.add_argument("--amplitude-mm", type=float)
+    bo.add_argument("--json", metavar="PATH")
+    bo.add_argument("--plot", metavar="DIR")
+    bo.set_defaults(func=cmd_eha_bode)
+    return p
+
+
+def _first_variant(args: argparse.Namespace) -> argparse.Namespace:
+    from . import scenario as sc
+
+    spec, _ = sc.load(args.scenario, args.set)
+    args.variant = spec.variants[0]
+    return args
+
+
+def main(argv: list[str] | None = None) -> int:
+    from .eha.params import ParameterError
+    from .road import RoadError
+    from .scenario import ScenarioError
+    from .vehicle import VehicleError
+
+    try:
+        args = build_parser().parse_args(argv)
+        return args.func(args)
+    except (UsageError, ScenarioError, ParameterError, RoadError, VehicleError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,86 @@
+"""PNG figures in the paper's manner (matplotlib, imported only when a plot is asked for)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def plot_road_psd(path: Path, x: np.ndarray, z: np.ndarray, road_class: str | None, waviness: float) -> None:
+    """Welch PSD of the exported profile against the ISO 8608 class boundaries."""
+    from scipy import signal
+
+    from .road import ISO8608_GD_N0, N0_CYCLES_PER_M
+
+    plt = _plt()
+    dx = float(x[1] - x[0])
+    n, g = signal.welch(z, fs=1 / dx, nperseg=min(z.size, 2 ** 14))
+    fig, ax = plt.subplots(figsize=(7, 5))
+    ax.loglog(n[1:], g[1:], label="profile (Welch)")
+    band = np.logspace(np.log10(0.011), np.log10(2.83), 50)
+    for cls, level in ISO8608_GD_N0.items():
+        ax.loglog(band, level * 2 * (band / N0_CYCLES_PER_M) ** (-waviness), color="0.8", lw=0.8)
+        ax.text(band[0], level * 2 * (band[0] / N0_CYCLES_PER_M) ** (-waviness), f" {cls}/{chr(ord(cls) + 1)}",
+                fontsize=7, color="0.5")
+    if road_class:
+        ax.loglog(band, ISO8608_GD_N0[road_class] * (band / N0_CYCLES_PER_M) ** (-waviness), "k--",
+                  label=f"class {road_class} mean")
+    ax.set_xlabel("spatial frequency n (cycle/m)")
+    ax.set_ylabel("Gd(n) (m³)")
+    ax.legend()
+    ax.grid(True, which="both", alpha=0.3)
+    fig.savefig(path, format="png", dpi=120)
+    plt.close(fig)
+
+
+def plot_bench(directory: Path, test: str, amplitude: float, traces: dict) -> None:
+    """Position tracking and tracking error of each variant (Figs. 7-9)."""
+    plt = _plt()
+    directory.mkdir(parents=True, exist_ok=True)
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    first = next(iter(traces.values()))
+    ax1.plot(first.time, first.command * 1e3, "k--", label="command")
+    for name, r in traces.items():
+        ax1.plot(r.time, r.position * 1e3, label=name)
+        ax2.plot(r.time, (r.position - r.command) * 1e3, label=name)
+    ax1.set_ylabel("position (mm)")
+    ax2.set_ylabel("tracking error (mm)")
+    ax2.set_xlabel("time (s)")
+    for ax in (ax1, ax2):
+        ax.grid(alpha=0.3)
+        ax.legend()
+    fig.savefig(directory / f"bench_{test}_{amplitude * 1e3:g}mm.png", dpi=120)
+    plt.close(fig)
+
+
+def plot_bode(directory: Path, curves: dict) -> None:
+    """Closed-loop position Bode plots, small and large signal (Figs. 4-5)."""
+    plt = _plt()
+    directory.mkdir(parents=True, exist_ok=True)
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    for name, (small, large) in curves.items():
+        line, = ax1.semilogx(small["frequency_hz"], 20 * np.log10(small["gain"]), label=f"{name} small signal")
+        ax1.semilogx(large["frequency_hz"], 20 * np.log10(large["gain"]), "--", color=line.get_color(),
+                     label=f"{name} large signal")
+        ax2.semilogx(small["frequency_hz"], small["phase_deg"], color=line.get_color())
+        ax2.semilogx(large["frequency_hz"], large["phase_deg"], "--", color=line.get_color())
+    ax1.axhline(-3, color="g", ls=":")
+    ax2.axhline(-90, color="g", ls=":")
+    ax1.set_ylabel("magnitude (dB)")
+    ax2.set_ylabel("phase (deg)")
+    ax2.set_xlabel("frequency (Hz)")
+    ax1.legend(fontsize=8)
+    for ax in (ax1, ax2):
+        ax.grid(True, which="both", alpha=0.3)
+    fig.savefig(directory / "bode.png", dpi=120)
+    plt.close(fig)

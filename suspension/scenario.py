@@ -1,0 +1,362 @@
+"""Scenario files (``roads/*.yaml``): validated with pydantic, turned into simulation objects.
+
+Field names that carry a non-SI unit say so (``speed_kmh``, ``height_mm``); everything is
+converted to SI here, at the edge. Unknown keys, wrong types and out-of-range values raise
+``ScenarioError`` with a one-line message that names the field and what is allowed.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import math
+from importlib import resources
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from .control import CONTROLLERS
+from .eha.params import PRESETS, ParameterError, override_names, preset
+from .road import ISO8608, Bump, Measured, Pothole, RoadError, RoadProfile, Step, Sweep
+from .sim import SimConfig, Variant
+from .vehicle import VehicleError, VehicleParams
+
+KMH = 1 / 3.6
+
+
+class ScenarioError(ValueError):
+    """Bad scenario input; the message is one line naming the field."""
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", populate_by_name=True)
+
+
+class VehicleSpec(_Strict):
+    sprung_mass_kg: float = Field(2000.0, gt=0)
+    unsprung_mass_kg: float = Field(300.0, gt=0)
+    spring_stiffness_n_per_m: float = Field(1.55e5, gt=0)
+    damping_n_s_per_m: float = Field(8.8e3, ge=0)
+    tyre_stiffness_n_per_m: float = Field(1.0e6, gt=0)
+    tyre_damping_n_s_per_m: float = Field(0.0, ge=0)
+    stroke_mm: float = Field(50.0, gt=0, description="half stroke: end stops at ±stroke_mm")
+    wheelbase_m: float = Field(3.8, gt=0)
+    cg_to_front_m: float | None = Field(None, gt=0)
+    pitch_inertia_kg_m2: float = Field(1.2e4, gt=0)
+
+
+class EventSpec(_Strict):
+    type: Literal["bump", "pothole", "step", "sweep"]
+    x_m: float = 20.0
+    height_mm: float = Field(80.0, description="bump or step height")
+    depth_mm: float = Field(50.0, gt=0)
+    length_m: float = Field(0.5, gt=0)
+    shape: Literal["half_sine", "trapezoid"] = "half_sine"
+    ramp_m: float = Field(0.1, gt=0)
+    rise_m: float = Field(0.05, gt=0)
+    f_start_hz: float = Field(0.5, gt=0)
+    f_end_hz: float = Field(20.0, gt=0)
+    amplitude_mm: float = Field(5.0, gt=0)
+    sweep_duration_s: float | None = Field(None, gt=0)
+
+
+class RoadSpec(_Strict):
+    type: Literal["iso8608", "bump", "pothole", "step", "sweep", "csv", "flat"] = "iso8608"
+    road_class: Literal["A", "B", "C", "D", "E", "F", "G", "H"] = Field("C", alias="class")
+    waviness: float = Field(2.0, ge=0.5, le=4.0)
+    n_min_cycles_per_m: float = Field(0.011, gt=0)
+    n_max_cycles_per_m: float = Field(2.83, gt=0)
+    speed_kmh: float = Field(72.0, gt=0, le=300)
+    seed: int = Field(1, ge=0)
+    fade_in_m: float = Field(10.0, ge=0)
+    envelope_m: float = Field(0.0, ge=0)
+    csv: str | None = None
+    # the road's own event, when ``type`` is an event type
+    x_m: float = 20.0
+    height_mm: float = 80.0
+    depth_mm: float = Field(50.0, gt=0)
+    length_m: float = Field(0.5, gt=0)
+    shape: Literal["half_sine", "trapezoid"] = "half_sine"
+    f_start_hz: float = Field(0.5, gt=0)
+    f_end_hz: float = Field(20.0, gt=0)
+    amplitude_mm: float = Field(5.0, gt=0)
+    events: list[EventSpec] = []
+
+    @model_validator(mode="after")
+    def _band(self) -> "RoadSpec":
+        if self.n_min_cycles_per_m >= self.n_max_cycles_per_m:
+            raise ValueError(f"road band reversed: n_min_cycles_per_m ({self.n_min_cycles_per_m}) must be below "
+                             f"n_max_cycles_per_m ({self.n_max_cycles_per_m})")
+        if self.type == "csv" and not self.csv:
+            raise ValueError("road.type csv needs road.csv: a path to an x_m,z_m file")
+        return self
+
+
+class ControllerSpec(_Strict):
+    type: Literal["skyhook", "groundhook", "hybrid", "lqr"] = "skyhook"
+    sky_damping_n_s_per_m: float = Field(2.0e4, ge=0)
+    ground_damping_n_s_per_m: float = Field(1.0e4, ge=0)
+    alpha: float = Field(0.7, ge=0, le=1)
+    accel_weight: float = Field(1.0, ge=0)
+    travel_weight: float = Field(1.0e3, ge=0)
+    tyre_weight: float = Field(1.0e-8, ge=0)
+    force_weight: float = Field(1.0e-10, gt=0)
+
+
+class ExpectSpec(_Strict):
+    variant: str
+    metric: str
+    max: float | None = None
+    min: float | None = None
+    below_variant: str | None = None
+    by_pct: float = Field(0.0, ge=0)
+
+    @model_validator(mode="after")
+    def _one_bound(self) -> "ExpectSpec":
+        if self.max is None and self.min is None and self.below_variant is None:
+            raise ValueError("an expect entry needs max, min or below_variant")
+        return self
+
+
+class ScenarioSpec(_Strict):
+    name: str
+    model: Literal["quarter_car", "half_car"] = "quarter_car"
+    duration_s: float = Field(60.0, gt=0, le=7200)
+    physics_dt_s: float = Field(2e-4, gt=0, le=2e-3)
+    controller_hz: float = Field(1000.0, gt=0)
+    log_hz: float = Field(1000.0, ge=1000.0)
+    description: str = ""
+    vehicle: VehicleSpec = VehicleSpec()
+    road: RoadSpec = RoadSpec()
+    controller: ControllerSpec = ControllerSpec()
+    eha: dict[str, float] = {}
+    variants: list[str] = ["passive", "ideal", "baseline", "improved"]
+    expect: list[ExpectSpec] = []
+
+    @field_validator("eha")
+    @classmethod
+    def _eha_keys(cls, value: dict[str, float]) -> dict[str, float]:
+        allowed = override_names()
+        for key in value:
+            if key not in allowed:
+                raise ValueError(f"unknown EHA parameter {key!r}{_suggest(key, allowed)}; allowed: {', '.join(allowed)}")
+        return value
+
+    @field_validator("variants")
+    @classmethod
+    def _variant_names(cls, value: list[str]) -> list[str]:
+        allowed = variant_names()
+        for name in value:
+            if name not in allowed:
+                raise ValueError(f"unknown variant {name!r}{_suggest(name, allowed)}; allowed: {', '.join(allowed)}")
+        if not value:
+            raise ValueError("at least one variant is needed")
+        return value
+
+    @model_validator(mode="after")
+    def _expect_variants(self) -> "ScenarioSpec":
+        for e in self.expect:
+            for v in (e.variant, e.below_variant):
+                if v is not None and v not in self.variants:
+                    raise ValueError(f"expect names variant {v!r}, which the scenario does not run "
+                                     f"(variants: {', '.join(self.variants)})")
+        return self
+
+
+def variant_names() -> list[str]:
+    return ["passive", "ideal", *PRESETS]
+
+
+def _suggest(word: str, options: list[str]) -> str:
+    close = difflib.get_close_matches(word, options, n=1)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+# -- loading ----------------------------------------------------------------------------------------
+def scenario_dir() -> Path:
+    repo = Path(__file__).resolve().parent.parent / "roads"
+    return repo if repo.is_dir() else Path(str(resources.files("suspension.roads")))
+
+
+def resolve_path(name_or_path: str) -> Path:
+    """A path, or the name/stem of a shipped scenario in ``roads/``."""
+    p = Path(name_or_path)
+    if p.is_file():
+        return p
+    for cand in (scenario_dir() / name_or_path, scenario_dir() / f"{name_or_path}.yaml",
+                 scenario_dir() / f"{name_or_path.replace('-', '_')}.yaml"):
+        if cand.is_file():
+            return cand
+    shipped = sorted(f.stem for f in scenario_dir().glob("*.yaml"))
+    raise ScenarioError(f"scenario {name_or_path!r} not found: give a YAML path or one of {', '.join(shipped)}")
+
+
+def load_raw(path: Path) -> dict[str, Any]:
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        raise ScenarioError(f"{path}: malformed YAML{where}: {getattr(exc, 'problem', exc)}") from None
+    except OSError as exc:
+        raise ScenarioError(f"{path}: cannot read: {exc.strerror}") from None
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{path}: a scenario must be a YAML mapping of keys to values")
+    return data
+
+
+def apply_sets(raw: dict[str, Any], assignments: list[str]) -> dict[str, Any]:
+    """``--set a.b=value`` overrides (value parsed as YAML: numbers, lists, strings)."""
+    out = copy.deepcopy(raw)
+    for item in assignments:
+        if "=" not in item:
+            raise ScenarioError(f"--set needs KEY=VALUE, got {item!r}")
+        key, value = item.split("=", 1)
+        parts = key.strip().split(".")
+        node = out
+        for part in parts[:-1]:
+            node = node.setdefault(part, {})
+            if not isinstance(node, dict):
+                raise ScenarioError(f"--set {key}: {part!r} is not a mapping")
+        try:
+            node[parts[-1]] = yaml.safe_load(value)
+        except yaml.YAMLError:
+            raise ScenarioError(f"--set {key}: cannot parse value {value!r}") from None
+    return out
+
+
+def validate(raw: dict[str, Any], source: str = "scenario") -> ScenarioSpec:
+    try:
+        return ScenarioSpec.model_validate(raw)
+    except ValidationError as exc:
+        raise ScenarioError(f"{source}: {_one_line(exc)}") from None
+
+
+def _one_line(exc: ValidationError) -> str:
+    err = exc.errors()[0]
+    loc = ".".join(str(p) for p in err["loc"])
+    if err["type"] == "extra_forbidden":
+        parent = ScenarioSpec
+        for part in err["loc"][:-1]:
+            if isinstance(part, int):
+                continue
+            field = parent.model_fields.get(str(part))
+            ann = field.annotation if field else None
+            ann = getattr(ann, "__args__", [ann])[0] if ann is not None and not isinstance(ann, type) else ann
+            parent = ann if isinstance(ann, type) and issubclass(ann, BaseModel) else parent
+        allowed = [f.alias or n for n, f in parent.model_fields.items()]
+        key = str(err["loc"][-1])
+        return f"unknown key {loc!r}{_suggest(key, allowed)}; allowed here: {', '.join(allowed)}"
+    msg = err["msg"].removeprefix("Value error, ")
+    found = err.get("input")
+    shown = "" if isinstance(found, (dict, list)) or found is None else f" (got {found!r})"
+    return f"field {loc!r}: {msg}{shown}" if loc else f"{msg}{shown}"
+
+
+def load(name_or_path: str, sets: list[str] | None = None) -> tuple[ScenarioSpec, str]:
+    """Validated scenario and its text (after ``--set``) from a path or shipped name."""
+    path = resolve_path(name_or_path)
+    raw = apply_sets(load_raw(path), sets or [])
+    spec = validate(raw, str(path))
+    if spec.road.csv and not Path(spec.road.csv).is_absolute():
+        spec.road.csv = str((path.parent / spec.road.csv).resolve())
+    return spec, yaml.safe_dump(raw, sort_keys=False)
+
+
+# -- building ---------------------------------------------------------------------------------------
+def build_vehicle(spec: ScenarioSpec) -> VehicleParams:
+    v = spec.vehicle
+    try:
+        return VehicleParams(v.sprung_mass_kg, v.unsprung_mass_kg, v.spring_stiffness_n_per_m, v.damping_n_s_per_m,
+                             v.tyre_stiffness_n_per_m, v.tyre_damping_n_s_per_m, v.stroke_mm / 1000.0, v.wheelbase_m,
+                             v.cg_to_front_m, v.pitch_inertia_kg_m2)
+    except VehicleError as exc:
+        raise ScenarioError(str(exc)) from None
+
+
+def _event(e: EventSpec | RoadSpec, kind: str, speed: float, duration: float):
+    if kind == "bump":
+        return Bump(e.x_m, e.height_mm / 1000, e.length_m, e.shape, getattr(e, "ramp_m", 0.1))
+    if kind == "pothole":
+        return Pothole(e.x_m, e.depth_mm / 1000, e.length_m)
+    if kind == "step":
+        return Step(e.x_m, e.height_mm / 1000, getattr(e, "rise_m", 0.05))
+    sweep_t = getattr(e, "sweep_duration_s", None) or max(duration - e.x_m / speed, 1e-3)
+    return Sweep(e.f_start_hz, e.f_end_hz, e.amplitude_mm / 1000, speed, e.x_m, sweep_t)
+
+
+def build_road(spec: ScenarioSpec, length_m: float | None = None) -> RoadProfile:
+    r = spec.road
+    speed = r.speed_kmh * KMH
+    comps: list = []
+    try:
+        if r.type == "iso8608":
+            comps.append(ISO8608(r.road_class, r.waviness, r.n_min_cycles_per_m, r.n_max_cycles_per_m, r.seed))
+        elif r.type == "csv":
+            comps.append(Measured(r.csv))
+        elif r.type != "flat":
+            comps.append(_event(r, r.type, speed, spec.duration_s))
+        comps += [_event(e, e.type, speed, spec.duration_s) for e in r.events]
+        wheelbase = spec.vehicle.wheelbase_m if spec.model == "half_car" else 0.0
+        length = length_m if length_m is not None else speed * spec.duration_s + 5.0
+        return RoadProfile(comps, -wheelbase - 5.0, length, fade_in_m=r.fade_in_m, envelope_m=r.envelope_m)
+    except RoadError as exc:
+        raise ScenarioError(str(exc)) from None
+
+
+def build_controller(spec: ScenarioSpec):
+    c = spec.controller
+    cls = CONTROLLERS[c.type]
+    fields = {k: getattr(c, k) for k in cls.__dataclass_fields__ if k != "gain"}
+    return cls(**fields)
+
+
+def build_variant(spec: ScenarioSpec, name: str) -> Variant:
+    if name in ("passive", "ideal"):
+        return Variant(name, name)
+    try:
+        return Variant(name, "eha", preset(name, **spec.eha))
+    except ParameterError as exc:
+        raise ScenarioError(f"eha: {exc}") from None
+
+
+def build_config(spec: ScenarioSpec, *, progress: bool = False) -> SimConfig:
+    road = build_road(spec)
+    return SimConfig(model=spec.model, vehicle=build_vehicle(spec), controller=build_controller(spec), road=road,
+                     speed_m_s=spec.road.speed_kmh * KMH, duration_s=spec.duration_s, physics_dt=spec.physics_dt_s,
+                     controller_hz=spec.controller_hz, log_hz=spec.log_hz, progress=progress)
+
+
+def check_expectations(spec: ScenarioSpec, metrics: dict[str, dict[str, float]]) -> list[dict[str, Any]]:
+    """Evaluate the ``expect:`` block; each entry comes back with its value and ``passed``."""
+    out = []
+    for e in spec.expect:
+        entry: dict[str, Any] = e.model_dump(exclude_none=True)
+        m = metrics[e.variant]
+        if e.metric not in m:
+            raise ScenarioError(f"expect: unknown metric {e.metric!r}{_suggest(e.metric, list(m))}; "
+                                f"allowed: {', '.join(k for k, v in m.items() if isinstance(v, float))}")
+        value = float(m[e.metric])
+        ok = math.isfinite(value)
+        reasons = []
+        if e.max is not None and not value <= e.max:
+            ok = False
+            reasons.append(f"{value:.4g} > max {e.max:.4g}")
+        if e.min is not None and not value >= e.min:
+            ok = False
+            reasons.append(f"{value:.4g} < min {e.min:.4g}")
+        if e.below_variant is not None:
+            other = float(metrics[e.below_variant][e.metric])
+            bound = other * (1 - e.by_pct / 100.0)
+            entry["bound"] = bound
+            if not value <= bound:
+                ok = False
+                reasons.append(f"{value:.4g} not below {e.below_variant}'s {other:.4g} by {e.by_pct:g} % "
+                               f"(bound {bound:.4g})")
+        entry["value"] = value
+        entry["passed"] = ok
+        entry["message"] = f"{e.variant} {e.metric}: " + ("; ".join(reasons) if reasons else "ok")
+        out.append(entry)
+    return out

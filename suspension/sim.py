@@ -1,0 +1,237 @@
+"""The coupled simulation: MuJoCo vehicle + road + controller + EHA, one physics step at a time.
+
+Each physics step: MuJoCo kinematics of the current state (mj_step1); tyre forces from the road;
+the controller (at its rate) from named readouts; each strut's actuator — none (``passive``), the
+exact force law (``ideal``) or the EHA model stepped with the measured strut motion; then
+integration (mj_step2). Controller, EHA drive and logging periods must be integer multiples of
+the physics step.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass
+
+import numpy as np
+
+from .control import LQR, Controller, CornerState, design_lqr
+from .eha import EHA, EHAParams
+from .metrics import Result
+from .road import RoadProfile
+from .vehicle import Vehicle, VehicleParams
+
+
+class DivergenceError(RuntimeError):
+    """The simulation left the physical range (NaN or runaway); the message says when and where."""
+
+
+@dataclass(frozen=True)
+class Variant:
+    """``kind``: passive (spring + damper), ideal (damper + demand, exactly) or eha (``eha`` params)."""
+
+    name: str
+    kind: str
+    eha: EHAParams | None = None
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("passive", "ideal", "eha"):
+            raise ValueError(f"variant kind must be passive, ideal or eha, got {self.kind!r}")
+        if (self.kind == "eha") != (self.eha is not None):
+            raise ValueError("an eha variant needs EHA parameters, and only it")
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    model: str
+    vehicle: VehicleParams
+    controller: Controller
+    road: RoadProfile
+    speed_m_s: float
+    duration_s: float
+    physics_dt: float = 2e-4
+    controller_hz: float = 1000.0
+    log_hz: float = 1000.0
+    size_bypass_to_damper: bool = True  # EHA bypass orifice gives the passive damping: K_b = A²/c
+    progress: bool = False
+    extra_signals: bool = True
+
+
+def steps_per(name: str, rate_hz: float, dt: float) -> int:
+    ratio = 1.0 / (rate_hz * dt)
+    n = round(ratio)
+    if n < 1 or abs(ratio - n) > 1e-6 * ratio:
+        raise ValueError(f"{name} = {rate_hz:g} Hz is not an integer divisor of the physics rate {1 / dt:g} Hz")
+    return n
+
+
+def eha_for_vehicle(params: EHAParams, vehicle: VehicleParams, size_bypass: bool) -> EHAParams:
+    """The strut's EHA: its stroke is the vehicle's; its bypass is sized to the passive damper."""
+    over: dict[str, float] = {"stroke_half_m": vehicle.stroke_half_m}
+    if size_bypass and params.hydraulic.bypass_m3_per_s_pa == 0.0 and vehicle.damping_n_s_per_m > 0:
+        over["bypass_m3_per_s_pa"] = params.hydraulic.piston_area_m2 ** 2 / vehicle.damping_n_s_per_m
+    return params.with_overrides(**over)
+
+
+def simulate(cfg: SimConfig, variant: Variant) -> Result:
+    """Run one variant; return time (s) and named signals at ``log_hz``, SI units."""
+    dt = cfg.physics_dt
+    n_ctrl = steps_per("controller_hz", cfg.controller_hz, dt)
+    n_log = steps_per("log_hz", cfg.log_hz, dt)
+    n_steps = int(round(cfg.duration_s / dt))
+    p = cfg.vehicle
+    veh = Vehicle(cfg.model, p, timestep=dt, strut_damping=variant.kind != "eha")
+    nc = len(veh.corners)
+    controller = cfg.controller
+    if isinstance(controller, LQR):
+        controller = design_lqr(controller, p.sprung_mass_kg, p.unsprung_mass_kg, p.spring_stiffness_n_per_m,
+                                p.damping_n_s_per_m, p.tyre_stiffness_n_per_m)
+    ehas: list[EHA] = []
+    c_bypass = 0.0
+    if variant.kind == "eha":
+        eha_params = eha_for_vehicle(variant.eha, p, cfg.size_bypass_to_damper)
+        ehas = [EHA(eha_params, dt, mode="force") for _ in range(nc)]
+        h = eha_params.hydraulic
+        c_bypass = h.piston_area_m2 ** 2 / h.bypass_m3_per_s_pa if h.bypass_m3_per_s_pa > 0 else 0.0
+
+    # The road under each wheel, precomputed at the physics rate (the wheels sit behind the front one).
+    t_phys = np.arange(n_steps) * dt
+    offsets = [0.0] if nc == 1 else [0.0, p.wheelbase_m]
+    road_z, road_v = zip(*(cfg.road.sample(t_phys, cfg.speed_m_s, offset_m=o) for o in offsets))
+    road_z = [z.tolist() for z in road_z]
+    road_v = [v.tolist() for v in road_v]
+
+    n_log_samples = n_steps // n_log
+    log = _Log(n_log_samples, nc, variant.kind == "eha", half=nc == 2)
+    demand = [0.0] * nc
+    forces = [0.0] * nc
+    bar = _progress(cfg.progress, n_steps, variant.name)
+    kt = p.tyre_stiffness_n_per_m
+    stroke = p.stroke_half_m
+    for step in range(n_steps):
+        veh.begin_step()
+        zr = [road_z[k][step] for k in range(nc)]
+        vr = [road_v[k][step] for k in range(nc)]
+        veh.apply_tyres(zr, vr)
+        if step % n_ctrl == 0:
+            for k in range(nc):
+                state = CornerState(veh.suspension_travel(k), veh.suspension_velocity(k), veh.body_velocity(k),
+                                    veh.wheel_velocity(k), (veh.tyre_load[k] - veh.tyre_static[k]) / kt)
+                demand[k] = controller.force(state)
+        if variant.kind == "passive":
+            pass
+        elif variant.kind == "ideal":
+            forces = demand[:]
+        else:
+            for k in range(nc):
+                v = veh.suspension_velocity(k)
+                # The drive tracks the damper's law plus the demand; the bypass supplies −c_b·v itself.
+                forces[k] = ehas[k].step(demand[k] - c_bypass * v, piston_velocity=v,
+                                         piston_position=veh.suspension_travel(k))
+        veh.set_strut_forces(forces)
+        veh.end_step()
+        if (step + 1) % n_log == 0:
+            i = (step + 1) // n_log - 1
+            if i < n_log_samples:
+                log.record(i, veh, zr, demand, forces, ehas)
+                if not math.isfinite(veh.heave_acceleration()) or any(
+                        abs(veh.suspension_travel(k)) > 3 * stroke for k in range(nc)):
+                    raise DivergenceError(f"{variant.name}: simulation diverged at t = {(step + 1) * dt:.4f} s "
+                                          f"({veh.state_summary()})")
+        if bar is not None and step % 5000 == 0:
+            bar.update(min(5000, n_steps - step))
+    if bar is not None:
+        bar.close()
+    time = (np.arange(n_log_samples) + 1) * n_log * dt
+    info = {"tyre_load_static_n": float(sum(veh.tyre_static)), "stroke_half_m": stroke,
+            "physics_dt_s": dt, "duration_s": n_steps * dt}
+    if ehas:
+        info["eha_energy_residual_fraction"] = max(e.energy.residual_fraction for e in ehas)
+        info["eha_bypass_m3_per_s_pa"] = ehas[0].params.hydraulic.bypass_m3_per_s_pa
+        for key, val in ehas[0].energy.as_dict().items():
+            info[f"eha_energy_{key}"] = float(sum(e.energy.as_dict()[key] for e in ehas)) if key != "residual_fraction" else val
+    return Result(time=time, signals=log.signals(), info=info)
+
+
+class _Log:
+    """Preallocated traces; corner signals carry a ``_front``/``_rear`` suffix on the half car."""
+
+    def __init__(self, n: int, nc: int, eha: bool, half: bool) -> None:
+        self.n, self.nc, self.eha, self.half = n, nc, eha, half
+        self.suffix = ["_front", "_rear"] if half else [""]
+        names = ["body_accel", "heave_accel"]
+        corner = ["road_height", "suspension_travel", "suspension_velocity", "tyre_load", "wheel_height",
+                  "body_accel_corner", "force_demand", "force_delivered"]
+        if half:
+            names += ["pitch_accel", "pitch"]
+        if eha:
+            corner += ["eha_current", "eha_voltage", "eha_speed", "eha_torque", "eha_torque_limit", "eha_pressure",
+                       "eha_pump_flow", "eha_power", "eha_temperature", "eha_relief_flow", "eha_at_current_limit",
+                       "eha_at_speed_limit"]
+        self.arrays = {k: np.zeros(n) for k in names}
+        for c in corner:
+            for s in self.suffix:
+                self.arrays[c + s] = np.zeros(n)
+        self.corner_names = corner
+
+    def record(self, i: int, veh: Vehicle, zr: list[float], demand: list[float], forces: list[float],
+               ehas: list[EHA]) -> None:
+        a = self.arrays
+        a["heave_accel"][i] = veh.heave_acceleration()
+        if self.half:
+            a["pitch_accel"][i] = veh.pitch_acceleration()
+            a["pitch"][i] = veh.pitch()
+        for k, s in enumerate(self.suffix):
+            a["road_height" + s][i] = zr[k]
+            a["suspension_travel" + s][i] = veh.suspension_travel(k)
+            a["suspension_velocity" + s][i] = veh.suspension_velocity(k)
+            a["tyre_load" + s][i] = veh.tyre_load[k]
+            a["wheel_height" + s][i] = veh.wheel_height(k)
+            a["body_accel_corner" + s][i] = veh.body_acceleration(k)
+            a["force_demand" + s][i] = demand[k]
+            a["force_delivered" + s][i] = forces[k]
+            if self.eha:
+                e = ehas[k]
+                a["eha_current" + s][i] = e.current
+                a["eha_voltage" + s][i] = e.voltage
+                a["eha_speed" + s][i] = e.speed
+                a["eha_torque" + s][i] = e.motor_torque
+                a["eha_torque_limit" + s][i] = e.torque_limit
+                a["eha_pressure" + s][i] = e.pressure
+                a["eha_pump_flow" + s][i] = e.pump_flow
+                a["eha_power" + s][i] = e.electrical_power
+                a["eha_temperature" + s][i] = e.winding_temperature_c
+                a["eha_relief_flow" + s][i] = e.relief_flow
+                a["eha_at_current_limit" + s][i] = e.drive.saturated_current
+                a["eha_at_speed_limit" + s][i] = e.drive.saturated_speed
+
+    def signals(self) -> dict[str, np.ndarray]:
+        a = dict(self.arrays)
+        # The comfort signal is the body's vertical acceleration: at the CG for the half car.
+        a["body_accel"] = a["heave_accel"]
+        if self.half:
+            # Whole-vehicle figures from the two corners: summed tyre load and power, front travel.
+            for name in ("tyre_load", "eha_power"):
+                if name + "_front" in a:
+                    a[name] = a[name + "_front"] + a[name + "_rear"]
+            a["suspension_travel"] = np.where(np.abs(a["suspension_travel_front"]) >= np.abs(a["suspension_travel_rear"]),
+                                              a["suspension_travel_front"], a["suspension_travel_rear"])
+            for name in ("eha_torque", "eha_current", "eha_pressure", "eha_temperature", "eha_relief_flow",
+                         "eha_at_current_limit", "eha_at_speed_limit"):
+                if name + "_front" in a:
+                    pick = np.maximum if name.startswith("eha_at") or name == "eha_temperature" else _absmax
+                    a[name] = pick(a[name + "_front"], a[name + "_rear"])
+        return a
+
+
+def _absmax(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    return np.where(np.abs(x) >= np.abs(y), x, y)
+
+
+def _progress(enabled: bool, total: int, name: str):
+    if not enabled or not sys.stderr.isatty():
+        return None
+    from tqdm import tqdm  # imported only when a bar is shown
+
+    return tqdm(total=total, desc=name, unit="step", unit_scale=True, leave=False)
+

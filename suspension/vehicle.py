@@ -1,0 +1,220 @@
+"""MuJoCo vehicle models (``mjcf/``) with parameters applied through ``mujoco.MjSpec``.
+
+``Vehicle`` is the thin layer over ``MjModel``/``MjData``: it names every readout (body
+acceleration and velocity, suspension travel and velocity, wheel motion, tyre load, pitch), so
+controllers, the EHA coupling and the metrics never touch raw ``qpos`` indices.
+
+Conventions: z up; suspension travel = strut extension from static mid-stroke (m, + = wheel
+moves away from the body); strut force + = extension; pitch + = nose down; the front wheel sits
+at +x. The tyre is a point-follower spring-damper on the road that can only push.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+GRAVITY = 9.81
+WHEEL_DROP_M = 0.5  # body origin to wheel centre in the MJCF files
+
+
+class VehicleError(ValueError):
+    """A vehicle parameter or model element is invalid or missing."""
+
+
+@dataclass(frozen=True)
+class VehicleParams:
+    """One corner's parameters (SI); the half car carries two such corners.
+
+    ``sprung_mass_kg`` is the sprung mass per corner (the half car's body weighs twice this).
+    """
+
+    sprung_mass_kg: float = 2000.0
+    unsprung_mass_kg: float = 300.0
+    spring_stiffness_n_per_m: float = 1.55e5  # body mode ≈ 1.4 Hz
+    damping_n_s_per_m: float = 8.8e3  # ≈ 25 % of critical
+    tyre_stiffness_n_per_m: float = 1.0e6
+    tyre_damping_n_s_per_m: float = 0.0
+    stroke_half_m: float = 0.05  # end stops (the EHA's stroke)
+    wheelbase_m: float = 3.8
+    cg_to_front_m: float | None = None  # None: mid-wheelbase
+    pitch_inertia_kg_m2: float = 1.2e4  # ≈ 0.83·m·a·b for 4000 kg on 3.8 m
+
+    def __post_init__(self) -> None:
+        for name in ("sprung_mass_kg", "unsprung_mass_kg", "spring_stiffness_n_per_m", "tyre_stiffness_n_per_m",
+                     "stroke_half_m", "wheelbase_m", "pitch_inertia_kg_m2"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise VehicleError(f"vehicle.{name} must be a number > 0, got {v!r}")
+        for name in ("damping_n_s_per_m", "tyre_damping_n_s_per_m"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise VehicleError(f"vehicle.{name} must be a number >= 0, got {v!r}")
+        if self.cg_to_front_m is not None and not 0 < self.cg_to_front_m < self.wheelbase_m:
+            raise VehicleError(f"vehicle.cg_to_front_m must lie in (0, wheelbase_m), got {self.cg_to_front_m!r}")
+
+    @property
+    def front_arm_m(self) -> float:
+        return self.wheelbase_m / 2 if self.cg_to_front_m is None else self.cg_to_front_m
+
+
+MODELS = {"quarter_car": ("corner",), "half_car": ("front", "rear")}
+
+
+def mjcf_path(model: str) -> Path:
+    """Path of a shipped MJCF (works from a checkout and from an installed wheel)."""
+    if model not in MODELS:
+        raise VehicleError(f"model must be one of {', '.join(MODELS)}, got {model!r}")
+    repo = Path(__file__).resolve().parent.parent / "mjcf" / f"{model}.xml"
+    if repo.is_file():
+        return repo
+    return Path(str(resources.files("suspension.mjcf") / f"{model}.xml"))
+
+
+def build_model(model: str, params: VehicleParams, *, timestep: float, strut_damping: bool) -> mujoco.MjModel:
+    """Compile the MJCF with ``params`` applied; ``strut_damping`` False removes the passive damper."""
+    spec = mujoco.MjSpec.from_file(str(mjcf_path(model)))
+    corners = MODELS[model]
+    spec.option.timestep = timestep
+    body = _find(spec.body, "body", "body")
+    n_corners = len(corners)
+    body.mass = params.sprung_mass_kg * n_corners
+    if model == "half_car":
+        a = params.front_arm_m
+        b = params.wheelbase_m - a
+        body.inertia = np.array([body.inertia[0], params.pitch_inertia_kg_m2, params.pitch_inertia_kg_m2])
+        _find(spec.body, "body", "wheel_front").pos = np.array([a, 0.0, -WHEEL_DROP_M])
+        _find(spec.body, "body", "wheel_rear").pos = np.array([-b, 0.0, -WHEEL_DROP_M])
+    for c, load in zip(corners, corner_static_loads(model, params)):
+        _find(spec.body, "body", f"wheel_{c}").mass = params.unsprung_mass_kg
+        strut = _find(spec.joint, "joint", f"strut_{c}")
+        strut.stiffness[0] = params.spring_stiffness_n_per_m
+        strut.springref = load / params.spring_stiffness_n_per_m  # preload: mid-stroke at rest
+        strut.damping[0] = params.damping_n_s_per_m if strut_damping else 0.0
+        strut.range = np.array([-params.stroke_half_m, params.stroke_half_m])
+    return spec.compile()
+
+
+def corner_static_loads(model: str, params: VehicleParams) -> tuple[float, ...]:
+    """Sprung weight each strut carries at rest (N), front first."""
+    if model == "quarter_car":
+        return (params.sprung_mass_kg * GRAVITY,)
+    total = 2 * params.sprung_mass_kg * GRAVITY
+    a = params.front_arm_m
+    b = params.wheelbase_m - a
+    return (total * b / params.wheelbase_m, total * a / params.wheelbase_m)
+
+
+def _find(getter, kind: str, name: str):
+    element = getter(name)
+    if element is None:
+        raise VehicleError(f"MJCF has no {kind} named {name!r}")
+    return element
+
+
+class Vehicle:
+    """A compiled vehicle with named readouts and the tyre model.
+
+    Call ``begin_step()`` (kinematics of the current state), read, ``set_strut_forces``,
+    ``apply_tyres``, then ``end_step()`` (integrate) — MuJoCo's mj_step1 / mj_step2 split.
+    """
+
+    def __init__(self, model: str, params: VehicleParams, *, timestep: float, strut_damping: bool) -> None:
+        self.name = model
+        self.params = params
+        self.corners = MODELS[model]
+        self.model = build_model(model, params, timestep=timestep, strut_damping=strut_damping)
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        jid = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)  # noqa: E731
+        self._qz = m.jnt_qposadr[jid("body_z")]
+        self._vz = m.jnt_dofadr[jid("body_z")]
+        pitch = jid("body_pitch")
+        self._qp = m.jnt_qposadr[pitch] if pitch >= 0 else -1
+        self._vp = m.jnt_dofadr[pitch] if pitch >= 0 else -1
+        self._qs = [m.jnt_qposadr[jid(f"strut_{c}")] for c in self.corners]
+        self._vs = [m.jnt_dofadr[jid(f"strut_{c}")] for c in self.corners]
+        self._wheel = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"wheel_{c}") for c in self.corners]
+        self._act = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"eha_{c}") for c in self.corners]
+        a = params.front_arm_m
+        self.arm = [0.0] if model == "quarter_car" else [a, -(params.wheelbase_m - a)]
+        self.static_loads = corner_static_loads(model, params)
+        unsprung_w = params.unsprung_mass_kg * GRAVITY
+        self.tyre_static = [s + unsprung_w for s in self.static_loads]
+        self._deflection0 = [f / params.tyre_stiffness_n_per_m for f in self.tyre_static]
+        self.tyre_load = [f for f in self.tyre_static]
+        self.timestep = timestep
+
+    # -- stepping ----------------------------------------------------------------------------------
+    def begin_step(self) -> None:
+        mujoco.mj_step1(self.model, self.data)
+
+    def end_step(self) -> None:
+        mujoco.mj_step2(self.model, self.data)
+
+    def set_strut_forces(self, forces: list[float]) -> None:
+        ctrl = self.data.ctrl
+        for k, f in zip(self._act, forces):
+            ctrl[k] = f
+
+    def apply_tyres(self, road_z: list[float], road_v: list[float]) -> None:
+        """Tyre forces from road height (m) and velocity (m/s) under each wheel; lift-off allowed."""
+        p = self.params
+        xfrc = self.data.xfrc_applied
+        for k, (zr, vr) in enumerate(zip(road_z, road_v)):
+            zw, vw = self.wheel_height(k), self.wheel_velocity(k)
+            f = p.tyre_stiffness_n_per_m * (self._deflection0[k] + zr - zw) + p.tyre_damping_n_s_per_m * (vr - vw)
+            f = f if f > 0.0 else 0.0
+            self.tyre_load[k] = f
+            xfrc[self._wheel[k], 2] = f
+
+    # -- readouts ----------------------------------------------------------------------------------
+    def pitch(self) -> float:
+        return float(self.data.qpos[self._qp]) if self._qp >= 0 else 0.0
+
+    def pitch_rate(self) -> float:
+        return float(self.data.qvel[self._vp]) if self._vp >= 0 else 0.0
+
+    def pitch_acceleration(self) -> float:
+        return float(self.data.qacc[self._vp]) if self._vp >= 0 else 0.0
+
+    def heave_acceleration(self) -> float:
+        """Vertical acceleration of the body's centre of mass (m/s²), valid after ``end_step``."""
+        return float(self.data.qacc[self._vz])
+
+    def body_velocity(self, k: int) -> float:
+        """Absolute vertical velocity of the body above strut k (m/s)."""
+        th = self.pitch()
+        return float(self.data.qvel[self._vz]) - self.arm[k] * math.cos(th) * self.pitch_rate()
+
+    def body_acceleration(self, k: int) -> float:
+        """Vertical acceleration of the body above strut k (m/s²), valid after ``end_step``."""
+        th, w = self.pitch(), self.pitch_rate()
+        return self.heave_acceleration() - self.arm[k] * (math.cos(th) * self.pitch_acceleration() - math.sin(th) * w * w)
+
+    def suspension_travel(self, k: int) -> float:
+        return float(self.data.qpos[self._qs[k]])
+
+    def suspension_velocity(self, k: int) -> float:
+        return float(self.data.qvel[self._vs[k]])
+
+    def wheel_height(self, k: int) -> float:
+        """Wheel centre height from its static position (m)."""
+        q = self.data.qpos
+        th, s = self.pitch(), float(q[self._qs[k]])
+        return float(q[self._qz]) - self.arm[k] * math.sin(th) - (WHEEL_DROP_M + s) * math.cos(th) + WHEEL_DROP_M
+
+    def wheel_velocity(self, k: int) -> float:
+        q, v = self.data.qpos, self.data.qvel
+        th, w = self.pitch(), self.pitch_rate()
+        s, sd = float(q[self._qs[k]]), float(v[self._vs[k]])
+        return float(v[self._vz]) - self.arm[k] * math.cos(th) * w + (WHEEL_DROP_M + s) * math.sin(th) * w - sd * math.cos(th)
+
+    def state_summary(self) -> str:
+        return (f"body_z={self.data.qpos[self._qz]:.4g} m, pitch={self.pitch():.4g} rad, "
+                + ", ".join(f"travel_{c}={self.suspension_travel(k):.4g} m" for k, c in enumerate(self.corners)))
