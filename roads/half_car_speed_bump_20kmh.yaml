@@ -1,0 +1,7 @@
+# Half car over an 80 mm speed bump at 20 km/h: front then rear wheel, with pitch.
+name: half-car-speed-bump-20kmh
+model: half_car
+duration_s: 8
+road: {type: bump, x_m: 15, height_mm: 80, length_m: 0.5, speed_kmh: 20, envelope_m: 0.2}
+controller: {type: skyhook, sky_damping_n_s_per_m: 2.0e4}
+variants: [passive, ideal, baseline, improved]

@@ -1,0 +1,13 @@
+# A 50 mm deep, 0.6 m pothole laid over a class B road at 40 km/h.
+name: pothole-40kmh
+model: quarter_car
+duration_s: 8
+road:
+  type: iso8608
+  class: B
+  speed_kmh: 40
+  seed: 2
+  envelope_m: 0.2
+  events: [{type: pothole, x_m: 30, depth_mm: 50, length_m: 0.6}]
+controller: {type: skyhook, sky_damping_n_s_per_m: 2.0e4}
+variants: [passive, ideal, baseline, improved]

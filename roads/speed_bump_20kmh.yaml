@@ -1,0 +1,7 @@
+# A 80 mm, 0.5 m half-sine speed bump at 20 km/h on a smooth road.
+name: speed-bump-20kmh
+model: quarter_car
+duration_s: 8
+road: {type: bump, x_m: 15, height_mm: 80, length_m: 0.5, shape: half_sine, speed_kmh: 20, envelope_m: 0.2}
+controller: {type: skyhook, sky_damping_n_s_per_m: 2.0e4}
+variants: [passive, ideal, baseline, improved]

@@ -1,0 +1,134 @@
+"""The coupled vehicle: closed-form passive response, statics, half-car geometry, scenarios, ordering."""
+
+import math
+
+import numpy as np
+import pytest
+
+from suspension import scenario as sc
+from suspension.control import Skyhook, quarter_car_matrices
+from suspension.eha import preset
+from suspension.metrics import rms, vehicle_metrics
+from suspension.road import ISO8608, RoadProfile
+from suspension.sim import SimConfig, Variant, simulate
+from suspension.vehicle import VehicleParams, corner_static_loads
+
+
+def _config(model="quarter_car", road=None, duration=10.0, speed=20.0, **kw):
+    road = road or RoadProfile([ISO8608(road_class="C", seed=1)], -10.0, speed * duration + 10)
+    return SimConfig(model=model, vehicle=VehicleParams(), controller=Skyhook(), road=road, speed_m_s=speed,
+                     duration_s=duration, **kw)
+
+
+def test_static_equilibrium_mid_stroke_and_weight_on_tyre():
+    flat = RoadProfile([], -10, 100)
+    for model in ("quarter_car", "half_car"):
+        r = simulate(_config(model, flat, duration=2.0), Variant("passive", "passive"))
+        assert np.max(np.abs(r["suspension_travel"])) < 1e-9
+        p = VehicleParams()
+        expected = sum(corner_static_loads(model, p)) + len(corner_static_loads(model, p)) * p.unsprung_mass_kg * 9.81
+        np.testing.assert_allclose(r["tyre_load"], expected, rtol=1e-9)
+
+
+def _spectral_rms(p: VehicleParams, road: ISO8608, speed: float) -> dict[str, float]:
+    """Closed-form RMS of the linear passive quarter car on an ISO 8608 road (spectral integral)."""
+    a, b, e = quarter_car_matrices(p.sprung_mass_kg, p.unsprung_mass_kg, p.spring_stiffness_n_per_m,
+                                   p.damping_n_s_per_m, p.tyre_stiffness_n_per_m)
+    f = np.linspace(road.n_min * speed, road.n_max * speed, 40000)
+    g_time = road.psd(f / speed) / speed  # displacement PSD in time, m²/Hz
+    out = {"acc": 0.0, "travel": 0.0, "tyre": 0.0}
+    h = np.array([np.linalg.solve(2j * np.pi * fk * np.eye(4) - a, e[:, 0]) * (2j * np.pi * fk) for fk in f])
+    acc = h @ a[1]
+    df = f[1] - f[0]
+    out["acc"] = math.sqrt(np.sum(np.abs(acc) ** 2 * g_time) * df)
+    out["travel"] = math.sqrt(np.sum(np.abs(h[:, 0]) ** 2 * g_time) * df)
+    out["tyre"] = math.sqrt(np.sum(np.abs(p.tyre_stiffness_n_per_m * h[:, 2]) ** 2 * g_time) * df)
+    return out
+
+
+def test_passive_quarter_car_matches_closed_form_spectral_answer():
+    speed, duration = 20.0, 120.0
+    iso = ISO8608(road_class="C", seed=11)
+    road = RoadProfile([iso], -10, speed * duration + 10, fade_in_m=0.0)
+    r = simulate(_config(road=road, duration=duration, speed=speed), Variant("passive", "passive"))
+    keep = r.time > 5.0  # skip the start-up transient
+    expected = _spectral_rms(VehicleParams(), iso, speed)
+    assert rms(r["body_accel"][keep]) == pytest.approx(expected["acc"], rel=0.05)
+    assert rms(r["suspension_travel"][keep]) == pytest.approx(expected["travel"], rel=0.05)
+    dyn = r["tyre_load"][keep] - r.info["tyre_load_static_n"]
+    assert rms(dyn) == pytest.approx(expected["tyre"], rel=0.05)
+
+
+def test_halving_the_physics_step_changes_eha_result_under_one_percent():
+    a = simulate(_config(duration=6.0, physics_dt=2e-4), Variant("baseline", "eha", preset("baseline")))
+    b = simulate(_config(duration=6.0, physics_dt=1e-4), Variant("baseline", "eha", preset("baseline")))
+    assert rms(b["body_accel"]) == pytest.approx(rms(a["body_accel"]), rel=0.01)
+    assert a.info["eha_energy_residual_fraction"] < 1e-3
+
+
+def test_rates_must_divide_the_physics_step():
+    with pytest.raises(ValueError, match="not an integer divisor"):
+        simulate(_config(duration=0.1, controller_hz=3000.0), Variant("passive", "passive"))
+
+
+def test_unpowered_eha_bypass_gives_the_passive_damping():
+    from suspension.sim import eha_for_vehicle
+
+    p = eha_for_vehicle(preset("baseline"), VehicleParams(), size_bypass=True)
+    h = p.hydraulic
+    assert h.piston_area_m2 ** 2 / h.bypass_m3_per_s_pa == pytest.approx(8.8e3)
+    assert h.bypass_m3_per_s_pa == pytest.approx(5.73e-9, rel=1e-3)
+
+
+def test_half_car_rear_wheel_sees_front_road_delayed():
+    speed = 20.0
+    cfg = _config("half_car", duration=4.0, speed=speed)
+    r = simulate(cfg, Variant("passive", "passive"))
+    lag = int(round(3.8 / speed / r.dt))
+    np.testing.assert_allclose(r["road_height_rear"][lag:], r["road_height_front"][:-lag], atol=1e-9)
+    m = vehicle_metrics(r)
+    assert math.isfinite(m["pitch_accel_rms"]) and m["pitch_accel_rms"] > 0
+    r2 = simulate(cfg, Variant("passive", "passive"))
+    assert np.array_equal(r["pitch_accel"], r2["pitch_accel"])
+
+
+@pytest.fixture(scope="module")
+def default_scenario_metrics():
+    spec, _ = sc.load("iso8608_c_72kmh")
+    cfg = sc.build_config(spec)
+    from suspension.metrics import actuator_metrics
+
+    out = {}
+    for name in spec.variants:
+        r = simulate(cfg, sc.build_variant(spec, name))
+        out[name] = {**vehicle_metrics(r), **actuator_metrics(r)}
+    return spec, out
+
+
+def test_default_scenario_ordering_ideal_improved_baseline(default_scenario_metrics):
+    _, m = default_scenario_metrics
+    acc = {k: v["body_accel_rms"] for k, v in m.items()}
+    assert acc["ideal"] <= acc["improved"] < acc["baseline"] < acc["passive"]
+    assert m["improved"]["power_mean_w"] < m["baseline"]["power_mean_w"]
+    assert m["improved"]["current_limit_time_fraction"] < m["baseline"]["current_limit_time_fraction"]
+
+
+def test_default_scenario_expect_block_passes(default_scenario_metrics):
+    spec, m = default_scenario_metrics
+    results = sc.check_expectations(spec, m)
+    assert results and all(e["passed"] for e in results), [e["message"] for e in results]
+
+
+SCENARIOS = sorted(p.stem for p in sc.scenario_dir().glob("*.yaml"))
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_every_scenario_runs_finite_and_deterministic(name):
+    spec, _ = sc.load(name, ["duration_s=1.5"])
+    cfg = sc.build_config(spec)
+    for v in spec.variants:
+        r = simulate(cfg, sc.build_variant(spec, v))
+        m = vehicle_metrics(r)
+        assert all(math.isfinite(x) for x in m.values() if isinstance(x, float)), (v, m)
+    again = simulate(cfg, sc.build_variant(spec, spec.variants[-1]))
+    assert np.array_equal(again["body_accel"], r["body_accel"])
