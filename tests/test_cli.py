@@ -1,0 +1,102 @@
+"""The CLI contract: commands, JSON keys, exit codes, one-line errors, no half-written files."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from suspension.cli import main
+
+BASE = "name: t\nduration_s: 0.5\nroad: {type: iso8608, class: C, speed_kmh: 72, seed: 1}\nvariants: [passive, ideal]\n"
+
+
+def _write(tmp_path, text, name="s.yaml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return str(p)
+
+
+@pytest.mark.parametrize("text, needle", [
+    (BASE.replace("class: C", "class: Z"), "road.class"),
+    (BASE + "vehicle: {sprung_mass_kg: -5}\n", "vehicle.sprung_mass_kg"),
+    (BASE + "roadd: {}\n", "unknown key 'roadd' (did you mean 'road'?)"),
+    (BASE.replace("speed_kmh: 72", "speed_kmh: -3"), "road.speed_kmh"),
+    (BASE + "eha: {inertia_scal: 0.5}\n", "did you mean 'inertia_scale'"),
+    (BASE.replace("[passive, ideal]", "[passive, turbo]"), "unknown variant 'turbo'"),
+    ("name: t\nroad: [unclosed\n", "malformed YAML"),
+    (BASE.replace("seed: 1}", "seed: 1, n_min_cycles_per_m: 3}"), "band reversed"),
+])
+def test_bad_input_exits_2_with_one_line_and_no_output(tmp_path, capsys, text, needle):
+    out = tmp_path / "out.json"
+    code = main(["run", _write(tmp_path, text), "--json", str(out)])
+    err = capsys.readouterr().err.strip()
+    assert code == 2
+    assert needle in err and "\n" not in err and "Traceback" not in err
+    assert not out.exists()
+    assert not list(tmp_path.glob(".out.json*"))
+
+
+def test_allowed_values_are_named(tmp_path, capsys):
+    assert main(["run", _write(tmp_path, BASE.replace("class: C", "class: Z"))]) == 2
+    err = capsys.readouterr().err
+    assert "'A'" in err and "'H'" in err and "'Z'" in err
+
+
+def test_compare_json_shape_and_expect_exit_codes(tmp_path):
+    text = BASE + "expect:\n  - {variant: ideal, metric: body_accel_rms, below_variant: passive, by_pct: 1}\n"
+    out = tmp_path / "r.json"
+    assert main(["compare", _write(tmp_path, text), "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert set(data) == {"scenario", "variants", "expect"}
+    keys = {"body_accel_rms", "body_accel_wk_rms", "body_accel_vdv", "suspension_travel_rms", "suspension_travel_max",
+            "tyre_load_rms", "energy_electrical_j", "power_mean_w"}
+    for v in ("passive", "ideal"):
+        assert keys <= set(data["variants"][v]["metrics"])
+    assert data["expect"][0]["passed"] is True
+    failing = BASE + "expect:\n  - {variant: ideal, metric: body_accel_rms, max: 0.001}\n"
+    assert main(["compare", _write(tmp_path, failing, "f.yaml"), "--json", str(out)]) == 1
+    assert json.loads(out.read_text())["expect"][0]["passed"] is False
+
+
+def test_run_one_variant_with_set_and_seed(tmp_path):
+    out = tmp_path / "r.json"
+    assert main(["run", _write(tmp_path, BASE), "--variant", "ideal", "--seed", "3", "--set", "road.speed_kmh=50",
+                 "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert list(data["variants"]) == ["ideal"]
+    assert data["scenario"]["road"]["seed"] == 3 and data["scenario"]["road"]["speed_kmh"] == 50
+
+
+def test_road_export_and_plot(tmp_path):
+    out, png = tmp_path / "p.csv", tmp_path / "psd.png"
+    assert main(["road", "iso8608_c_72kmh", "--length-m", "500", "--out", str(out), "--plot", str(png)]) == 0
+    lines = out.read_text().splitlines()
+    assert lines[0] == "x_m,z_m" and len(lines) > 1000
+    assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_eha_analyze_json_keys(tmp_path):
+    out = tmp_path / "a.json"
+    assert main(["eha", "analyze", "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    for k in ("hydraulic_natural_frequency_hz", "open_loop_gain_m_per_rad", "motor_natural_frequency_hz",
+              "motor_only_natural_frequency_hz"):
+        assert k in data
+    assert set(data["power_demand"]) >= {"frequency_hz", "motor_speed_rpm", "motor_torque_nm", "actuator_torque_nm",
+                                         "motor_power_w", "actuator_power_w"}
+    assert abs(data["power_demand"]["motor_speed_rpm"] - 1898.4) < 0.5
+
+
+def test_eha_bench_sine_json(tmp_path):
+    out = tmp_path / "b.json"
+    assert main(["eha", "bench", "--test", "sine", "--json", str(out)]) == 0
+    v = json.loads(out.read_text())["variants"]
+    assert v["improved"]["max_tracking_error_mm"] < v["baseline"]["max_tracking_error_mm"]
+    assert v["improved"]["energy"]["residual_fraction"] < 1e-3
+
+
+def test_python_dash_m_entry_point():
+    r = subprocess.run([sys.executable, "-m", "suspension", "eha", "bench", "--test", "cube"], capture_output=True,
+                       text=True)
+    assert r.returncode == 2 and "invalid choice" in r.stderr and "Traceback" not in r.stderr
