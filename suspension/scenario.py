@@ -47,8 +47,9 @@ class VehicleSpec(_Strict):
     pitch_inertia_kg_m2: float = Field(1.2e4, gt=0)
 
 
-class EventSpec(_Strict):
-    type: Literal["bump", "pothole", "step", "sweep"]
+class _EventFields(_Strict):
+    """Parameters of a discrete road event (the road's own, or one in ``road.events``)."""
+
     x_m: float = 20.0
     height_mm: float = Field(80.0, description="bump or step height")
     depth_mm: float = Field(50.0, gt=0)
@@ -62,7 +63,11 @@ class EventSpec(_Strict):
     sweep_duration_s: float | None = Field(None, gt=0)
 
 
-class RoadSpec(_Strict):
+class EventSpec(_EventFields):
+    type: Literal["bump", "pothole", "step", "sweep"]
+
+
+class RoadSpec(_EventFields):
     type: Literal["iso8608", "bump", "pothole", "step", "sweep", "csv", "flat"] = "iso8608"
     road_class: Literal["A", "B", "C", "D", "E", "F", "G", "H"] = Field("C", alias="class")
     waviness: float = Field(2.0, ge=0.5, le=4.0)
@@ -73,15 +78,6 @@ class RoadSpec(_Strict):
     fade_in_m: float = Field(10.0, ge=0)
     envelope_m: float = Field(0.0, ge=0)
     csv: str | None = None
-    # the road's own event, when ``type`` is an event type
-    x_m: float = 20.0
-    height_mm: float = 80.0
-    depth_mm: float = Field(50.0, gt=0)
-    length_m: float = Field(0.5, gt=0)
-    shape: Literal["half_sine", "trapezoid"] = "half_sine"
-    f_start_hz: float = Field(0.5, gt=0)
-    f_end_hz: float = Field(20.0, gt=0)
-    amplitude_mm: float = Field(5.0, gt=0)
     events: list[EventSpec] = []
 
     @model_validator(mode="after")
@@ -276,14 +272,14 @@ def build_vehicle(spec: ScenarioSpec) -> VehicleParams:
         raise ScenarioError(str(exc)) from None
 
 
-def _event(e: EventSpec | RoadSpec, kind: str, speed: float, duration: float):
+def _event(e: _EventFields, kind: str, speed: float, duration: float):
     if kind == "bump":
-        return Bump(e.x_m, e.height_mm / 1000, e.length_m, e.shape, getattr(e, "ramp_m", 0.1))
+        return Bump(e.x_m, e.height_mm / 1000, e.length_m, e.shape, e.ramp_m)
     if kind == "pothole":
         return Pothole(e.x_m, e.depth_mm / 1000, e.length_m)
     if kind == "step":
-        return Step(e.x_m, e.height_mm / 1000, getattr(e, "rise_m", 0.05))
-    sweep_t = getattr(e, "sweep_duration_s", None) or max(duration - e.x_m / speed, 1e-3)
+        return Step(e.x_m, e.height_mm / 1000, e.rise_m)
+    sweep_t = e.sweep_duration_s or max(duration - e.x_m / speed, 1e-3)
     return Sweep(e.f_start_hz, e.f_end_hz, e.amplitude_mm / 1000, speed, e.x_m, sweep_t)
 
 
