@@ -10,7 +10,6 @@ from __future__ import annotations
 import copy
 import difflib
 import math
-from importlib import resources
 from pathlib import Path
 from typing import Any, Literal
 
@@ -172,8 +171,10 @@ def _suggest(word: str, options: list[str]) -> str:
 
 # -- loading ----------------------------------------------------------------------------------------
 def scenario_dir() -> Path:
-    repo = Path(__file__).resolve().parent.parent / "roads"
-    return repo if repo.is_dir() else Path(str(resources.files("suspension.roads")))
+    """``roads/`` of the checkout, or the copy a wheel installs as ``suspension/roads``."""
+    here = Path(__file__).resolve().parent
+    repo = here.parent / "roads"
+    return repo if repo.is_dir() else here / "roads"
 
 
 def resolve_path(name_or_path: str) -> Path:

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 import mujoco
@@ -70,10 +69,9 @@ def mjcf_path(model: str) -> Path:
     """Path of a shipped MJCF (works from a checkout and from an installed wheel)."""
     if model not in MODELS:
         raise VehicleError(f"model must be one of {', '.join(MODELS)}, got {model!r}")
-    repo = Path(__file__).resolve().parent.parent / "mjcf" / f"{model}.xml"
-    if repo.is_file():
-        return repo
-    return Path(str(resources.files("suspension.mjcf") / f"{model}.xml"))
+    here = Path(__file__).resolve().parent
+    repo = here.parent / "mjcf" / f"{model}.xml"
+    return repo if repo.is_file() else here / "mjcf" / f"{model}.xml"  # the wheel's suspension/mjcf
 
 
 def build_model(model: str, params: VehicleParams, *, timestep: float, strut_damping: bool) -> mujoco.MjModel:
