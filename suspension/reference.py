@@ -1,0 +1,110 @@
+"""An independent reference for the coupled quarter car: one ODE, integrated by SciPy.
+
+The vehicle (sprung and unsprung mass, preloaded spring, damper, lift-off tyre) and the EHA's
+continuous equations (Eq. 2, 3, 7-9, with the bypass orifice) form a single state vector
+y = [z_s, ż_s, z_w, ż_w, i, ω, p] (z from static equilibrium, + up). The discrete parts — the
+suspension controller and the EHA drive — run at their own ticks exactly as in ``sim``; between
+drive ticks ``solve_ivp`` integrates the ODE with the phase voltage held, at a tight tolerance.
+Used to validate the MuJoCo coupling (tests) and as the "usual way" in the benchmarks.
+Relief valve and end stops are not modelled here: runs that reach them are refused.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .control import LQR, CornerState, design_lqr
+from .eha import EHA
+from .metrics import Result
+from .sim import SimConfig, Variant, eha_for_vehicle, steps_per
+
+
+def monolithic_quarter_car(cfg: SimConfig, variant: Variant, *, rtol: float = 1e-9, atol: float = 1e-12,
+                           method: str = "RK45") -> Result:
+    """Body acceleration (m/s²) and suspension travel (m) at the log rate, by one SciPy ODE."""
+    if cfg.model != "quarter_car":
+        raise ValueError("the monolithic reference covers the quarter car only")
+    p = cfg.vehicle
+    dt = cfg.physics_dt
+    n_ctrl = steps_per("controller_hz", cfg.controller_hz, dt)
+    n_log = steps_per("log_hz", cfg.log_hz, dt)
+    n_steps = int(round(cfg.duration_s / dt))
+    ms, mu, ks, kt, ct = (p.sprung_mass_kg, p.unsprung_mass_kg, p.spring_stiffness_n_per_m, p.tyre_stiffness_n_per_m,
+                          p.tyre_damping_n_s_per_m)
+    g = 9.81
+    static_tyre = (ms + mu) * g
+    defl0 = static_tyre / kt
+    controller = cfg.controller
+    if isinstance(controller, LQR):
+        controller = design_lqr(controller, ms, mu, ks, p.damping_n_s_per_m, kt)
+    eha = None
+    c_damper = p.damping_n_s_per_m
+    if variant.kind == "eha":
+        eha = EHA(eha_for_vehicle(variant.eha, p, cfg.size_bypass_to_damper), dt, mode="force")
+        h, m = eha.params.hydraulic, eha.params.motor
+        area, disp, cap = h.piston_area_m2, h.displacement_m3_per_rad, h.oil_capacitance
+        k_flow = h.total_leakage + h.bypass_m3_per_s_pa
+        c_bypass = area ** 2 / h.bypass_m3_per_s_pa
+        c_damper = 0.0
+        R, L, kc, ktq, J, kvm, kvp = (m.resistance_ohm, m.inductance_h, m.back_emf_v_s_per_rad,
+                                      m.torque_constant_nm_per_a, m.inertia, m.viscous_nm_s_per_rad,
+                                      h.piston_damping_n_s_per_m)
+        p_relief = h.relief_pressure
+    road = cfg.road
+    speed = cfg.speed_m_s
+    road_x, road_z, road_s = road.x, road.z, road.slope
+
+    def rhs(t, y, u_volt, f_ideal):
+        zs, vs, zw, vw = y[0], y[1], y[2], y[3]
+        x = speed * t
+        zr = np.interp(x, road_x, road_z)
+        vr = np.interp(x, road_x, road_s) * speed
+        tyre = kt * (defl0 + zr - zw) + ct * (vr - vw)
+        tyre = tyre if tyre > 0 else 0.0
+        ext, ext_v = zs - zw, vs - vw  # strut extension and its rate
+        strut = -ks * ext - c_damper * ext_v  # spring about the preload, + = extension
+        dy = np.zeros_like(y)
+        if eha is not None:
+            i, w, pl = y[4], y[5], y[6]
+            strut += area * pl - kvp * ext_v
+            dy[4] = (u_volt - R * i - kc * w) / L
+            dy[5] = (ktq * i - kvm * w - disp * pl) / J
+            dy[6] = (disp * w - area * ext_v - k_flow * pl) / cap
+        else:
+            strut += f_ideal
+        dy[0], dy[2] = vs, vw
+        dy[1] = strut / ms
+        dy[3] = (-strut + tyre - static_tyre) / mu  # gravity and the spring preload cancel the static load
+        return dy
+
+    y = np.zeros(7)
+    n_out = n_steps // n_log
+    acc, travel = np.zeros(n_out), np.zeros(n_out)
+    demand, u_volt, f_ideal = 0.0, 0.0, 0.0
+    for step in range(n_steps):
+        t0 = step * dt
+        zs, vs, zw, vw = y[:4]
+        if step % n_ctrl == 0:
+            tyre_now = kt * (defl0 + np.interp(speed * t0, road_x, road_z) - zw)
+            demand = controller.force(CornerState(zs - zw, vs - vw, vs, vw, (tyre_now - (ms + mu) * g) / kt))
+        if eha is not None:
+            u_volt = eha.drive.update(demand - c_bypass * (vs - vw), y[4], y[5], y[6], zs - zw, vs - vw)
+        elif variant.kind == "ideal":
+            f_ideal = demand
+        sol = solve_ivp(rhs, (t0, t0 + dt), y, method=method, rtol=rtol, atol=atol, args=(u_volt, f_ideal))
+        y = sol.y[:, -1]
+        if eha is not None and abs(y[6]) > p_relief:
+            raise ValueError("the reference does not model the relief valve; this run reaches it")
+        if abs(y[0] - y[2]) > p.stroke_half_m:
+            raise ValueError("the reference does not model the end stops; this run reaches them")
+        if (step + 1) % n_log == 0 and (step + 1) // n_log <= n_out:
+            k = (step + 1) // n_log - 1
+            acc[k] = rhs(t0 + dt, y, u_volt, f_ideal)[1]
+            travel[k] = y[0] - y[2]
+        if not math.isfinite(y[1]):
+            raise ValueError(f"reference diverged at t = {t0:.4f} s")
+    time = (np.arange(n_out) + 1) * n_log * dt
+    return Result(time=time, signals={"body_accel": acc, "suspension_travel": travel}, info={})

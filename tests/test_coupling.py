@@ -1,0 +1,77 @@
+"""The MuJoCo coupling against an independent SciPy ODE; LQR against its Riccati cost; divergence."""
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from scipy.linalg import solve_continuous_are
+
+from suspension.control import LQR, Skyhook, design_lqr, quarter_car_matrices
+from suspension.eha import preset
+from suspension.metrics import rms
+from suspension.reference import monolithic_quarter_car
+from suspension.road import ISO8608, RoadProfile
+from suspension.sim import DivergenceError, SimConfig, Variant, simulate
+from suspension.vehicle import VehicleParams
+
+
+def _cfg(duration=4.0, **vehicle):
+    road = RoadProfile([ISO8608(road_class="C", seed=1)], -10, 20 * duration + 10)
+    return SimConfig(model="quarter_car", vehicle=VehicleParams(**vehicle), controller=Skyhook(), road=road,
+                     speed_m_s=20.0, duration_s=duration)
+
+
+@pytest.mark.parametrize("variant", [Variant("passive", "passive"), Variant("ideal", "ideal"),
+                                     Variant("baseline", "eha", preset("baseline")),
+                                     Variant("improved", "eha", preset("improved"))], ids=lambda v: v.name)
+def test_mujoco_eha_coupling_matches_monolithic_ode(variant):
+    cfg = _cfg()
+    ours = simulate(cfg, variant)
+    ref = monolithic_quarter_car(cfg, variant, rtol=1e-8, atol=1e-10)
+    assert rms(ours["body_accel"]) == pytest.approx(rms(ref["body_accel"]), rel=0.01)
+    assert rms(ours["suspension_travel"]) == pytest.approx(rms(ref["suspension_travel"]), rel=0.01)
+
+
+def test_lqr_cost_equals_riccati_closed_form():
+    """Closed-loop cost from an initial state equals x0ᵀ P x0 (the quadratic form of the ARE)."""
+    p = VehicleParams()
+    args = (p.sprung_mass_kg, p.unsprung_mass_kg, p.spring_stiffness_n_per_m, p.damping_n_s_per_m,
+            p.tyre_stiffness_n_per_m)
+    ctrl = design_lqr(LQR(), *args)
+    a, b, _ = quarter_car_matrices(*args)
+    k = np.array(ctrl.gain)
+    assert np.all(np.linalg.eigvals(a - b @ k[None, :]).real < 0)
+    acc_row, acc_u = a[1], b[1, 0]
+    x0 = np.array([0.02, 0.1, -0.005, 0.0])
+
+    def closed_loop_cost(gain):
+        acl = a - b @ gain[None, :]
+
+        def rate(x):
+            u = -gain @ x
+            acc = acc_row @ x + acc_u * u
+            return (ctrl.accel_weight * acc ** 2 + ctrl.travel_weight * x[0] ** 2
+                    + ctrl.tyre_weight * (p.tyre_stiffness_n_per_m * x[2]) ** 2 + ctrl.force_weight * u ** 2)
+
+        sol = solve_ivp(lambda t, y: np.append(acl @ y[:4], rate(y[:4])), (0, 20), np.append(x0, 0.0),
+                        rtol=1e-10, atol=1e-13, method="LSODA")
+        return sol.y[4, -1]
+
+    q = ctrl.accel_weight * np.outer(acc_row, acc_row)
+    q[0, 0] += ctrl.travel_weight
+    q[2, 2] += ctrl.tyre_weight * p.tyre_stiffness_n_per_m ** 2
+    n = ctrl.accel_weight * acc_u * acc_row[:, None]
+    r = np.array([[ctrl.force_weight + ctrl.accel_weight * acc_u ** 2]])
+    pm = solve_continuous_are(a, b, q, r, s=n)
+    optimal = closed_loop_cost(k)
+    assert optimal == pytest.approx(x0 @ pm @ x0, rel=1e-5)
+    for scale in (0.8, 1.2):  # the Riccati gain is the minimiser
+        assert closed_loop_cost(k * scale) > optimal
+
+
+def test_divergence_stops_with_time_and_state():
+    # A tyre stiffer than the explicit tyre coupling can carry at this step.
+    cfg = SimConfig(model="quarter_car", vehicle=VehicleParams(tyre_stiffness_n_per_m=1e10),
+                    controller=Skyhook(), road=RoadProfile([ISO8608(seed=1)], -10, 200), speed_m_s=20.0,
+                    duration_s=2.0, physics_dt=2e-3, controller_hz=500.0, log_hz=500.0)
+    with pytest.raises(DivergenceError, match=r"diverged at t = .* s \(body_z="):
+        simulate(cfg, Variant("passive", "passive"))
