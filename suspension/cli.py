@@ -27,6 +27,9 @@ def _atomic_write(path: str | Path, writer: Callable[[Path], None]) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     os.close(fd)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)  # mkstemp's 0600 would make the result private
     try:
         writer(Path(tmp))
         os.replace(tmp, path)
@@ -62,7 +65,8 @@ def _run_variants(args: argparse.Namespace, names: list[str] | None) -> int:
         sets.append(f"duration_s={args.duration}")
     if args.seed is not None:
         sets.append(f"road.seed={args.seed}")
-    spec, _ = sc.load(args.scenario, sets)
+    _check_output(args)
+    spec, text = sc.load(args.scenario, sets)
     if names:
         unknown = [n for n in names if n not in sc.variant_names()]
         if unknown:
@@ -72,13 +76,14 @@ def _run_variants(args: argparse.Namespace, names: list[str] | None) -> int:
                                                   and (e.below_variant is None or e.below_variant in names)]})
     cfg = sc.build_config(spec, progress=True)
     variants = [sc.build_variant(spec, n) for n in spec.variants]
-    metrics = {}
+    results, metrics = {}, {}
     for v in variants:
         try:
             res = simulate(cfg, v)
         except DivergenceError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return EXIT_EXPECT
+        results[v.name] = res
         m = {**vehicle_metrics(res), **actuator_metrics(res)}
         if "eha_energy_residual_fraction" in res.info:
             m["eha_energy_residual_fraction"] = res.info["eha_energy_residual_fraction"]
@@ -91,7 +96,40 @@ def _run_variants(args: argparse.Namespace, names: list[str] | None) -> int:
         print(("PASS " if e["passed"] else "FAIL ") + e["message"])
     if args.json:
         _write_json(args.json, payload)
+    if args.rrd:
+        from .recording import write_vehicle_recording
+
+        eha_names = [v.name for v in variants if v.kind == "eha"]
+        relief = variants[[v.name for v in variants].index(eha_names[0])].eha.hydraulic.relief_pressure if eha_names else None
+        _atomic_write(args.rrd, lambda p: write_vehicle_recording(
+            p, scenario_name=spec.name, scenario_text=text, model=spec.model, results=results, metrics=metrics,
+            eha_variants=eha_names, stroke_half_m=cfg.vehicle.stroke_half_m, relief_pa=relief,
+            speed_m_s=cfg.speed_m_s, wheelbase_m=cfg.vehicle.wheelbase_m, scalar_hz=args.rrd_hz))
+        print(f"wrote {args.rrd}")
+        _spawn(args)
     return EXIT_OK if all(e["passed"] for e in expect) else EXIT_EXPECT
+
+
+def _check_output(args: argparse.Namespace) -> None:
+    """Refuse to overwrite an existing recording silently, before any work is done."""
+    rrd = getattr(args, "rrd", None)
+    if rrd and Path(rrd).exists() and not args.force:
+        raise UsageError(f"--rrd {rrd} exists; pass --force to overwrite it")
+    hz = getattr(args, "rrd_hz", None)
+    if hz is not None and not 1.0 <= hz <= 1000.0:
+        raise UsageError(f"--rrd-hz must be in [1, 1000] Hz, got {hz:g}")
+
+
+def _spawn(args: argparse.Namespace) -> None:
+    if getattr(args, "spawn", False):
+        import shutil
+        import subprocess
+
+        viewer = shutil.which("rerun")
+        if viewer is None:
+            print("warning: no 'rerun' viewer on PATH; open the file later with `rerun FILE`", file=sys.stderr)
+        else:
+            subprocess.Popen([viewer, str(args.rrd)])
 
 
 TABLE_ROWS = [("body_accel_rms", "body accel RMS", "m/s²", 1), ("body_accel_wk_rms", "body accel Wk RMS", "m/s²", 1),
@@ -204,6 +242,7 @@ def cmd_eha_bench(args: argparse.Namespace) -> int:
     from .eha import preset
     from .eha.bench import sine_test, step_test
 
+    _check_output(args)
     names = _eha_variants(args.variants)
     if args.test == "step":
         amp = (args.amplitude_mm if args.amplitude_mm is not None else 20.0) / 1000
@@ -241,6 +280,14 @@ def cmd_eha_bench(args: argparse.Namespace) -> int:
 
         plot_bench(Path(args.plot), args.test, amp, traces)
         print(f"wrote figures to {args.plot}")
+    if args.rrd:
+        from .recording import write_bench_recording
+
+        _atomic_write(args.rrd, lambda p: write_bench_recording(
+            p, title=f"{args.test}-{amp * 1000:g}mm", traces=traces,
+            peak_torques={n: preset(n).motor.peak_torque_nm for n in names}, scalar_hz=args.rrd_hz))
+        print(f"wrote {args.rrd}")
+        _spawn(args)
     return EXIT_OK
 
 
@@ -314,6 +361,13 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: {message}")
 
 
+def recording_args(sp: argparse.ArgumentParser, default_hz: float = 250.0) -> None:
+    sp.add_argument("--rrd", metavar="PATH", help="write a Rerun recording (.rrd)")
+    sp.add_argument("--rrd-hz", type=float, default=default_hz, help=f"scalar rate in the recording (default {default_hz:g} Hz)")
+    sp.add_argument("--force", action="store_true", help="overwrite an existing --rrd file")
+    sp.add_argument("--spawn", action="store_true", help="open the Rerun viewer on the recording")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="suspension", description="EHA active suspension simulator")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -324,6 +378,7 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("--seed", type=int, help="road seed (overrides road.seed)")
         sp.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario field by dotted path")
         sp.add_argument("--json", metavar="PATH", help="write metrics and expectations as JSON")
+        recording_args(sp)
 
     run = sub.add_parser("run", help="run one variant of a scenario")
     vehicle_args(run)
@@ -355,6 +410,7 @@ def build_parser() -> argparse.ArgumentParser:
     be.add_argument("--variants")
     be.add_argument("--json", metavar="PATH")
     be.add_argument("--plot", metavar="DIR")
+    recording_args(be, default_hz=1000.0)
     be.set_defaults(func=cmd_eha_bench)
     bo = esub.add_parser("bode", help="closed-loop position frequency response")
     bo.add_argument("--variants")

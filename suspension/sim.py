@@ -145,6 +145,8 @@ def simulate(cfg: SimConfig, variant: Variant) -> Result:
     time = (np.arange(n_log_samples) + 1) * n_log * dt
     info = {"tyre_load_static_n": float(sum(veh.tyre_static)), "stroke_half_m": stroke,
             "physics_dt_s": dt, "duration_s": n_steps * dt}
+    for suffix, load in zip(log.suffix, veh.tyre_static):
+        info["tyre_load_static_corner_n" + suffix] = float(load)
     if ehas:
         info["eha_energy_residual_fraction"] = max(e.energy.residual_fraction for e in ehas)
         info["eha_bypass_m3_per_s_pa"] = ehas[0].params.hydraulic.bypass_m3_per_s_pa
@@ -159,7 +161,7 @@ class _Log:
     def __init__(self, n: int, nc: int, eha: bool, half: bool) -> None:
         self.n, self.nc, self.eha, self.half = n, nc, eha, half
         self.suffix = ["_front", "_rear"] if half else [""]
-        names = ["body_accel", "heave_accel"]
+        names = ["body_accel", "heave_accel", "body_height"]
         corner = ["road_height", "suspension_travel", "suspension_velocity", "tyre_load", "wheel_height",
                   "body_accel_corner", "force_demand", "force_delivered"]
         if half:
@@ -178,6 +180,7 @@ class _Log:
                ehas: list[EHA]) -> None:
         a = self.arrays
         a["heave_accel"][i] = veh.heave_acceleration()
+        a["body_height"][i] = veh.body_height()
         if self.half:
             a["pitch_accel"][i] = veh.pitch_acceleration()
             a["pitch"][i] = veh.pitch()

@@ -181,6 +181,10 @@ class Vehicle:
     def pitch_acceleration(self) -> float:
         return float(self.data.qacc[self._vp]) if self._vp >= 0 else 0.0
 
+    def body_height(self) -> float:
+        """Heave of the body's centre of mass from static equilibrium (m)."""
+        return float(self.data.qpos[self._qz])
+
     def heave_acceleration(self) -> float:
         """Vertical acceleration of the body's centre of mass (m/s²), valid after ``end_step``."""
         return float(self.data.qacc[self._vz])

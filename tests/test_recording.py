@@ -1,0 +1,122 @@
+"""Rerun recordings, read back with Rerun's own reader (`rerun rrd print`/`verify`)."""
+
+import re
+import shutil
+import subprocess
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from suspension import scenario as sc
+from suspension.cli import main
+
+RERUN = str(Path(sys.executable).with_name("rerun")) if Path(sys.executable).with_name("rerun").exists() else shutil.which("rerun")
+CHUNK = re.compile(r"^Chunk\(\S+\) with (\d+) rows \([^)]*\) - (\S+) - data columns: \[(.*)\]")
+
+
+def _print(path, verbose=""):
+    args = [RERUN, "rrd", "print"] + ([verbose] if verbose else []) + [str(path)]
+    out = subprocess.run(args, capture_output=True, text=True, check=True, env={"RERUN_ANALYTICS": "0", "PATH": ""})
+    return out.stdout
+
+
+def _rows(path):
+    """{entity path: {component columns: total rows}} of the recording's data store."""
+    rows = defaultdict(lambda: defaultdict(int))
+    for line in _print(path).splitlines():
+        m = CHUNK.match(line)
+        if m:
+            rows[m.group(2)][m.group(3)] += int(m.group(1))
+    return rows
+
+
+def _scalar_values(path, entity):
+    """The Scalars of one entity, in time order, parsed from the fully verbose print."""
+    text = _print(path, "-vvv")
+    values, inside = [], False
+    for line in text.splitlines():
+        if line.startswith("Chunk("):
+            inside = f" - {entity} - " in line
+        elif inside and line.startswith("│ │ row_"):
+            cells = [c.strip() for c in line.strip("│ ").split("┆")]
+            if len(cells) == 3 and cells[2].startswith("["):
+                values.append(float(cells[2].strip("[]")))
+    return np.array(values)
+
+
+@pytest.fixture(scope="module")
+def compare_recording(tmp_path_factory):
+    d = tmp_path_factory.mktemp("rrd")
+    path, js = d / "c.rrd", d / "c.json"
+    # 0.4 s is too short for the scenario's expectations (exit 1); the recording is written either way.
+    assert main(["compare", "iso8608_c_72kmh", "--duration", "0.4", "--rrd", str(path), "--json", str(js)]) in (0, 1)
+    return path
+
+
+def test_recording_verifies_and_holds_every_variant(compare_recording):
+    r = subprocess.run([RERUN, "rrd", "verify", str(compare_recording)], capture_output=True, text=True)
+    assert r.returncode == 0
+    rows = _rows(compare_recording)
+    for v in ("passive", "ideal", "baseline", "improved"):
+        assert rows[f"/variants/{v}/comfort/body_accel"]["Scalars:scalars"] == 100  # 0.4 s at 250 Hz
+        assert f"/variants/{v}/scene/body" in rows
+    for v in ("baseline", "improved"):
+        for leaf in ("current", "voltage", "speed", "torque", "torque_limit", "pressure", "pump_flow",
+                     "electrical_power", "winding_temperature"):
+            assert rows[f"/variants/{v}/eha/{leaf}"]["Scalars:scalars"] == 100, leaf
+    assert "/variants/passive/eha/current" not in rows
+    assert "TextDocument:text" in " ".join(rows["/metrics"]) and "/scenario" in rows
+
+
+def test_blueprint_is_in_the_file(compare_recording):
+    text = _print(compare_recording)
+    assert "Blueprint" in text and "ViewBlueprint" in text
+
+
+def test_recorded_values_match_the_run(compare_recording, tmp_path):
+    from suspension.metrics import Result  # noqa: F401  (the run's result object below)
+    from suspension.sim import simulate
+
+    spec, _ = sc.load("iso8608_c_72kmh", ["duration_s=0.4"])
+    res = simulate(sc.build_config(spec), sc.build_variant(spec, "improved"))
+    recorded = _scalar_values(compare_recording, "/variants/improved/eha/current")
+    np.testing.assert_allclose(recorded, res["eha_current"][::4], rtol=1e-12, atol=1e-12)
+    travel = _scalar_values(compare_recording, "/variants/improved/suspension/travel")
+    np.testing.assert_allclose(travel, res["suspension_travel"][::4], rtol=1e-12, atol=1e-15)
+
+
+def test_existing_file_is_not_overwritten_without_force(compare_recording, capsys):
+    before = compare_recording.stat().st_mtime_ns
+    assert main(["run", "iso8608_c_72kmh", "--duration", "0.2", "--rrd", str(compare_recording)]) == 2
+    assert "--force" in capsys.readouterr().err
+    assert compare_recording.stat().st_mtime_ns == before
+    assert main(["run", "iso8608_c_72kmh", "--variant", "passive", "--duration", "0.2", "--rrd",
+                 str(compare_recording), "--force"]) == 0
+    assert "/variants/passive/comfort/body_accel" in _rows(compare_recording)
+
+
+def test_failed_run_leaves_no_recording(tmp_path):
+    path = tmp_path / "bad.rrd"
+    assert main(["run", "iso8608_c_72kmh", "--set", "road.class=Z", "--rrd", str(path)]) == 2
+    assert not path.exists() and not list(tmp_path.iterdir())
+
+
+def test_bench_recording(tmp_path):
+    path = tmp_path / "b.rrd"
+    assert main(["eha", "bench", "--test", "sine", "--rrd", str(path)]) == 0
+    rows = _rows(path)
+    assert rows["/variants/baseline/position/actual"]["Scalars:scalars"] == 3000  # 3 s at 1 kHz
+    assert "/variants/improved/eha/torque_limit_plus" in rows
+
+
+@pytest.mark.parametrize("name", sorted(p.stem for p in sc.scenario_dir().glob("*.yaml")))
+def test_every_scenario_records(name, tmp_path):
+    path = tmp_path / f"{name}.rrd"
+    assert main(["compare", name, "--duration", "0.2", "--rrd", str(path)]) in (0, 1)
+    rows = _rows(path)
+    spec, _ = sc.load(name)
+    for v in spec.variants:
+        assert rows[f"/variants/{v}/comfort/body_accel"]["Scalars:scalars"] == 50
