@@ -57,7 +57,6 @@ def _jsonable(x: Any) -> Any:
 # -- vehicle runs ------------------------------------------------------------------------------------
 def _run_variants(args: argparse.Namespace, names: list[str] | None) -> int:
     from . import scenario as sc
-    from .metrics import actuator_metrics, vehicle_metrics
     from .sim import DivergenceError, simulate
 
     sets = list(args.set or [])
@@ -79,15 +78,12 @@ def _run_variants(args: argparse.Namespace, names: list[str] | None) -> int:
     results, metrics = {}, {}
     for v in variants:
         try:
-            res = simulate(cfg, v)
+            res = simulate(cfg, v, keep_traces=bool(args.rrd))
         except DivergenceError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return EXIT_EXPECT
         results[v.name] = res
-        m = {**vehicle_metrics(res), **actuator_metrics(res)}
-        if "eha_energy_residual_fraction" in res.info:
-            m["eha_energy_residual_fraction"] = res.info["eha_energy_residual_fraction"]
-        metrics[v.name] = m
+        metrics[v.name] = res.metrics
     expect = sc.check_expectations(spec, metrics)
     payload = {"scenario": spec.model_dump(by_alias=True), "variants": {n: {"metrics": m} for n, m in metrics.items()},
                "expect": expect}

@@ -10,7 +10,7 @@ sample rates of 1 kHz and above.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Mapping
 
@@ -31,11 +31,13 @@ COMFORT_LABELS = ((0.315, "not uncomfortable"), (0.63, "a little uncomfortable")
 
 @dataclass
 class Result:
-    """Time (s, shape (n,)) and named signals (SI, each shape (n,)), plus scalar facts of the run."""
+    """Time (s, shape (n,)) and named signals (SI, each shape (n,)), scalar facts of the run and,
+    from a simulation, its metrics accumulated as it ran."""
 
     time: np.ndarray
     signals: dict[str, np.ndarray]
     info: dict[str, float]
+    metrics: dict[str, float] = field(default_factory=dict)
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.signals[name]
@@ -124,65 +126,144 @@ def comfort_label(weighted_rms: float) -> str:
     return COMFORT_LABELS[-1][1]
 
 
+class _Channel:
+    """Streaming statistics of one acceleration signal: raw RMS and peak, weighted RMS, VDV,
+    crest factor and MTVV (1 s running RMS), exact across block boundaries."""
+
+    def __init__(self, fs_hz: float, weighting: str, window_s: float = 1.0) -> None:
+        self.sos = weighting_sos(float(fs_hz), weighting)
+        self.zi = np.zeros((self.sos.shape[0], 2))
+        self.dt = 1.0 / fs_hz
+        self.window = max(1, int(round(window_s * fs_hz)))
+        self.tail = np.zeros(0)
+        self.n = 0
+        self.sum_sq = self.sum_w_sq = self.sum_w4 = self.peak = self.peak_w = 0.0
+        self.mtvv_sq = 0.0
+
+    def update(self, a: np.ndarray) -> None:
+        aw, self.zi = signal.sosfilt(self.sos, a, zi=self.zi)
+        self.n += a.size
+        self.sum_sq += float(np.dot(a, a))
+        sq = aw * aw
+        self.sum_w_sq += float(np.sum(sq))
+        self.sum_w4 += float(np.dot(sq, sq))
+        self.peak = max(self.peak, float(np.max(np.abs(a))))
+        self.peak_w = max(self.peak_w, float(np.max(np.abs(aw))))
+        joined = np.concatenate([self.tail, sq])
+        if joined.size >= self.window:
+            c = np.concatenate([[0.0], np.cumsum(joined)])
+            self.mtvv_sq = max(self.mtvv_sq, float(np.max(c[self.window:] - c[:-self.window])) / self.window)
+        self.tail = joined[-(self.window - 1):] if self.window > 1 else np.zeros(0)
+
+    def finish(self, prefix: str, w: str) -> dict[str, float]:
+        aw_rms = math.sqrt(self.sum_w_sq / self.n)
+        mtvv_value = math.sqrt(self.mtvv_sq) if self.n >= self.window else aw_rms
+        return {
+            f"{prefix}_rms": math.sqrt(self.sum_sq / self.n),
+            f"{prefix}_{w}_rms": aw_rms,
+            f"{prefix}_vdv": (self.sum_w4 * self.dt) ** 0.25,
+            f"{prefix}_crest_factor": self.peak_w / aw_rms if aw_rms > 0 else 0.0,
+            f"{prefix}_mtvv": mtvv_value,
+            f"{prefix}_peak": self.peak,
+        }
+
+
+class MetricsAccumulator:
+    """Vehicle and actuator metrics fed block by block (or once with a whole trace).
+
+    ``update`` takes a mapping of equally long signal arrays (names as in ``sim``);
+    ``finish`` returns the documented metric keys, SI units. Memory does not grow with duration.
+    """
+
+    def __init__(self, fs_hz: float, info: Mapping[str, float]) -> None:
+        self.fs = fs_hz
+        self.dt = 1.0 / fs_hz
+        self.info = info
+        self.body = _Channel(fs_hz, "Wk")
+        self.pitch: _Channel | None = None
+        self.n = 0
+        self.travel_sq = self.travel_max = 0.0
+        self.end_stop = self.liftoff = 0
+        self.tyre_dyn_sq = 0.0
+        self.eha = False
+        self.e_in = self.e_regen = self.p_peak = 0.0
+        self.torque_peak = self.torque_sq = self.current_peak = self.current_sq = self.pressure_peak = 0.0
+        self.at_current = self.at_speed = self.relief = 0
+        self.temp_peak = -math.inf
+
+    def update(self, s: Mapping[str, np.ndarray]) -> None:
+        self.body.update(s["body_accel"])
+        if "pitch_accel" in s:
+            if self.pitch is None:
+                self.pitch = _Channel(self.fs, "Wd")
+            self.pitch.update(s["pitch_accel"])
+        travel = s["suspension_travel"]
+        n = travel.size
+        self.n += n
+        self.travel_sq += float(np.dot(travel, travel))
+        self.travel_max = max(self.travel_max, float(np.max(np.abs(travel))))
+        self.end_stop += int(np.count_nonzero(np.abs(travel) >= 0.999 * self.info.get("stroke_half_m", math.inf)))
+        load = s["tyre_load"]
+        dyn = load - self.info["tyre_load_static_n"]
+        self.tyre_dyn_sq += float(np.dot(dyn, dyn))
+        self.liftoff += int(np.count_nonzero(load <= 0.0))
+        if "eha_power" in s:
+            self.eha = True
+            power = s["eha_power"]
+            self.e_in += float(np.sum(power)) * self.dt
+            self.e_regen += float(-np.sum(np.minimum(power, 0.0))) * self.dt
+            self.p_peak = max(self.p_peak, float(np.max(power)))
+            torque, current = s["eha_torque"], s["eha_current"]
+            self.torque_peak = max(self.torque_peak, float(np.max(np.abs(torque))))
+            self.torque_sq += float(np.dot(torque, torque))
+            self.current_peak = max(self.current_peak, float(np.max(np.abs(current))))
+            self.current_sq += float(np.dot(current, current))
+            self.at_current += int(np.count_nonzero(s["eha_at_current_limit"]))
+            self.at_speed += int(np.count_nonzero(s["eha_at_speed_limit"]))
+            self.pressure_peak = max(self.pressure_peak, float(np.max(np.abs(s["eha_pressure"]))))
+            self.relief += int(np.count_nonzero(s["eha_relief_flow"] > 0))
+            self.temp_peak = max(self.temp_peak, float(np.max(s["eha_temperature"])))
+
+    def finish(self) -> dict[str, float]:
+        n = self.n
+        static = self.info["tyre_load_static_n"]
+        out = self.body.finish("body_accel", "wk")
+        out["suspension_travel_rms"] = math.sqrt(self.travel_sq / n)
+        out["suspension_travel_max"] = self.travel_max
+        out["end_stop_time_fraction"] = self.end_stop / n
+        out["tyre_load_rms"] = math.sqrt(self.tyre_dyn_sq / n)
+        out["tyre_load_rms_ratio"] = out["tyre_load_rms"] / static
+        out["tyre_liftoff_fraction"] = self.liftoff / n
+        if self.pitch is not None:
+            p = self.pitch.finish("pitch_accel", "wd")
+            out["pitch_accel_rms"], out["pitch_accel_wd_rms"] = p["pitch_accel_rms"], p["pitch_accel_wd_rms"]
+        out["comfort_label"] = comfort_label(out["body_accel_wk_rms"])  # type: ignore[assignment]
+        duration = n * self.dt
+        out["energy_electrical_j"] = self.e_in
+        out["power_mean_w"] = self.e_in / duration
+        out["power_peak_w"] = self.p_peak
+        out["energy_regenerated_j"] = self.e_regen
+        if self.eha:
+            out.update({
+                "motor_torque_peak_nm": self.torque_peak, "motor_torque_rms_nm": math.sqrt(self.torque_sq / n),
+                "motor_current_peak_a": self.current_peak, "motor_current_rms_a": math.sqrt(self.current_sq / n),
+                "current_limit_time_fraction": self.at_current / n, "speed_limit_time_fraction": self.at_speed / n,
+                "pressure_peak_pa": self.pressure_peak, "relief_active_fraction": self.relief / n,
+                "winding_temperature_peak_c": self.temp_peak,
+            })
+        return out
+
+
 def comfort_metrics(result: Result, accel: str = "body_accel", prefix: str = "body_accel",
                     weighting: str = "Wk") -> dict[str, float]:
     """RMS, weighted RMS, VDV, crest factor and MTVV of one acceleration signal."""
-    a = result[accel]
-    aw = weighted(a, 1.0 / result.dt, weighting)
-    w = weighting.lower()
-    aw_rms = rms(aw)
-    return {
-        f"{prefix}_rms": rms(a),
-        f"{prefix}_{w}_rms": aw_rms,
-        f"{prefix}_vdv": vdv(aw, result.dt),
-        f"{prefix}_crest_factor": float(np.max(np.abs(aw)) / aw_rms) if aw_rms > 0 else 0.0,
-        f"{prefix}_mtvv": mtvv(aw, result.dt),
-        f"{prefix}_peak": float(np.max(np.abs(a))),
-    }
+    channel = _Channel(1.0 / result.dt, weighting)
+    channel.update(result[accel])
+    return channel.finish(prefix, weighting.lower())
 
 
-def vehicle_metrics(result: Result) -> dict[str, float]:
-    """Comfort, travel, tyre-load (and pitch, where present) metrics of a vehicle run."""
-    out = comfort_metrics(result)
-    travel = result["suspension_travel"]
-    stroke = result.info.get("stroke_half_m", math.inf)
-    out["suspension_travel_rms"] = rms(travel)
-    out["suspension_travel_max"] = float(np.max(np.abs(travel)))
-    out["end_stop_time_fraction"] = float(np.mean(np.abs(travel) >= 0.999 * stroke))
-    load = result["tyre_load"]
-    static = result.info["tyre_load_static_n"]
-    dyn = load - static
-    out["tyre_load_rms"] = rms(dyn)
-    out["tyre_load_rms_ratio"] = rms(dyn) / static
-    out["tyre_liftoff_fraction"] = float(np.mean(load <= 0.0))
-    if "pitch_accel" in result.signals:
-        out["pitch_accel_rms"] = rms(result["pitch_accel"])
-        out["pitch_accel_wd_rms"] = rms(weighted(result["pitch_accel"], 1.0 / result.dt, "Wd"))
-    out["comfort_label"] = comfort_label(out["body_accel_wk_rms"])  # type: ignore[assignment]
-    return out
-
-
-def actuator_metrics(result: Result, prefix: str = "eha") -> dict[str, float]:
-    """Energy and limit figures of the actuator traces (zeros for an unpowered variant)."""
-    dt = result.dt
-    power = result.signals.get(f"{prefix}_power")
-    if power is None:
-        return {"energy_electrical_j": 0.0, "power_mean_w": 0.0, "power_peak_w": 0.0, "energy_regenerated_j": 0.0}
-    torque, current = result[f"{prefix}_torque"], result[f"{prefix}_current"]
-    duration = dt * power.size
-    e_in = float(np.sum(power) * dt)
-    return {
-        "energy_electrical_j": e_in,
-        "power_mean_w": e_in / duration,
-        "power_peak_w": float(np.max(power)),
-        "energy_regenerated_j": float(-np.sum(np.minimum(power, 0.0)) * dt),
-        "motor_torque_peak_nm": float(np.max(np.abs(torque))),
-        "motor_torque_rms_nm": rms(torque),
-        "motor_current_peak_a": float(np.max(np.abs(current))),
-        "motor_current_rms_a": rms(current),
-        "current_limit_time_fraction": float(np.mean(result[f"{prefix}_at_current_limit"])),
-        "speed_limit_time_fraction": float(np.mean(result[f"{prefix}_at_speed_limit"])),
-        "pressure_peak_pa": float(np.max(np.abs(result[f"{prefix}_pressure"]))),
-        "relief_active_fraction": float(np.mean(result[f"{prefix}_relief_flow"] > 0)),
-        "winding_temperature_peak_c": float(np.max(result[f"{prefix}_temperature"])),
-    }
+def run_metrics(result: Result) -> dict[str, float]:
+    """Every vehicle and actuator metric of a run's full traces (see ``MetricsAccumulator``)."""
+    acc = MetricsAccumulator(1.0 / result.dt, result.info)
+    acc.update(result.signals)
+    return acc.finish()

@@ -17,7 +17,7 @@ import numpy as np
 
 from .control import LQR, Controller, CornerState, design_lqr
 from .eha import EHA, EHAParams
-from .metrics import Result
+from .metrics import MetricsAccumulator, Result
 from .road import RoadProfile
 from .vehicle import Vehicle, VehicleParams
 
@@ -73,11 +73,14 @@ def eha_for_vehicle(params: EHAParams, vehicle: VehicleParams, size_bypass: bool
     return params.with_overrides(**over)
 
 
-def simulate(cfg: SimConfig, variant: Variant) -> Result:
-    """Run one variant; return time (s) and named signals at ``log_hz``, SI units."""
+def simulate(cfg: SimConfig, variant: Variant, *, keep_traces: bool = True) -> Result:
+    """Run one variant. The result holds the metrics, accumulated as the run goes, and — with
+    ``keep_traces`` — time (s) and named signals at ``log_hz``, SI units."""
     dt = cfg.physics_dt
     n_ctrl = steps_per("controller_hz", cfg.controller_hz, dt)
     n_log = steps_per("log_hz", cfg.log_hz, dt)
+    if cfg.log_hz < 1000.0:
+        raise ValueError(f"log_hz must be at least 1000 Hz for the ISO 2631-1 filters, got {cfg.log_hz:g}")
     n_steps = int(round(cfg.duration_s / dt))
     p = cfg.vehicle
     veh = Vehicle(cfg.model, p, timestep=dt, strut_damping=variant.kind != "eha")
@@ -94,65 +97,77 @@ def simulate(cfg: SimConfig, variant: Variant) -> Result:
         h = eha_params.hydraulic
         c_bypass = h.piston_area_m2 ** 2 / h.bypass_m3_per_s_pa if h.bypass_m3_per_s_pa > 0 else 0.0
 
-    # The road under each wheel, precomputed at the physics rate (the wheels sit behind the front one).
-    t_phys = np.arange(n_steps) * dt
     offsets = [0.0] if nc == 1 else [0.0, p.wheelbase_m]
-    road_z, road_v = zip(*(cfg.road.sample(t_phys, cfg.speed_m_s, offset_m=o) for o in offsets))
-    road_z = [z.tolist() for z in road_z]
-    road_v = [v.tolist() for v in road_v]
-
     n_log_samples = n_steps // n_log
-    log = _Log(n_log_samples, nc, variant.kind == "eha", half=nc == 2)
-    demand = [0.0] * nc
-    forces = [0.0] * nc
-    bar = _progress(cfg.progress, n_steps, variant.name)
-    kt = p.tyre_stiffness_n_per_m
-    stroke = p.stroke_half_m
-    for step in range(n_steps):
-        veh.begin_step()
-        zr = [road_z[k][step] for k in range(nc)]
-        vr = [road_v[k][step] for k in range(nc)]
-        veh.apply_tyres(zr, vr)
-        if step % n_ctrl == 0:
-            for k in range(nc):
-                state = CornerState(veh.suspension_travel(k), veh.suspension_velocity(k), veh.body_velocity(k),
-                                    veh.wheel_velocity(k), (veh.tyre_load[k] - veh.tyre_static[k]) / kt)
-                demand[k] = controller.force(state)
-        if variant.kind == "passive":
-            pass
-        elif variant.kind == "ideal":
-            forces = demand[:]
-        else:
-            for k in range(nc):
-                v = veh.suspension_velocity(k)
-                # The drive tracks the damper's law plus the demand; the bypass supplies −c_b·v itself.
-                forces[k] = ehas[k].step(demand[k] - c_bypass * v, piston_velocity=v,
-                                         piston_position=veh.suspension_travel(k))
-        veh.set_strut_forces(forces)
-        veh.end_step()
-        if (step + 1) % n_log == 0:
-            i = (step + 1) // n_log - 1
-            if i < n_log_samples:
-                log.record(i, veh, zr, demand, forces, ehas)
-                if not math.isfinite(veh.heave_acceleration()) or any(
-                        abs(veh.suspension_travel(k)) > 3 * stroke for k in range(nc)):
-                    raise DivergenceError(f"{variant.name}: simulation diverged at t = {(step + 1) * dt:.4f} s "
-                                          f"({veh.state_summary()})")
-        if bar is not None and step % 5000 == 0:
-            bar.update(min(5000, n_steps - step))
-    if bar is not None:
-        bar.close()
-    time = (np.arange(n_log_samples) + 1) * n_log * dt
-    info = {"tyre_load_static_n": float(sum(veh.tyre_static)), "stroke_half_m": stroke,
-            "physics_dt_s": dt, "duration_s": n_steps * dt}
+    info = {"tyre_load_static_n": float(sum(veh.tyre_static)), "stroke_half_m": p.stroke_half_m,
+            "physics_dt_s": dt, "duration_s": n_log_samples * n_log * dt}
+    block = max(1, int(round(cfg.log_hz)))  # one simulated second of samples per block: memory stays flat
+    log = _Log(block, nc, variant.kind == "eha", half=nc == 2)
     for suffix, load in zip(log.suffix, veh.tyre_static):
         info["tyre_load_static_corner_n" + suffix] = float(load)
+    accumulator = MetricsAccumulator(cfg.log_hz, info)
+    kept: list[dict[str, np.ndarray]] = []
+    demand = [0.0] * nc
+    forces = [0.0] * nc
+    bar = _progress(cfg.progress, n_log_samples * n_log, variant.name)
+    kt = p.tyre_stiffness_n_per_m
+    stroke = p.stroke_half_m
+    step0 = 0
+    for sample0 in range(0, n_log_samples, block):
+        m = min(block, n_log_samples - sample0)
+        n_block = m * n_log
+        # The road under each wheel for this block (the rear wheel runs the wheelbase behind).
+        t_block = (step0 + np.arange(n_block)) * dt
+        road = [cfg.road.sample(t_block, cfg.speed_m_s, offset_m=o) for o in offsets]
+        road_z = [z.tolist() for z, _ in road]
+        road_v = [v.tolist() for _, v in road]
+        for j in range(n_block):
+            veh.begin_step()
+            zr = [road_z[k][j] for k in range(nc)]
+            vr = [road_v[k][j] for k in range(nc)]
+            veh.apply_tyres(zr, vr)
+            if (step0 + j) % n_ctrl == 0:
+                for k in range(nc):
+                    state = CornerState(veh.suspension_travel(k), veh.suspension_velocity(k), veh.body_velocity(k),
+                                        veh.wheel_velocity(k), (veh.tyre_load[k] - veh.tyre_static[k]) / kt)
+                    demand[k] = controller.force(state)
+            if variant.kind == "ideal":
+                forces = demand[:]
+            elif variant.kind == "eha":
+                for k in range(nc):
+                    v = veh.suspension_velocity(k)
+                    # The drive tracks the damper's law plus the demand; the bypass supplies −c_b·v itself.
+                    forces[k] = ehas[k].step(demand[k] - c_bypass * v, piston_velocity=v,
+                                             piston_position=veh.suspension_travel(k))
+            veh.set_strut_forces(forces)
+            veh.end_step()
+            if (j + 1) % n_log == 0:
+                log.record((j + 1) // n_log - 1, veh, zr, demand, forces, ehas)
+                if not math.isfinite(veh.heave_acceleration()) or any(
+                        abs(veh.suspension_travel(k)) > 3 * stroke for k in range(nc)):
+                    raise DivergenceError(f"{variant.name}: simulation diverged at t = {(step0 + j + 1) * dt:.4f} s "
+                                          f"({veh.state_summary()})")
+        signals = log.signals(m)
+        accumulator.update(signals)
+        if keep_traces:
+            kept.append({k: v.copy() for k, v in signals.items()})
+        step0 += n_block
+        if bar is not None:
+            bar.update(n_block)
+    if bar is not None:
+        bar.close()
     if ehas:
         info["eha_energy_residual_fraction"] = max(e.energy.residual_fraction for e in ehas)
         info["eha_bypass_m3_per_s_pa"] = ehas[0].params.hydraulic.bypass_m3_per_s_pa
-        for key, val in ehas[0].energy.as_dict().items():
-            info[f"eha_energy_{key}"] = float(sum(e.energy.as_dict()[key] for e in ehas)) if key != "residual_fraction" else val
-    return Result(time=time, signals=log.signals(), info=info)
+        for key in ehas[0].energy.as_dict():
+            if key != "residual_fraction":
+                info[f"eha_energy_{key}"] = float(sum(e.energy.as_dict()[key] for e in ehas))
+    metrics = accumulator.finish()
+    if ehas:
+        metrics["eha_energy_residual_fraction"] = info["eha_energy_residual_fraction"]
+    time = (np.arange(n_log_samples) + 1) * n_log * dt if keep_traces else np.zeros(0)
+    traces = {k: np.concatenate([b[k] for b in kept]) for k in kept[0]} if kept else {}
+    return Result(time=time, signals=traces, info=info, metrics=metrics)
 
 
 class _Log:
@@ -208,8 +223,9 @@ class _Log:
                 a["eha_at_current_limit" + s][i] = e.drive.saturated_current
                 a["eha_at_speed_limit" + s][i] = e.drive.saturated_speed
 
-    def signals(self) -> dict[str, np.ndarray]:
-        a = dict(self.arrays)
+    def signals(self, m: int) -> dict[str, np.ndarray]:
+        """The first ``m`` samples of every trace (views), plus the whole-vehicle signals."""
+        a = {k: v[:m] for k, v in self.arrays.items()}
         # The comfort signal is the body's vertical acceleration: at the CG for the half car.
         a["body_accel"] = a["heave_accel"]
         if self.half:

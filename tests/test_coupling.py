@@ -72,6 +72,6 @@ def test_divergence_stops_with_time_and_state():
     # A tyre stiffer than the explicit tyre coupling can carry at this step.
     cfg = SimConfig(model="quarter_car", vehicle=VehicleParams(tyre_stiffness_n_per_m=1e10),
                     controller=Skyhook(), road=RoadProfile([ISO8608(seed=1)], -10, 200), speed_m_s=20.0,
-                    duration_s=2.0, physics_dt=2e-3, controller_hz=500.0, log_hz=500.0)
+                    duration_s=2.0, physics_dt=1e-3)
     with pytest.raises(DivergenceError, match=r"diverged at t = .* s \(body_z="):
         simulate(cfg, Variant("passive", "passive"))

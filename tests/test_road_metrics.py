@@ -154,13 +154,13 @@ def test_comfort_labels_follow_annex_c():
     assert comfort_label(3.0) == "extremely uncomfortable"
 
 
-def test_vehicle_metrics_keys_and_values():
+def test_run_metrics_keys_and_values():
     dt = 1e-3
     t = np.arange(0, 5, dt)
     res = Result(time=t, signals={"body_accel": np.sin(2 * np.pi * 2 * t), "suspension_travel": 0.01 * np.cos(t),
                                   "tyre_load": 1000 + 100 * np.sin(t)},
                  info={"tyre_load_static_n": 1000.0, "stroke_half_m": 0.05})
-    m = metrics.vehicle_metrics(res)
+    m = metrics.run_metrics(res)
     assert m["suspension_travel_max"] == pytest.approx(0.01, rel=1e-6)
     assert m["tyre_load_rms_ratio"] == pytest.approx(rms(100 * np.sin(t)) / 1000)
     assert m["tyre_liftoff_fraction"] == 0.0 and m["end_stop_time_fraction"] == 0.0

@@ -8,7 +8,7 @@ import pytest
 from suspension import scenario as sc
 from suspension.control import Skyhook, quarter_car_matrices
 from suspension.eha import preset
-from suspension.metrics import rms, vehicle_metrics
+from suspension.metrics import rms, run_metrics
 from suspension.road import ISO8608, RoadProfile
 from suspension.sim import SimConfig, Variant, simulate
 from suspension.vehicle import VehicleParams, corner_static_loads
@@ -86,7 +86,7 @@ def test_half_car_rear_wheel_sees_front_road_delayed():
     r = simulate(cfg, Variant("passive", "passive"))
     lag = int(round(3.8 / speed / r.dt))
     np.testing.assert_allclose(r["road_height_rear"][lag:], r["road_height_front"][:-lag], atol=1e-9)
-    m = vehicle_metrics(r)
+    m = run_metrics(r)
     assert math.isfinite(m["pitch_accel_rms"]) and m["pitch_accel_rms"] > 0
     r2 = simulate(cfg, Variant("passive", "passive"))
     assert np.array_equal(r["pitch_accel"], r2["pitch_accel"])
@@ -96,12 +96,11 @@ def test_half_car_rear_wheel_sees_front_road_delayed():
 def default_scenario_metrics():
     spec, _ = sc.load("iso8608_c_72kmh")
     cfg = sc.build_config(spec)
-    from suspension.metrics import actuator_metrics
 
     out = {}
     for name in spec.variants:
         r = simulate(cfg, sc.build_variant(spec, name))
-        out[name] = {**vehicle_metrics(r), **actuator_metrics(r)}
+        out[name] = run_metrics(r)
     return spec, out
 
 
@@ -128,7 +127,31 @@ def test_every_scenario_runs_finite_and_deterministic(name):
     cfg = sc.build_config(spec)
     for v in spec.variants:
         r = simulate(cfg, sc.build_variant(spec, v))
-        m = vehicle_metrics(r)
+        m = run_metrics(r)
         assert all(math.isfinite(x) for x in m.values() if isinstance(x, float)), (v, m)
     again = simulate(cfg, sc.build_variant(spec, spec.variants[-1]))
     assert np.array_equal(again["body_accel"], r["body_accel"])
+
+
+def test_streamed_metrics_equal_metrics_of_the_full_traces():
+    for model in ("quarter_car", "half_car"):
+        cfg = _config(model, duration=3.5)
+        r = simulate(cfg, Variant("improved", "eha", preset("improved")))
+        batch = run_metrics(r)
+        for key, value in r.metrics.items():
+            if isinstance(value, float):
+                assert value == pytest.approx(batch[key], rel=1e-9, abs=1e-12), key
+
+
+def test_default_scenario_metrics_are_pinned():
+    """Optimisations must not change results: 5 s of the default scenario against stored numbers."""
+    import json
+    from pathlib import Path
+
+    pinned = json.loads((Path(__file__).parent / "data" / "default_scenario_5s_metrics.json").read_text())
+    spec, _ = sc.load(pinned["scenario"], [f"duration_s={pinned['duration_s']}"])
+    cfg = sc.build_config(spec)
+    for name, expected in pinned["variants"].items():
+        got = simulate(cfg, sc.build_variant(spec, name), keep_traces=False).metrics
+        for key, value in expected.items():
+            assert got[key] == pytest.approx(value, rel=1e-9, abs=1e-12), (name, key)
