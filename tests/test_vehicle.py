@@ -138,9 +138,10 @@ def test_streamed_metrics_equal_metrics_of_the_full_traces():
         cfg = _config(model, duration=3.5)
         r = simulate(cfg, Variant("improved", "eha", preset("improved")))
         batch = run_metrics(r)
-        for key, value in r.metrics.items():
+        assert set(batch) | {"eha_energy_residual_fraction"} == set(r.metrics)
+        for key, value in batch.items():
             if isinstance(value, float):
-                assert value == pytest.approx(batch[key], rel=1e-9, abs=1e-12), key
+                assert r.metrics[key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
 
 
 def test_default_scenario_metrics_are_pinned():
