@@ -16,7 +16,7 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .control import LQR, CornerState, design_lqr
+from .control import LQR, CornerState, Skyhook, design_lqr
 from .eha import EHA
 from .metrics import Result
 from .sim import SimConfig, Variant, eha_for_vehicle, steps_per
@@ -108,3 +108,82 @@ def monolithic_quarter_car(cfg: SimConfig, variant: Variant, *, rtol: float = 1e
             raise ValueError(f"reference diverged at t = {t0:.4f} s")
     time = (np.arange(n_out) + 1) * n_log * dt
     return Result(time=time, signals={"body_accel": acc, "suspension_travel": travel}, info={})
+
+
+def _soft_clamp(x: float, limit: float) -> float:
+    return limit * math.tanh(x / limit)
+
+
+def continuous_quarter_car(cfg: SimConfig, variant: Variant, *, method: str = "LSODA", rtol: float = 1e-6,
+                           atol: float | None = None) -> tuple[Result, dict[str, float]]:
+    """The usual way: the quarter car, the EHA and a *continuous* skyhook + cascade drive as one ODE,
+    integrated end to end by ``solve_ivp``.
+
+    An adaptive solver cannot step through hard clamps, so every limit is a smooth ``L·tanh(x/L)``
+    and the PI integrators use back-calculation anti-windup; the drive's inertia feed-forward is
+    left out (it needs the derivative of the speed reference). Returns the body-acceleration trace at
+    the log rate and the solver's statistics (``nfev``, ``njev``, ``status``).
+    """
+    if cfg.model != "quarter_car" or variant.kind != "eha":
+        raise ValueError("the continuous peer covers the EHA quarter car")
+    if not isinstance(cfg.controller, Skyhook):
+        raise ValueError("the continuous peer implements the skyhook controller")
+    p = cfg.vehicle
+    ms, mu, ks, kt, ct = (p.sprung_mass_kg, p.unsprung_mass_kg, p.spring_stiffness_n_per_m, p.tyre_stiffness_n_per_m,
+                          p.tyre_damping_n_s_per_m)
+    static_tyre = (ms + mu) * 9.81
+    defl0 = static_tyre / kt
+    params = eha_for_vehicle(variant.eha, p, cfg.size_bypass_to_damper)
+    drive = EHA(params, cfg.physics_dt, mode="force").drive  # the same gains and limits as the discrete drive
+    h, m = params.hydraulic, params.motor
+    area, disp, cap = h.piston_area_m2, h.displacement_m3_per_rad, h.oil_capacitance
+    k_flow = h.total_leakage + h.bypass_m3_per_s_pa
+    c_bypass = area ** 2 / h.bypass_m3_per_s_pa
+    R, L, kc, ktq, J, kvm, kvp = (m.resistance_ohm, m.inductance_h, m.back_emf_v_s_per_rad, m.torque_constant_nm_per_a,
+                                  m.inertia, m.viscous_nm_s_per_rad, h.piston_damping_n_s_per_m)
+    c_sky = cfg.controller.sky_damping_n_s_per_m
+    speed = cfg.speed_m_s
+    road_x, road_z, road_s = cfg.road.x, cfg.road.z, cfg.road.slope
+    # back-calculation time constants: one per loop, its own crossover
+    t_i, t_w, t_p = 1 / (2 * math.pi * params.drive.current_bandwidth_hz), 1 / (2 * math.pi * params.drive.speed_bandwidth_hz), \
+        1 / (2 * math.pi * params.drive.pressure_bandwidth_hz)
+
+    def rhs(t, y):
+        zs, vs, zw, vw, i, w, pl, int_i, int_w, int_p = y
+        x = speed * t
+        zr = np.interp(x, road_x, road_z)
+        vr = np.interp(x, road_x, road_s) * speed
+        tyre = kt * (defl0 + zr - zw) + ct * (vr - vw)
+        tyre = tyre if tyre > 0 else 0.0
+        ext, ext_v = zs - zw, vs - vw
+        # skyhook + the damper's law, tracked as a load pressure with flow feed-forward
+        command = -c_sky * vs - c_bypass * ext_v
+        p_ref = _soft_clamp((command + kvp * ext_v) / area, drive.p_relief)
+        e_p = p_ref - pl
+        flow = area * ext_v + k_flow * p_ref + drive.kp_p * e_p + int_p
+        w_unsat = flow / disp
+        w_ref = _soft_clamp(w_unsat, drive.w_max)
+        e_w = w_ref - w
+        i_unsat = drive.kp_w * e_w + int_w + kvm * w / ktq
+        i_ref = _soft_clamp(i_unsat, drive.i_max)
+        e_i = i_ref - i
+        u_unsat = drive.kp_i * e_i + int_i + kc * w
+        u = _soft_clamp(u_unsat, drive.u_max)
+        strut = -ks * ext + area * pl - kvp * ext_v
+        return [vs, strut / ms, vw, (-strut + tyre - static_tyre) / mu,
+                (u - R * i - kc * w) / L, (ktq * i - kvm * w - disp * pl) / J, (disp * w - area * ext_v - k_flow * pl) / cap,
+                drive.ki_i * e_i + (u - u_unsat) / (t_i * drive.kp_i),
+                drive.ki_w * e_w + (i_ref - i_unsat) / (t_w * drive.kp_w),
+                drive.ki_p * e_p + (w_ref - w_unsat) * disp / t_p]
+
+    n_log = steps_per("log_hz", cfg.log_hz, cfg.physics_dt)
+    n_out = int(round(cfg.duration_s / cfg.physics_dt)) // n_log
+    t_eval = (np.arange(n_out) + 1) * n_log * cfg.physics_dt
+    scale = np.array([1e-3, 1e-2, 1e-3, 1e-2, 1.0, 10.0, 1e5, 1.0, 1.0, 1e-5])
+    sol = solve_ivp(rhs, (0.0, float(t_eval[-1])), np.zeros(10), method=method, t_eval=t_eval, rtol=rtol,
+                    atol=scale * rtol if atol is None else atol)
+    if sol.status != 0:
+        raise RuntimeError(f"solve_ivp({method}) failed: {sol.message}")
+    acc = np.array([rhs(t, yk)[1] for t, yk in zip(sol.t, sol.y.T)])
+    stats = {"nfev": int(sol.nfev), "njev": int(sol.njev), "status": int(sol.status)}
+    return Result(time=sol.t, signals={"body_accel": acc, "suspension_travel": sol.y[0] - sol.y[2]}, info={}), stats

@@ -147,13 +147,21 @@ class Vehicle:
         self._deflection0 = [f / params.tyre_stiffness_n_per_m for f in self.tyre_static]
         self.tyre_load = [f for f in self.tyre_static]
         self.timestep = timestep
+        self._refresh()
 
     # -- stepping ----------------------------------------------------------------------------------
     def begin_step(self) -> None:
         mujoco.mj_step1(self.model, self.data)
+        self._refresh()
 
     def end_step(self) -> None:
         mujoco.mj_step2(self.model, self.data)
+        self._refresh()
+
+    def _refresh(self) -> None:
+        # Readouts use Python copies of the state: one conversion per step instead of one per read.
+        self._q = self.data.qpos.tolist()
+        self._v = self.data.qvel.tolist()
 
     def set_strut_forces(self, forces: list[float]) -> None:
         ctrl = self.data.ctrl
@@ -173,17 +181,17 @@ class Vehicle:
 
     # -- readouts ----------------------------------------------------------------------------------
     def pitch(self) -> float:
-        return float(self.data.qpos[self._qp]) if self._qp >= 0 else 0.0
+        return self._q[self._qp] if self._qp >= 0 else 0.0
 
     def pitch_rate(self) -> float:
-        return float(self.data.qvel[self._vp]) if self._vp >= 0 else 0.0
+        return self._v[self._vp] if self._vp >= 0 else 0.0
 
     def pitch_acceleration(self) -> float:
         return float(self.data.qacc[self._vp]) if self._vp >= 0 else 0.0
 
     def body_height(self) -> float:
         """Heave of the body's centre of mass from static equilibrium (m)."""
-        return float(self.data.qpos[self._qz])
+        return self._q[self._qz]
 
     def heave_acceleration(self) -> float:
         """Vertical acceleration of the body's centre of mass (m/s²), valid after ``end_step``."""
@@ -191,8 +199,9 @@ class Vehicle:
 
     def body_velocity(self, k: int) -> float:
         """Absolute vertical velocity of the body above strut k (m/s)."""
-        th = self.pitch()
-        return float(self.data.qvel[self._vz]) - self.arm[k] * math.cos(th) * self.pitch_rate()
+        if self._qp < 0:
+            return self._v[self._vz]
+        return self._v[self._vz] - self.arm[k] * math.cos(self.pitch()) * self.pitch_rate()
 
     def body_acceleration(self, k: int) -> float:
         """Vertical acceleration of the body above strut k (m/s²), valid after ``end_step``."""
@@ -200,22 +209,26 @@ class Vehicle:
         return self.heave_acceleration() - self.arm[k] * (math.cos(th) * self.pitch_acceleration() - math.sin(th) * w * w)
 
     def suspension_travel(self, k: int) -> float:
-        return float(self.data.qpos[self._qs[k]])
+        return self._q[self._qs[k]]
 
     def suspension_velocity(self, k: int) -> float:
-        return float(self.data.qvel[self._vs[k]])
+        return self._v[self._vs[k]]
 
     def wheel_height(self, k: int) -> float:
         """Wheel centre height from its static position (m)."""
-        q = self.data.qpos
-        th, s = self.pitch(), float(q[self._qs[k]])
-        return float(q[self._qz]) - self.arm[k] * math.sin(th) - (WHEEL_DROP_M + s) * math.cos(th) + WHEEL_DROP_M
+        q = self._q
+        if self._qp < 0:
+            return q[self._qz] - q[self._qs[k]]
+        th, s = q[self._qp], q[self._qs[k]]
+        return q[self._qz] - self.arm[k] * math.sin(th) - (WHEEL_DROP_M + s) * math.cos(th) + WHEEL_DROP_M
 
     def wheel_velocity(self, k: int) -> float:
-        q, v = self.data.qpos, self.data.qvel
-        th, w = self.pitch(), self.pitch_rate()
-        s, sd = float(q[self._qs[k]]), float(v[self._vs[k]])
-        return float(v[self._vz]) - self.arm[k] * math.cos(th) * w + (WHEEL_DROP_M + s) * math.sin(th) * w - sd * math.cos(th)
+        q, v = self._q, self._v
+        if self._qp < 0:
+            return v[self._vz] - v[self._vs[k]]
+        th, w = q[self._qp], v[self._vp]
+        s, sd = q[self._qs[k]], v[self._vs[k]]
+        return v[self._vz] - self.arm[k] * math.cos(th) * w + (WHEEL_DROP_M + s) * math.sin(th) * w - sd * math.cos(th)
 
     def state_summary(self) -> str:
         return (f"body_z={self.data.qpos[self._qz]:.4g} m, pitch={self.pitch():.4g} rad, "

@@ -150,9 +150,13 @@ class EHA:
     # -- state ---------------------------------------------------------------------------------
     def reset(self, position: float = 0.0) -> None:
         n = 5 if self.bench else 3
-        self.state = np.zeros(n)
+        # Plain floats: per-step numpy calls would cost more than the arithmetic they do.
+        self.state: list[float] = [0.0] * n
         if self.bench:
             self.state[3] = position
+        self._ad_rows = [list(map(float, row)) for row in self._ad]
+        self._bd_u = [float(v) for v in self._bd[:, 0]]
+        self._bd_exo = [float(v) for v in self._bd[:, 1]]
         self.drive.reset()
         self.time = 0.0
         self.winding_temperature_c = self.params.thermal.ambient_c
@@ -163,20 +167,20 @@ class EHA:
 
     @property
     def current(self) -> float:
-        return float(self.state[0])
+        return self.state[0]
 
     @property
     def speed(self) -> float:
-        return float(self.state[1])
+        return self.state[1]
 
     @property
     def pressure(self) -> float:
-        return float(self.state[2])
+        return self.state[2]
 
     @property
     def motor_torque(self) -> float:
         """Electromagnetic torque K_t·i, N·m."""
-        return self._kt * float(self.state[0])
+        return self._kt * self.state[0]
 
     @property
     def torque_limit(self) -> float:
@@ -186,29 +190,24 @@ class EHA:
     @property
     def pump_flow(self) -> float:
         """Geometric pump flow D·ω, m³/s."""
-        return self._D * float(self.state[1])
+        return self._D * self.state[1]
 
     @property
     def chamber_pressures(self) -> tuple[float, float]:
         """Absolute chamber pressures (Pa): the make-up valves hold the low side at boost pressure."""
-        p = float(self.state[2])
+        p = self.state[2]
         return self._p_boost + max(p, 0.0), self._p_boost + max(-p, 0.0)
 
     @property
     def electrical_power(self) -> float:
         """U·i, W (negative = regeneration into the bus)."""
-        return self.voltage * float(self.state[0])
+        return self.voltage * self.state[0]
 
-    def _stored(self, s: np.ndarray) -> float:
+    def _stored(self, s: list[float]) -> float:
         e = 0.5 * self._L * s[0] ** 2 + 0.5 * self._J * s[1] ** 2 + 0.5 * self._C * s[2] ** 2
         if self.bench:
             e += 0.5 * self.load_mass * s[4] ** 2
-        return float(e)
-
-    def _powers(self, s: np.ndarray, u: float, v: float, f_ext: float) -> tuple[float, ...]:
-        i, w, p = s[0], s[1], s[2]
-        return (u * i, self._R * i * i, self._kvm * w * w, self._k_pump * p * p, self._k_cyl * p * p,
-                self._k_byp * p * p, self._kvp * v * v, f_ext * v if self.bench else (self._A * p - self._kvp * v) * v)
+        return e
 
     # -- stepping ------------------------------------------------------------------------------
     def step(self, command: float, *, piston_velocity: float = 0.0, piston_position: float = 0.0,
@@ -219,8 +218,9 @@ class EHA:
         Bench: give the external ``load_force`` (N, opposing extension when positive).
         """
         s = self.state
+        i0, w0, p0 = s[0], s[1], s[2]
         if self.bench:
-            x, v = float(s[3]), float(s[4])
+            x, v = s[3], s[4]
             over = abs(x) - self._stroke
             f_ext = load_force
             if over > 0:
@@ -229,38 +229,48 @@ class EHA:
         else:
             x, v, f_ext = piston_position, piston_velocity, 0.0
             exo = v
-        u = self.drive.update(command, float(s[0]), float(s[1]), float(s[2]), x, v)
+        u = self.drive.update(command, i0, w0, p0, x, v)
         self.voltage = u
-        p_start = self._powers(s, u, v, f_ext)
-        new = self._ad @ s
-        new += self._bd[:, 0] * u
-        new += self._bd[:, 1] * exo
+        bu, be = self._bd_u, self._bd_exo
+        if self.bench:
+            new = [sum(a * b for a, b in zip(row, s)) + bu[r] * u + be[r] * exo
+                   for r, row in enumerate(self._ad_rows)]
+        else:  # the strut's three states, unrolled: this runs every physics step
+            (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = self._ad_rows
+            new = [a00 * i0 + a01 * w0 + a02 * p0 + bu[0] * u + be[0] * exo,
+                   a10 * i0 + a11 * w0 + a12 * p0 + bu[1] * u + be[1] * exo,
+                   a20 * i0 + a21 * w0 + a22 * p0 + bu[2] * u + be[2] * exo]
         relief_loss = 0.0
-        p_new = new[2]
-        if abs(p_new) > self._p_relief:
-            p_cap = math.copysign(self._p_relief, p_new)
-            relief_loss = 0.5 * self._C * (p_new * p_new - p_cap * p_cap)
-            self.relief_flow = self._C * (abs(p_new) - self._p_relief) / self.dt
-            new[2] = p_cap
+        p1 = new[2]
+        if abs(p1) > self._p_relief:
+            p_cap = math.copysign(self._p_relief, p1)
+            relief_loss = 0.5 * self._C * (p1 * p1 - p_cap * p_cap)
+            self.relief_flow = self._C * (abs(p1) - self._p_relief) / self.dt
+            new[2] = p1 = p_cap
         else:
             self.relief_flow = 0.0
-        v_end = float(new[4]) if self.bench else v
-        p_end = self._powers(new, u, v_end, f_ext)
-        half_dt = 0.5 * self.dt
+        i1, w1 = new[0], new[1]
+        v1 = new[4] if self.bench else v
+        # Trapezoidal integrals of each power over the step (inputs held, states at both ends).
+        h = 0.5 * self.dt
+        pp = p0 * p0 + p1 * p1
         e = self.energy
-        e.electrical_in += half_dt * (p_start[0] + p_end[0])
-        copper = half_dt * (p_start[1] + p_end[1])
+        e.electrical_in += h * u * (i0 + i1)
+        copper = h * self._R * (i0 * i0 + i1 * i1)
         e.copper_loss += copper
-        e.motor_viscous_loss += half_dt * (p_start[2] + p_end[2])
-        e.pump_leakage_loss += half_dt * (p_start[3] + p_end[3])
-        e.cylinder_leakage_loss += half_dt * (p_start[4] + p_end[4])
-        e.bypass_loss += half_dt * (p_start[5] + p_end[5])
-        e.piston_damping_loss += half_dt * (p_start[6] + p_end[6])
-        e.mechanical_work_out += half_dt * (p_start[7] + p_end[7])
+        e.motor_viscous_loss += h * self._kvm * (w0 * w0 + w1 * w1)
+        e.pump_leakage_loss += h * self._k_pump * pp
+        e.cylinder_leakage_loss += h * self._k_cyl * pp
+        e.bypass_loss += h * self._k_byp * pp
+        e.piston_damping_loss += h * self._kvp * (v * v + v1 * v1)
+        if self.bench:
+            e.mechanical_work_out += h * f_ext * (v + v1)
+        else:
+            e.mechanical_work_out += h * ((self._A * p0 - self._kvp * v) * v + (self._A * p1 - self._kvp * v) * v)
         e.relief_loss += relief_loss
         self.state = new
         e.stored_final = self._stored(new)
         steady = self._th_amb + (copper / self.dt) * self._th_rth
         self.winding_temperature_c = steady + (self.winding_temperature_c - steady) * self._th_decay
         self.time += self.dt
-        return self._A * float(new[2]) - self._kvp * v_end
+        return self._A * p1 - self._kvp * v1

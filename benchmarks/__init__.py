@@ -1,0 +1,1 @@
+"""On-demand performance benchmarks (``python -m benchmarks``); never run as timed tests."""

@@ -1,0 +1,137 @@
+"""Benchmark cases, each run in a fresh process so that its peak RSS is its own.
+
+``python -m benchmarks.cases NAME DURATION_S`` prints one JSON line: wall time (s), simulated
+time (s), physics steps, peak RSS (MB) and case-specific figures.
+"""
+
+from __future__ import annotations
+
+import json
+import resource
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def _rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # Linux: kB
+
+
+def _default_config(model: str, duration: float):
+    from suspension import scenario as sc
+
+    name = "iso8608_c_72kmh" if model == "quarter_car" else "half_car_iso8608_c_72kmh"
+    spec, text = sc.load(name, [f"duration_s={duration}"])
+    return spec, text, sc.build_config(spec)
+
+
+def floor_python(duration: float) -> dict:
+    """A bare Python loop of mj_step on the same quarter car at the same step, constant input."""
+    import mujoco
+
+    from suspension.vehicle import VehicleParams, build_model
+
+    model = build_model("quarter_car", VehicleParams(), timestep=2e-4, strut_damping=True)
+    data = mujoco.MjData(model)
+    data.ctrl[0] = 100.0
+    n = int(round(duration / model.opt.timestep))
+    t0 = time.perf_counter()
+    for _ in range(n):
+        mujoco.mj_step(model, data)
+    return {"wall_s": time.perf_counter() - t0, "sim_s": duration, "steps": n}
+
+
+def floor_rollout(duration: float) -> dict:
+    """The same model and input through mujoco.rollout (C++ loop)."""
+    import mujoco
+    from mujoco import rollout
+
+    from suspension.vehicle import VehicleParams, build_model
+
+    model = build_model("quarter_car", VehicleParams(), timestep=2e-4, strut_damping=True)
+    data = mujoco.MjData(model)
+    n = int(round(duration / model.opt.timestep))
+    state = np.zeros(mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS))
+    mujoco.mj_getState(model, data, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    control = np.full((1, n, model.nu), 100.0)
+    t0 = time.perf_counter()
+    rollout.rollout(model, data, state[None, :], control)
+    return {"wall_s": time.perf_counter() - t0, "sim_s": duration, "steps": n}
+
+
+def ours(model: str, variant: str, duration: float, record: bool = False) -> dict:
+    """The full coupled run of the default scenario: road, controller, EHA, metrics (+ recording)."""
+    from suspension import scenario as sc
+    from suspension.sim import simulate
+
+    t_start = time.perf_counter()
+    spec, text, cfg = _default_config(model, duration)
+    v = sc.build_variant(spec, variant)
+    t0 = time.perf_counter()
+    res = simulate(cfg, v, keep_traces=record)
+    out = {"wall_s": time.perf_counter() - t0, "setup_s": t0 - t_start, "sim_s": duration,
+           "steps": int(round(duration / cfg.physics_dt)), "body_accel_rms": res.metrics["body_accel_rms"]}
+    if record:
+        from suspension.recording import write_vehicle_recording
+
+        t1 = time.perf_counter()
+        with tempfile.TemporaryDirectory() as d:
+            path = Path(d) / "bench.rrd"
+            write_vehicle_recording(path, scenario_name=spec.name, scenario_text=text, model=spec.model,
+                                    results={variant: res}, metrics={variant: res.metrics}, eha_variants=[variant],
+                                    stroke_half_m=cfg.vehicle.stroke_half_m,
+                                    relief_pa=v.eha.hydraulic.relief_pressure, speed_m_s=cfg.speed_m_s,
+                                    wheelbase_m=cfg.vehicle.wheelbase_m)
+            out["rrd_mb"] = path.stat().st_size / 1e6
+        out["record_s"] = time.perf_counter() - t1
+        out["wall_s"] += out["record_s"]
+    return out
+
+
+def peer(method: str, rtol: float, variant: str, duration: float) -> dict:
+    """The usual way: one smoothed ODE of the same system through solve_ivp."""
+    from suspension import scenario as sc
+    from suspension.metrics import rms
+    from suspension.reference import continuous_quarter_car
+
+    spec, _, cfg = _default_config("quarter_car", duration)
+    t0 = time.perf_counter()
+    res, stats = continuous_quarter_car(cfg, sc.build_variant(spec, variant), method=method, rtol=rtol)
+    return {"wall_s": time.perf_counter() - t0, "sim_s": duration, "body_accel_rms": rms(res["body_accel"]), **stats}
+
+
+def hybrid_peer(variant: str, duration: float) -> dict:
+    """solve_ivp between the discrete drive's ticks: the same discrete controller, an exact plant."""
+    from suspension import scenario as sc
+    from suspension.metrics import rms
+    from suspension.reference import monolithic_quarter_car
+
+    spec, _, cfg = _default_config("quarter_car", duration)
+    t0 = time.perf_counter()
+    res = monolithic_quarter_car(cfg, sc.build_variant(spec, variant), rtol=1e-8, atol=1e-10)
+    return {"wall_s": time.perf_counter() - t0, "sim_s": duration, "body_accel_rms": rms(res["body_accel"])}
+
+
+CASES = {
+    "floor_python": lambda d: floor_python(d),
+    "floor_rollout": lambda d: floor_rollout(d),
+    "ours_quarter_baseline": lambda d: ours("quarter_car", "baseline", d),
+    "ours_quarter_improved": lambda d: ours("quarter_car", "improved", d),
+    "ours_half_baseline": lambda d: ours("half_car", "baseline", d),
+    "ours_half_improved": lambda d: ours("half_car", "improved", d),
+    "ours_quarter_passive": lambda d: ours("quarter_car", "passive", d),
+    "recording_quarter_improved": lambda d: ours("quarter_car", "improved", d, record=True),
+    "hybrid_peer_improved": lambda d: hybrid_peer("improved", d),
+    **{f"peer_{m.lower()}_{r:.0e}_improved": (lambda d, m=m, r=r: peer(m, r, "improved", d))
+       for m in ("LSODA", "Radau") for r in (1e-3, 1e-4, 1e-6)},
+}
+
+
+if __name__ == "__main__":
+    name, duration = sys.argv[1], float(sys.argv[2])
+    result = CASES[name](duration)
+    result["peak_rss_mb"] = _rss_mb()
+    print(json.dumps(result))
