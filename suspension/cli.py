@@ -351,6 +351,56 @@ def cmd_eha_bode(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+# -- sweeps and inverse design -------------------------------------------------------------------------
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from .sweep import SweepError, report, run_sweep
+
+    if args.target[0] == "report":
+        if len(args.target) != 2:
+            raise UsageError("usage: suspension sweep report RESULTS.parquet [--plot DIR] [--metric NAME]")
+        try:
+            print(report(args.target[1], args.plot, args.metric))
+        except SweepError as exc:
+            raise UsageError(str(exc)) from None
+        return EXIT_OK
+    if len(args.target) != 1:
+        raise UsageError("usage: suspension sweep SWEEP.yaml [--workers N | --dask ADDRESS] [--out RESULTS.parquet]")
+    if args.workers is not None and args.dask:
+        raise UsageError("--workers and --dask exclude each other")
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers must be >= 1, got {args.workers}")
+    sweep_file = Path(args.target[0])
+    if not sweep_file.is_file():
+        candidate = Path(__file__).resolve().parent.parent / "roads" / "sweeps" / sweep_file.name
+        sweep_file = candidate if candidate.is_file() else sweep_file
+    out = Path(args.out) if args.out else Path(sweep_file.stem + ".parquet")
+    try:
+        rows = run_sweep(sweep_file, out, workers=args.workers, dask_address=args.dask)
+    except SweepError as exc:
+        raise UsageError(str(exc)) from None
+    except KeyboardInterrupt:
+        from .sweep import done_rows
+
+        print(f"interrupted: {len(done_rows(out))} finished runs are on disk; run the same command to finish",
+              file=sys.stderr)
+        return 130
+    return EXIT_OK if all(r["status"] == "ok" for r in rows) else EXIT_EXPECT
+
+
+def cmd_design(args: argparse.Namespace) -> int:
+    from .sweep import SweepError, design
+
+    try:
+        out = design(args.scenario, args.target, args.vary, variant=args.variant, sets=args.set, tol=args.tol)
+    except SweepError as exc:
+        raise UsageError(str(exc)) from None
+    print(out["message"])
+    print(f"{len(out['runs'])} runs")
+    if args.json:
+        _write_json(args.json, out)
+    return EXIT_OK if out["feasible"] else EXIT_EXPECT
+
+
 # -- parser ---------------------------------------------------------------------------------------------
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line, exit 2
@@ -392,6 +442,24 @@ def build_parser() -> argparse.ArgumentParser:
     road.add_argument("--out", required=True, help="CSV path (x_m,z_m)")
     road.add_argument("--plot", metavar="PATH", help="PNG of the PSD against the ISO 8608 class bands")
     road.set_defaults(func=cmd_road)
+
+    sw = sub.add_parser("sweep", help="run a sweep file, or `sweep report RESULTS.parquet`")
+    sw.add_argument("target", nargs="+", metavar="SWEEP.yaml | report RESULTS.parquet")
+    sw.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
+    sw.add_argument("--dask", metavar="ADDRESS", help="a dask.distributed scheduler, e.g. tcp://host:8786")
+    sw.add_argument("--out", metavar="RESULTS.parquet")
+    sw.add_argument("--plot", metavar="DIR", help="report: write PNG plots here")
+    sw.add_argument("--metric", default="body_accel_wk_rms", help="report: the comfort metric")
+    sw.set_defaults(func=cmd_sweep)
+    de = sub.add_parser("design", help="smallest value of a monotone axis that meets a comfort target")
+    de.add_argument("scenario")
+    de.add_argument("--target", required=True, metavar="METRIC=VALUE")
+    de.add_argument("--vary", required=True, metavar="PATH=LOW:HIGH")
+    de.add_argument("--variant")
+    de.add_argument("--set", action="append", metavar="KEY=VALUE")
+    de.add_argument("--tol", type=float, help="bracket width to stop at (default: range/200)")
+    de.add_argument("--json", metavar="PATH")
+    de.set_defaults(func=cmd_design)
 
     eha = sub.add_parser("eha", help="the paper's actuator study")
     esub = eha.add_subparsers(dest="eha_command", required=True, parser_class=_Parser)

@@ -84,3 +84,52 @@ def plot_bode(directory: Path, curves: dict) -> None:
         ax.grid(True, which="both", alpha=0.3)
     fig.savefig(directory / "bode.png", dpi=120)
     plt.close(fig)
+
+
+def plot_sweep(directory: Path, rows: list[dict], axes: list[str], metric: str, pareto: list[dict]) -> None:
+    """Heatmap over inertia scale × peak torque, the comfort–energy Pareto front, each axis' marginal."""
+    plt = _plt()
+    directory.mkdir(parents=True, exist_ok=True)
+    ix, it = "eha.inertia_scale", "eha.peak_torque_nm"
+    if ix in axes and it in axes:
+        xs = sorted({r[ix] for r in rows})
+        ts = sorted({r[it] for r in rows})
+        grid = np.full((len(ts), len(xs)), np.nan)
+        for i, t in enumerate(ts):
+            for j, x in enumerate(xs):
+                vals = [r[metric] for r in rows if r[ix] == x and r[it] == t]
+                if vals:
+                    grid[i, j] = np.mean(vals)
+        fig, ax = plt.subplots(figsize=(6, 5))
+        im = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis")
+        ax.set_xticks(range(len(xs)), [f"{x:g}" for x in xs])
+        ax.set_yticks(range(len(ts)), [f"{t:g}" for t in ts])
+        for i in range(len(ts)):
+            for j in range(len(xs)):
+                if np.isfinite(grid[i, j]):
+                    ax.text(j, i, f"{grid[i, j]:.3f}", ha="center", va="center", color="w", fontsize=8)
+        ax.set_xlabel("inertia scale (–)")
+        ax.set_ylabel("peak torque (N·m)")
+        fig.colorbar(im, label=f"{metric} (m/s²)")
+        fig.savefig(directory / "heatmap.png", dpi=120)
+        plt.close(fig)
+    fig, ax = plt.subplots(figsize=(6, 5))
+    ax.scatter([r["energy_electrical_j"] / 1e3 for r in rows], [r[metric] for r in rows], s=12, alpha=0.6,
+               label="runs")
+    ax.plot([r["energy_electrical_j"] / 1e3 for r in pareto], [r[metric] for r in pareto], "r.-", label="Pareto front")
+    ax.set_xlabel("electrical energy (kJ)")
+    ax.set_ylabel(f"{metric} (m/s²)")
+    ax.legend()
+    ax.grid(alpha=0.3)
+    fig.savefig(directory / "pareto.png", dpi=120)
+    plt.close(fig)
+    for axis in axes:
+        values = sorted({r[axis] for r in rows}, key=lambda v: (isinstance(v, str), v))
+        means = [np.mean([r[metric] for r in rows if r[axis] == v]) for v in values]
+        fig, ax = plt.subplots(figsize=(5, 4))
+        ax.plot([str(v) for v in values], means, "o-")
+        ax.set_xlabel(axis)
+        ax.set_ylabel(f"mean {metric}")
+        ax.grid(alpha=0.3)
+        fig.savefig(directory / f"marginal_{axis.replace('.', '_')}.png", dpi=120)
+        plt.close(fig)

@@ -319,8 +319,9 @@ def build_variant(spec: ScenarioSpec, name: str) -> Variant:
         raise ScenarioError(f"eha: {exc}") from None
 
 
-def build_config(spec: ScenarioSpec, *, progress: bool = False) -> SimConfig:
-    road = build_road(spec)
+def build_config(spec: ScenarioSpec, *, progress: bool = False, road: RoadProfile | None = None) -> SimConfig:
+    """The simulation set-up of a scenario; ``road`` reuses a profile already built for it."""
+    road = build_road(spec) if road is None else road
     return SimConfig(model=spec.model, vehicle=build_vehicle(spec), controller=build_controller(spec), road=road,
                      speed_m_s=spec.road.speed_kmh * KMH, duration_s=spec.duration_s, physics_dt=spec.physics_dt_s,
                      controller_hz=spec.controller_hz, log_hz=spec.log_hz, progress=progress)

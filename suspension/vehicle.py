@@ -11,6 +11,7 @@ at +x. The tyre is a point-follower spring-damper on the road that can only push
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -74,6 +75,12 @@ def mjcf_path(model: str) -> Path:
     return repo if repo.is_file() else here / "mjcf" / f"{model}.xml"  # the wheel's suspension/mjcf
 
 
+@functools.lru_cache(maxsize=16)
+def compiled_model(model: str, params: VehicleParams, timestep: float, strut_damping: bool) -> mujoco.MjModel:
+    """``build_model``, compiled once per parameter set in a process (an MjModel is never modified here)."""
+    return build_model(model, params, timestep=timestep, strut_damping=strut_damping)
+
+
 def build_model(model: str, params: VehicleParams, *, timestep: float, strut_damping: bool) -> mujoco.MjModel:
     """Compile the MJCF with ``params`` applied; ``strut_damping`` False removes the passive damper."""
     spec = mujoco.MjSpec.from_file(str(mjcf_path(model)))
@@ -126,7 +133,7 @@ class Vehicle:
         self.name = model
         self.params = params
         self.corners = MODELS[model]
-        self.model = build_model(model, params, timestep=timestep, strut_damping=strut_damping)
+        self.model = compiled_model(model, params, timestep, strut_damping)
         self.data = mujoco.MjData(self.model)
         m = self.model
         jid = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)  # noqa: E731

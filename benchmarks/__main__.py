@@ -1,0 +1,104 @@
+"""``python -m benchmarks [--duration S] [--peer-duration S] [--long] [--json PATH]``
+
+Measures, in one run on this machine, each case in a fresh process (so peak RSS is its own):
+floor (bare mj_step loop, mujoco.rollout), ours (coupled default scenario: quarter and half car,
+baseline and improved), peer (solve_ivp LSODA/Radau on a smoothed ODE of the same system, and
+solve_ivp between the discrete drive's ticks), recording (--rrd on), start-up of the CLI, and with
+``--long`` a one-hour drive for the memory target. Prints a table and writes JSON.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def run_case(name: str, duration: float) -> dict:
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    out = subprocess.run([sys.executable, "-m", "benchmarks.cases", name, str(duration)], capture_output=True,
+                         text=True, check=True, cwd=ROOT, env=env)
+    result = json.loads(out.stdout.strip().splitlines()[-1])
+    result["case"] = name
+    if "steps" in result:
+        result["us_per_step"] = result["wall_s"] / result["steps"] * 1e6
+    result["real_time_factor"] = result["sim_s"] / result["wall_s"]
+    return result
+
+
+def startup_s() -> float:
+    """Wall time of `suspension run` on a 1 s scenario, whole process."""
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "suspension", "run", "iso8608_c_72kmh", "--variant", "improved",
+                    "--duration", "1"], capture_output=True, check=True, cwd=ROOT)
+    return time.perf_counter() - t0
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m benchmarks")
+    ap.add_argument("--duration", type=float, default=60.0, help="simulated seconds per vehicle case")
+    ap.add_argument("--peer-duration", type=float, default=20.0, help="simulated seconds for the solve_ivp peers")
+    ap.add_argument("--long", action="store_true", help="also a one-hour drive (memory target)")
+    ap.add_argument("--json", default="benchmarks/results.json")
+    args = ap.parse_args(argv)
+    d, dp = args.duration, args.peer_duration
+    cases = [("floor_python", d), ("floor_rollout", d), ("ours_quarter_passive", d), ("ours_quarter_baseline", d),
+             ("ours_quarter_improved", d), ("ours_half_baseline", d), ("ours_half_improved", d),
+             ("recording_quarter_improved", d), ("ours_quarter_improved", dp), ("hybrid_peer_improved", dp)]
+    cases += [(f"peer_{m}_{r}_improved", dp) for m in ("lsoda", "radau") for r in ("1e-03", "1e-04", "1e-06")]
+    if args.long:
+        cases.append(("ours_quarter_improved", 3600.0))
+    results = []
+    for name, dur in cases:
+        r = run_case(name, dur)
+        results.append(r)
+        print(f"  {name:32s} {dur:7.0f} s  wall {r['wall_s']:8.3f} s  RTF {r['real_time_factor']:8.1f}"
+              + (f"  {r['us_per_step']:6.2f} µs/step" if "us_per_step" in r else "")
+              + f"  RSS {r['peak_rss_mb']:6.0f} MB", flush=True)
+    by = {(r["case"], r["sim_s"]): r for r in results}
+    floor = by[("floor_python", d)]
+    ours_q = by[("ours_quarter_improved", d)]
+    ours_p = by[("ours_quarter_improved", dp)]
+    peers = [r for r in results if r["case"].startswith("peer_")]
+    within = [r for r in peers if abs(r["body_accel_rms"] / ours_p["body_accel_rms"] - 1) < 0.01]
+    loosest = max(peers, key=lambda r: float(r["case"].split("_")[2]))
+    ratios = {
+        "ours_over_floor_per_sim_s": ours_q["wall_s"] / floor["wall_s"],
+        "ours_over_rollout_per_sim_s": ours_q["wall_s"] / by[("floor_rollout", d)]["wall_s"],
+        "ours_baseline_over_floor": by[("ours_quarter_baseline", d)]["wall_s"] / floor["wall_s"],
+        "recording_overhead": by[("recording_quarter_improved", d)]["wall_s"] / ours_q["wall_s"] - 1,
+        "peer_over_ours": {r["case"]: r["wall_s"] / ours_p["wall_s"] for r in peers},
+        "hybrid_peer_over_ours": by[("hybrid_peer_improved", dp)]["wall_s"] / ours_p["wall_s"],
+        "peer_rms_deviation": {r["case"]: r["body_accel_rms"] / ours_p["body_accel_rms"] - 1 for r in peers},
+        "hybrid_peer_rms_deviation": by[("hybrid_peer_improved", dp)]["body_accel_rms"] / ours_p["body_accel_rms"] - 1,
+        "peers_within_1pct_of_ours": [r["case"] for r in within],
+        "loosest_peer": loosest["case"],
+    }
+    start = startup_s()
+    payload = {"machine": {"platform": platform.platform(), "python": platform.python_version(),
+                           "cpus": os.cpu_count()},
+               "command": "python -m benchmarks " + " ".join(argv if argv is not None else sys.argv[1:]),
+               "cases": results, "ratios": ratios, "startup_run_1s_wall_s": start}
+    Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.json).write_text(json.dumps(payload, indent=2) + "\n")
+    print(f"\nours / bare mj_step loop:      {ratios['ours_over_floor_per_sim_s']:.2f}×  (target ≤ 2×)")
+    print(f"ours / mujoco.rollout:         {ratios['ours_over_rollout_per_sim_s']:.2f}×")
+    print(f"recording overhead:            {ratios['recording_overhead'] * 100:.0f} %  (target ≤ 25 %)")
+    for case, ratio in ratios["peer_over_ours"].items():
+        print(f"{case:32s} {ratio:6.2f}× our time, body-accel RMS {ratios['peer_rms_deviation'][case] * 100:+.2f} % vs ours")
+    print(f"{'hybrid_peer_improved':32s} {ratios['hybrid_peer_over_ours']:6.2f}× our time, "
+          f"body-accel RMS {ratios['hybrid_peer_rms_deviation'] * 100:+.3f} % vs ours")
+    print(f"start-up, `suspension run` of 1 s: {start:.2f} s wall (target < 2 s)")
+    print(f"wrote {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
