@@ -1,0 +1,114 @@
+"""Sweeps: same rows on a LocalCluster and local processes, loss-free interruption, failures, design."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from suspension.cli import main
+from suspension.sweep import SweepError, design, expand_cases, load_sweep, read_table, run_case, run_sweep
+
+ROADS = Path(__file__).resolve().parent.parent / "roads"
+
+
+def _sweep_file(tmp_path, axes, extra="", name="s.yaml", duration=1.0):
+    p = tmp_path / name
+    p.write_text(f"base: {ROADS / 'iso8608_c_72kmh.yaml'}\nvariants: [baseline]\nset: {{duration_s: {duration}}}\n"
+                 f"axes:\n{axes}{extra}")
+    return p
+
+
+AXES = "  eha.inertia_scale: [1.0, 0.46]\n  eha.peak_torque_nm: {linspace: [10, 20, 2]}\n"
+
+
+def _strip(rows):
+    return [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
+
+
+def test_grid_random_and_lhs_expansion(tmp_path):
+    spec, _ = load_sweep(_sweep_file(tmp_path, AXES))
+    assert len(expand_cases(spec)) == 4
+    lhs = _sweep_file(tmp_path, "  eha.inertia_scale: {range: [0.4, 1.0]}\n  road.class: [B, C]\n",
+                      "sample: {lhs: 10, seed: 3}\n", "l.yaml")
+    spec, _ = load_sweep(lhs)
+    cases = expand_cases(spec)
+    scales = sorted(c["eha.inertia_scale"] for c in cases)
+    # one point in each tenth of the range: the defining property of a Latin hypercube
+    assert [int((x - 0.4) / 0.06) for x in scales] == list(range(10))
+    assert expand_cases(spec) == cases  # seeded
+
+
+def test_bad_sweep_files_fail_clearly(tmp_path):
+    with pytest.raises(SweepError, match="unknown key"):
+        load_sweep(_sweep_file(tmp_path, AXES, "bogus: 1\n"))
+    with pytest.raises(SweepError, match="road.class"):
+        load_sweep(_sweep_file(tmp_path, "  road.class: [Z]\n", name="z.yaml"))
+    with pytest.raises(SweepError, match="needs sample"):
+        load_sweep(_sweep_file(tmp_path, "  eha.inertia_scale: {range: [0.4, 1.0]}\n", name="r.yaml"))
+    assert main(["sweep", str(tmp_path / "missing.yaml"), "--workers", "1"]) == 2
+
+
+def test_local_cluster_and_local_processes_give_identical_rows(tmp_path):
+    from dask.distributed import LocalCluster
+
+    sweep = _sweep_file(tmp_path, AXES)
+    local = run_sweep(sweep, tmp_path / "a.parquet", workers=2, progress=False, log=lambda *_: None)
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        remote = run_sweep(sweep, tmp_path / "b.parquet", dask_address=cluster.scheduler_address, progress=False,
+                           log=lambda *_: None)
+    assert _strip(local) == _strip(remote)
+    assert _strip(read_table(tmp_path / "a.parquet")) == _strip(read_table(tmp_path / "b.parquet"))
+    assert all(r["status"] == "ok" for r in local) and len(local) == 4
+    # the ordering the paper argues for, on the road: lower inertia and more torque ride better
+    by = {(r["eha.inertia_scale"], r["eha.peak_torque_nm"]): r["body_accel_rms"] for r in local}
+    assert by[(0.46, 20.0)] < by[(1.0, 10.0)]
+
+
+def test_interrupted_sweep_keeps_rows_and_resumes(tmp_path):
+    sweep = _sweep_file(tmp_path, "  eha.peak_torque_nm: {linspace: [8, 20, 8]}\n", duration=3.0)
+    out = tmp_path / "r.parquet"
+    parts = out.with_name(out.name + ".parts")
+    proc = subprocess.Popen([sys.executable, "-m", "suspension", "sweep", str(sweep), "--workers", "1", "--out",
+                             str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and (not parts.is_dir() or len(list(parts.glob("*.json"))) < 2):
+        time.sleep(0.2)
+    os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C of the driver
+    proc.wait(timeout=60)
+    finished = len(list(parts.glob("*.json")))
+    assert 2 <= finished < 8, finished
+    assert len(read_table(out)) >= 1  # rows are in the Parquet file before the end
+    log = []
+    rows = run_sweep(sweep, out, workers=1, progress=False, log=log.append)
+    assert f"{finished} on disk, {8 - finished} to run" in log[0] or f"{8 - finished} to run" in log[0]
+    fresh = run_sweep(sweep, tmp_path / "fresh.parquet", workers=2, progress=False, log=lambda *_: None)
+    assert _strip(rows) == _strip(fresh)
+    assert _strip(read_table(out)) == _strip(read_table(tmp_path / "fresh.parquet"))
+
+
+def test_failing_case_is_recorded_and_others_finish(tmp_path):
+    sweep = _sweep_file(tmp_path, "  vehicle.sprung_mass_kg: [2000, -5, 1800]\n")
+    rows = run_sweep(sweep, tmp_path / "f.parquet", workers=1, progress=False, log=lambda *_: None)
+    status = [r["status"] for r in rows]
+    assert status == ["ok", "error", "ok"]
+    assert "vehicle.sprung_mass_kg" in rows[1]["error"]
+    assert main(["sweep", str(sweep), "--workers", "1", "--out", str(tmp_path / "f.parquet")]) == 1
+
+
+def test_design_finds_the_threshold_of_a_fine_scan():
+    scenario, sets = "iso8608_c_72kmh", ["duration_s=1.5"]
+    scan = {t: run_case(scenario, sets + [f"eha.peak_torque_nm={t}"], "baseline")["body_accel_rms"]
+            for t in range(6, 27, 2)}
+    values = list(scan.values())
+    target = 0.5 * (max(values) + min(values))
+    meets = [t for t, v in scan.items() if v <= target]
+    first = min(meets)
+    assert all(t in meets for t in scan if t >= first), "the metric must fall monotonically with torque here"
+    out = design(scenario, f"body_accel_rms={target}", "eha.peak_torque_nm=6:26", variant="baseline", sets=sets,
+                 tol=0.25, log=lambda *_: None)
+    assert out["feasible"] and first - 2 < out["threshold"] <= first + 1e-9
+    assert len(out["runs"]) <= 2 + 7  # the two ends and log2(20 / 0.25) bisections
