@@ -53,6 +53,7 @@ def main(argv: list[str] | None = None) -> int:
              ("ours_quarter_improved", d), ("ours_half_baseline", d), ("ours_half_improved", d),
              ("recording_quarter_improved", d), ("ours_quarter_improved", dp), ("hybrid_peer_improved", dp)]
     cases += [(f"peer_{m}_{r}_improved", dp) for m in ("lsoda", "radau") for r in ("1e-03", "1e-04", "1e-06")]
+    cases += [("batch_1", dp), ("batch_16", dp), ("batch_256", dp / 4)]
     if args.long:
         cases.append(("ours_quarter_improved", 3600.0))
     results = []
@@ -80,7 +81,12 @@ def main(argv: list[str] | None = None) -> int:
         "hybrid_peer_rms_deviation": by[("hybrid_peer_improved", dp)]["body_accel_rms"] / ours_p["body_accel_rms"] - 1,
         "peers_within_1pct_of_ours": [r["case"] for r in within],
         "loosest_peer": loosest["case"],
+        "batch_us_per_vehicle_step": {n: by[(f"batch_{n}", (dp if n < 256 else dp / 4) * n)]["us_per_step"]
+                                      for n in (1, 16, 256)},
     }
+    ratios["batch_256_cheaper_than_1"] = (ratios["batch_us_per_vehicle_step"][1]
+                                          / ratios["batch_us_per_vehicle_step"][256])
+    ratios["batch_256_cheaper_than_single_run"] = ours_p["us_per_step"] / ratios["batch_us_per_vehicle_step"][256]
     start = startup_s()
     payload = {"machine": {"platform": platform.platform(), "python": platform.python_version(),
                            "cpus": os.cpu_count()},
@@ -95,6 +101,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{case:32s} {ratio:6.2f}× our time, body-accel RMS {ratios['peer_rms_deviation'][case] * 100:+.2f} % vs ours")
     print(f"{'hybrid_peer_improved':32s} {ratios['hybrid_peer_over_ours']:6.2f}× our time, "
           f"body-accel RMS {ratios['hybrid_peer_rms_deviation'] * 100:+.3f} % vs ours")
+    for n, us in ratios["batch_us_per_vehicle_step"].items():
+        print(f"batch of {n:3d}: {us:6.2f} µs per vehicle-step")
+    print(f"batch 256 vs batch 1: {ratios['batch_256_cheaper_than_1']:.1f}× cheaper per vehicle-step (target ≥ 5×); "
+          f"vs a single run: {ratios['batch_256_cheaper_than_single_run']:.1f}×")
     print(f"start-up, `suspension run` of 1 s: {start:.2f} s wall (target < 2 s)")
     print(f"wrote {args.json}")
     return 0

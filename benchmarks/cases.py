@@ -115,7 +115,25 @@ def hybrid_peer(variant: str, duration: float) -> dict:
     return {"wall_s": time.perf_counter() - t0, "sim_s": duration, "body_accel_rms": rms(res["body_accel"])}
 
 
+def batch(n: int, duration: float) -> dict:
+    """N baseline-to-improved EHA quarter cars stepped in lockstep in one MjData."""
+    from suspension import scenario as sc
+    from suspension.batch import simulate_batch
+    from suspension.eha import preset
+    from suspension.sim import Variant
+
+    spec, _, cfg = _default_config("quarter_car", duration)
+    variants = [Variant(f"v{k}", "eha", preset("baseline", inertia_scale=1.0 - 0.54 * k / max(n - 1, 1),
+                                                peak_torque_nm=10.0 + 10.0 * k / max(n - 1, 1))) for k in range(n)]
+    t0 = time.perf_counter()
+    simulate_batch(cfg, variants)
+    steps = int(round(duration / cfg.physics_dt))
+    wall = time.perf_counter() - t0
+    return {"wall_s": wall, "sim_s": duration * n, "steps": steps * n, "vehicles": n}
+
+
 CASES = {
+    **{f"batch_{n}": (lambda d, n=n: batch(n, d)) for n in (1, 16, 256)},
     "floor_python": lambda d: floor_python(d),
     "floor_rollout": lambda d: floor_rollout(d),
     "ours_quarter_baseline": lambda d: ours("quarter_car", "baseline", d),

@@ -226,6 +226,12 @@ def cmd_eha_analyze(args: argparse.Namespace) -> int:
         print(f"{key:36s}{val:14.4g}{ps:>12s}  {note}")
     if args.json:
         _write_json(args.json, {"variant": name, **out, "paper": PAPER_FIGURES})
+    if args.plot:
+        from .plots import plot_load_characteristics
+
+        names = _eha_variants(args.variants) if args.variants else ["baseline", "improved"]
+        plot_load_characteristics(Path(args.plot), {n: preset(n) for n in names})
+        print(f"wrote figures to {args.plot}")
     return EXIT_OK
 
 
@@ -466,6 +472,8 @@ def build_parser() -> argparse.ArgumentParser:
     an = esub.add_parser("analyze", help="Sections 2-3 figures from the parameters")
     an.add_argument("--variant", default="baseline")
     an.add_argument("--json", metavar="PATH")
+    an.add_argument("--plot", metavar="DIR", help="Fig. 3 load characteristics of --variants (default baseline, improved)")
+    an.add_argument("--variants", help="comma-separated presets for --plot")
     an.set_defaults(func=cmd_eha_analyze)
     be = esub.add_parser("bench", help="the paper's step / sine rig (Fig. 6)")
     be.add_argument("--test", choices=["step", "sine"], required=True)

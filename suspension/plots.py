@@ -133,3 +133,36 @@ def plot_sweep(directory: Path, rows: list[dict], axes: list[str], metric: str, 
         ax.grid(alpha=0.3)
         fig.savefig(directory / f"marginal_{axis.replace('.', '_')}.png", dpi=120)
         plt.close(fig)
+
+
+def plot_load_characteristics(directory: Path, variants: dict) -> None:
+    """Fig. 3: peak motor speed, inertial torque and power against frequency (1-10 Hz), and the
+    load ellipses of Eq. 17 against each motor's torque limit. ``variants``: name → EHAParams."""
+    from .eha.analysis import load_characteristic, power_demand
+
+    plt = _plt()
+    directory.mkdir(parents=True, exist_ok=True)
+    f = np.linspace(1.0, 10.0, 91)
+    fig, axes = plt.subplots(2, 2, figsize=(10, 8))
+    (a_speed, a_torque), (a_power, a_ellipse) = axes
+    for name, params in variants.items():
+        pd = [power_demand(params, fk) for fk in f]
+        line, = a_speed.plot(f, [p["motor_speed_rpm"] for p in pd], label=name)
+        a_torque.plot(f, [p["motor_torque_nm"] for p in pd], color=line.get_color(), label=name)
+        a_torque.axhline(params.motor.peak_torque_nm, color=line.get_color(), ls=":")
+        a_power.plot(f, [p["motor_power_w"] / 1e3 for p in pd], color=line.get_color(), label=name)
+        for fk, ls in ((5.0, "--"), (10.0, "-")):
+            n, t = load_characteristic(params, fk)
+            a_ellipse.plot(n, t, ls, color=line.get_color(), label=f"{name}, {fk:g} Hz")
+        a_ellipse.axhline(params.motor.peak_torque_nm, color=line.get_color(), ls=":")
+        a_ellipse.axhline(-params.motor.peak_torque_nm, color=line.get_color(), ls=":")
+    a_speed.set(xlabel="frequency (Hz)", ylabel="peak motor speed (r/min)", title="(a) Eq. 15")
+    a_torque.set(xlabel="frequency (Hz)", ylabel="peak inertial torque (N·m)", title="(b) Eq. 16, limits dotted")
+    a_power.set(xlabel="frequency (Hz)", ylabel="peak motor-pump power (kW)", title="(c) Eq. 18")
+    a_ellipse.set(xlabel="motor speed (r/min)", ylabel="torque (N·m)", title="(d) Eq. 17 load ellipses")
+    for ax in axes.ravel():
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(directory / "load_characteristics.png", dpi=120)
+    plt.close(fig)

@@ -83,6 +83,11 @@ def compiled_model(model: str, params: VehicleParams, timestep: float, strut_dam
 
 def build_model(model: str, params: VehicleParams, *, timestep: float, strut_damping: bool) -> mujoco.MjModel:
     """Compile the MJCF with ``params`` applied; ``strut_damping`` False removes the passive damper."""
+    return configured_spec(model, params, timestep=timestep, strut_damping=strut_damping).compile()
+
+
+def configured_spec(model: str, params: VehicleParams, *, timestep: float, strut_damping: bool) -> mujoco.MjSpec:
+    """The model's MjSpec with ``params`` applied, not yet compiled."""
     spec = mujoco.MjSpec.from_file(str(mjcf_path(model)))
     corners = MODELS[model]
     spec.option.timestep = timestep
@@ -102,7 +107,23 @@ def build_model(model: str, params: VehicleParams, *, timestep: float, strut_dam
         strut.springref = load / params.spring_stiffness_n_per_m  # preload: mid-stroke at rest
         strut.damping[0] = params.damping_n_s_per_m if strut_damping else 0.0
         strut.range = np.array([-params.stroke_half_m, params.stroke_half_m])
-    return spec.compile()
+    return spec
+
+
+def build_fleet(params: VehicleParams, n: int, *, timestep: float, strut_damping: bool) -> mujoco.MjModel:
+    """``n`` independent quarter cars in one model (prefixes ``v0_``, ``v1_``, …), side by side."""
+    if n < 1:
+        raise VehicleError(f"a fleet needs at least one vehicle, got {n}")
+    parent = mujoco.MjSpec()
+    template = configured_spec("quarter_car", params, timestep=timestep, strut_damping=strut_damping)
+    parent.option.timestep = timestep
+    parent.option.integrator = template.option.integrator
+    parent.option.gravity = template.option.gravity
+    parent.option.disableflags = template.option.disableflags
+    for k in range(n):
+        child = configured_spec("quarter_car", params, timestep=timestep, strut_damping=strut_damping)
+        parent.worldbody.add_frame(pos=[0.0, 3.0 * k, 0.0]).attach_body(child.body("body"), f"v{k}_", "")
+    return parent.compile()
 
 
 def corner_static_loads(model: str, params: VehicleParams) -> tuple[float, ...]:

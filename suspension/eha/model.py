@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import expm
 
-from .drive import CascadeDrive
+from .drive import ArrayOps, CascadeDrive, ScalarOps
 from .params import EHAParams
 
 END_STOP_STIFFNESS_N_PER_M = 5.0e7  # bench rig end stops: steel-on-steel with an elastomer pad
@@ -145,7 +145,36 @@ class EHA:
         self._stroke = hyd.stroke_half_m
         self._th_decay = math.exp(-dt / (th.resistance_k_per_w * th.capacitance_j_per_k))
         self._th_rth, self._th_amb = th.resistance_k_per_w, th.ambient_c
+        self._ops = ScalarOps
         self.reset()
+
+    @classmethod
+    def stacked(cls, ehas: list["EHA"]) -> "EHA":
+        """N strut EHAs (fresh, same step and drive rates) advanced in lockstep by one object whose
+        coefficients and states are arrays (N,); ``energy_of(k)`` gives vehicle k's account."""
+        if any(e.bench for e in ehas) or len({e.dt for e in ehas}) != 1:
+            raise ValueError("stacking needs strut EHAs with one common step")
+        first = ehas[0]
+        out = cls.__new__(cls)
+        for key, value in first.__dict__.items():
+            if isinstance(value, float):
+                value = np.array([e.__dict__[key] for e in ehas])
+            out.__dict__[key] = value
+        out.dt, out.time, out.params = first.dt, first.time, first.params
+        out._ad_rows = [[np.array([e._ad_rows[r][c] for e in ehas]) for c in range(3)] for r in range(3)]
+        out._bd_u = [np.array([e._bd_u[r] for e in ehas]) for r in range(3)]
+        out._bd_exo = [np.array([e._bd_exo[r] for e in ehas]) for r in range(3)]
+        out.state = [np.array([e.state[r] for e in ehas]) for r in range(3)]
+        out.drive = CascadeDrive.stacked([e.drive for e in ehas])
+        out.energy = EnergyAccount(**{f: np.array([getattr(e.energy, f) for e in ehas])
+                                      for f in EnergyAccount.__dataclass_fields__})
+        out._ops = ArrayOps
+        out.size = len(ehas)
+        return out
+
+    def energy_of(self, k: int) -> EnergyAccount:
+        """Vehicle k's energy account of a stacked EHA."""
+        return EnergyAccount(**{f: float(getattr(self.energy, f)[k]) for f in EnergyAccount.__dataclass_fields__})
 
     # -- state ---------------------------------------------------------------------------------
     def reset(self, position: float = 0.0) -> None:
@@ -240,15 +269,12 @@ class EHA:
             new = [a00 * i0 + a01 * w0 + a02 * p0 + bu[0] * u + be[0] * exo,
                    a10 * i0 + a11 * w0 + a12 * p0 + bu[1] * u + be[1] * exo,
                    a20 * i0 + a21 * w0 + a22 * p0 + bu[2] * u + be[2] * exo]
-        relief_loss = 0.0
+        # Cross-port relief: the oil above the setting is vented, its compression energy lost.
         p1 = new[2]
-        if abs(p1) > self._p_relief:
-            p_cap = math.copysign(self._p_relief, p1)
-            relief_loss = 0.5 * self._C * (p1 * p1 - p_cap * p_cap)
-            self.relief_flow = self._C * (abs(p1) - self._p_relief) / self.dt
-            new[2] = p1 = p_cap
-        else:
-            self.relief_flow = 0.0
+        p_cap = self._ops.clamp(p1, self._p_relief)
+        relief_loss = 0.5 * self._C * (p1 * p1 - p_cap * p_cap)
+        self.relief_flow = self._C * (abs(p1) - abs(p_cap)) / self.dt
+        new[2] = p1 = p_cap
         i1, w1 = new[0], new[1]
         v1 = new[4] if self.bench else v
         # Trapezoidal integrals of each power over the step (inputs held, states at both ends).

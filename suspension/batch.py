@@ -1,0 +1,118 @@
+"""N EHA quarter cars in lockstep: one MjData, one stacked (numpy) EHA, one numpy controller call.
+
+For sweeps over actuator parameters (inertia, torque, drive gains …) on one vehicle and scenario:
+the per-step Python work is paid once for all N vehicles, so the cost per vehicle-step falls with
+N. Each vehicle's metrics equal those of ``sim.simulate`` for it alone (tested to 1e-9); roads may
+differ per vehicle (e.g. a seed axis).
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from .control import LQR, CornerState, design_lqr
+from .eha import EHA
+from .metrics import MetricsAccumulator
+from .road import RoadProfile
+from .sim import DivergenceError, SimConfig, Variant, eha_for_vehicle, steps_per
+from .vehicle import GRAVITY, build_fleet
+
+
+def simulate_batch(cfg: SimConfig, variants: list[Variant], roads: list[RoadProfile] | None = None
+                   ) -> list[dict[str, float]]:
+    """Metrics of each EHA variant on the quarter car of ``cfg`` (road ``roads[k]`` or ``cfg.road``)."""
+    if cfg.model != "quarter_car":
+        raise ValueError("batched runs cover the quarter car")
+    if not variants or any(v.kind != "eha" for v in variants):
+        raise ValueError("batched runs need one or more EHA variants")
+    n = len(variants)
+    roads = roads or [cfg.road] * n
+    if len(roads) != n:
+        raise ValueError(f"{n} variants need {n} roads, got {len(roads)}")
+    dt = cfg.physics_dt
+    n_ctrl = steps_per("controller_hz", cfg.controller_hz, dt)
+    n_log = steps_per("log_hz", cfg.log_hz, dt)
+    p = cfg.vehicle
+    model = build_fleet(p, n, timestep=dt, strut_damping=False)
+    data = mujoco.MjData(model)
+    name = lambda kind, s, k: mujoco.mj_name2id(model, kind, f"v{k}_{s}")  # noqa: E731
+    jnt = mujoco.mjtObj.mjOBJ_JOINT
+    qz = np.array([model.jnt_qposadr[name(jnt, "body_z", k)] for k in range(n)])
+    vz = np.array([model.jnt_dofadr[name(jnt, "body_z", k)] for k in range(n)])
+    qs = np.array([model.jnt_qposadr[name(jnt, "strut_corner", k)] for k in range(n)])
+    vs = np.array([model.jnt_dofadr[name(jnt, "strut_corner", k)] for k in range(n)])
+    wheels = np.array([name(mujoco.mjtObj.mjOBJ_BODY, "wheel_corner", k) for k in range(n)])
+    acts = np.array([name(mujoco.mjtObj.mjOBJ_ACTUATOR, "eha_corner", k) for k in range(n)])
+    controller = cfg.controller
+    if isinstance(controller, LQR):
+        controller = design_lqr(controller, p.sprung_mass_kg, p.unsprung_mass_kg, p.spring_stiffness_n_per_m,
+                                p.damping_n_s_per_m, p.tyre_stiffness_n_per_m)
+    singles = [EHA(eha_for_vehicle(v.eha, p, cfg.size_bypass_to_damper), dt, mode="force") for v in variants]
+    eha = EHA.stacked(singles)
+    byp = np.array([e.params.hydraulic.bypass_m3_per_s_pa for e in singles])
+    area = np.array([e.params.hydraulic.piston_area_m2 for e in singles])
+    c_bypass = np.where(byp > 0, area ** 2 / np.where(byp > 0, byp, 1.0), 0.0)
+    static = (p.sprung_mass_kg + p.unsprung_mass_kg) * GRAVITY
+    defl0 = static / p.tyre_stiffness_n_per_m
+    kt, ct = p.tyre_stiffness_n_per_m, p.tyre_damping_n_s_per_m
+    n_samples = int(round(cfg.duration_s / dt)) // n_log
+    info = {"tyre_load_static_n": static, "stroke_half_m": p.stroke_half_m}
+    accs = [MetricsAccumulator(cfg.log_hz, info) for _ in range(n)]
+    block = max(1, int(round(cfg.log_hz)))
+    names = ("body_accel", "suspension_travel", "tyre_load", "eha_power", "eha_torque", "eha_current",
+             "eha_at_current_limit", "eha_at_speed_limit", "eha_pressure", "eha_relief_flow", "eha_temperature")
+    log = {k: np.zeros((n, block)) for k in names}
+    demand = np.zeros(n)
+    xfrc = data.xfrc_applied
+    step0 = 0
+    for sample0 in range(0, n_samples, block):
+        m = min(block, n_samples - sample0)
+        n_block = m * n_log
+        t_block = (step0 + np.arange(n_block)) * dt
+        road = [r.sample(t_block, cfg.speed_m_s) for r in roads]
+        zr_all = np.array([z for z, _ in road])
+        vr_all = np.array([v for _, v in road])
+        for j in range(n_block):
+            mujoco.mj_step1(model, data)
+            q, v = data.qpos, data.qvel
+            travel, travel_v = q[qs], v[vs]
+            body_v = v[vz]
+            wheel_z, wheel_v = q[qz] - travel, body_v - travel_v
+            tyre = np.maximum(kt * (defl0 + zr_all[:, j] - wheel_z) + ct * (vr_all[:, j] - wheel_v), 0.0)
+            xfrc[wheels, 2] = tyre
+            if (step0 + j) % n_ctrl == 0:
+                demand = controller.force(CornerState(travel, travel_v, body_v, wheel_v, (tyre - static) / kt))
+            data.ctrl[acts] = eha.step(demand - c_bypass * travel_v, piston_velocity=travel_v,
+                                       piston_position=travel)
+            mujoco.mj_step2(model, data)
+            if (j + 1) % n_log == 0:
+                i = (j + 1) // n_log - 1
+                log["body_accel"][:, i] = data.qacc[vz]
+                log["suspension_travel"][:, i] = data.qpos[qs]
+                log["tyre_load"][:, i] = tyre
+                log["eha_power"][:, i] = eha.electrical_power
+                log["eha_torque"][:, i] = eha.motor_torque
+                log["eha_current"][:, i] = eha.current
+                log["eha_at_current_limit"][:, i] = eha.drive.saturated_current
+                log["eha_at_speed_limit"][:, i] = eha.drive.saturated_speed
+                log["eha_pressure"][:, i] = eha.pressure
+                log["eha_relief_flow"][:, i] = eha.relief_flow
+                log["eha_temperature"][:, i] = eha.winding_temperature_c
+        bad = ~np.isfinite(log["body_accel"][:, :m]).all(axis=1) | (
+            np.abs(log["suspension_travel"][:, :m]).max(axis=1) > 3 * p.stroke_half_m)
+        if bad.any():
+            k = int(np.argmax(bad))
+            raise DivergenceError(f"{variants[k].name}: batched run diverged before t = {(step0 + n_block) * dt:.3f} s")
+        for k in range(n):
+            accs[k].update({key: arr[k, :m] for key, arr in log.items()})
+        step0 += n_block
+    out = []
+    for k in range(n):
+        metrics = accs[k].finish()
+        metrics["eha_energy_residual_fraction"] = eha.energy_of(k).residual_fraction
+        out.append(metrics)
+    return out
+
+
+__all__ = ["simulate_batch"]

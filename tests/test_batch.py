@@ -1,0 +1,34 @@
+"""Lockstep batches give each vehicle exactly the result of its own run."""
+
+import pytest
+
+from suspension import scenario as sc
+from suspension.batch import simulate_batch
+from suspension.eha import preset
+from suspension.sim import Variant, simulate
+
+
+def test_batch_equals_single_runs_with_different_actuators_and_roads():
+    spec, _ = sc.load("iso8608_c_72kmh", ["duration_s=1.5"])
+    cfg = sc.build_config(spec)
+    other_road = sc.build_road(sc.load("iso8608_c_72kmh", ["duration_s=1.5", "road.seed=9"])[0])
+    variants = [Variant("baseline", "eha", preset("baseline")), Variant("improved", "eha", preset("improved")),
+                Variant("mid", "eha", preset("baseline", inertia_scale=0.7, peak_torque_nm=15.0))]
+    roads = [cfg.road, cfg.road, other_road]
+    batch = simulate_batch(cfg, variants, roads)
+    for v, road, got in zip(variants, roads, batch):
+        alone = simulate(type(cfg)(**{**cfg.__dict__, "road": road}), v, keep_traces=False).metrics
+        for key, value in alone.items():
+            if isinstance(value, float):
+                assert got[key] == pytest.approx(value, rel=1e-9, abs=1e-12), (v.name, key)
+    assert batch[1]["body_accel_rms"] < batch[0]["body_accel_rms"]
+
+
+def test_batch_refuses_what_it_does_not_cover():
+    spec, _ = sc.load("iso8608_c_72kmh", ["duration_s=0.1"])
+    cfg = sc.build_config(spec)
+    with pytest.raises(ValueError, match="EHA variants"):
+        simulate_batch(cfg, [Variant("passive", "passive")])
+    half, _ = sc.load("half_car_iso8608_c_72kmh", ["duration_s=0.1"])
+    with pytest.raises(ValueError, match="quarter car"):
+        simulate_batch(sc.build_config(half), [Variant("baseline", "eha", preset("baseline"))])
