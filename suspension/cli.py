@@ -177,8 +177,8 @@ def cmd_road(args: argparse.Namespace) -> int:
         raise UsageError(f"--length-m must be > 0, got {args.length_m}")
     length = args.length_m if args.length_m is not None else spec.road.speed_kmh / 3.6 * spec.duration_s
     prof = sc.build_road(spec, length_m=length)
-    keep = (prof.x >= 0) & (prof.x <= length)
-    x, z = prof.x[keep], prof.z[keep]
+    x = np.arange(0.0, length + 1e-9, 0.01)
+    z = prof.height(x)
     _atomic_write(args.out, lambda p: np.savetxt(p, np.column_stack([x, z]), delimiter=",", header="x_m,z_m",
                                                  comments="", fmt="%.6f"))
     print(f"wrote {x.size} points over {length:.0f} m to {args.out}")

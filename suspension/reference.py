@@ -55,13 +55,11 @@ def monolithic_quarter_car(cfg: SimConfig, variant: Variant, *, rtol: float = 1e
         p_relief = h.relief_pressure
     road = cfg.road
     speed = cfg.speed_m_s
-    road_x, road_z, road_s = road.x, road.z, road.slope
 
     def rhs(t, y, u_volt, f_ideal):
         zs, vs, zw, vw = y[0], y[1], y[2], y[3]
-        x = speed * t
-        zr = np.interp(x, road_x, road_z)
-        vr = np.interp(x, road_x, road_s) * speed
+        zr, sr = road.height_slope(speed * t)
+        vr = sr * speed
         tyre = kt * (defl0 + zr - zw) + ct * (vr - vw)
         tyre = tyre if tyre > 0 else 0.0
         ext, ext_v = zs - zw, vs - vw  # strut extension and its rate
@@ -88,7 +86,7 @@ def monolithic_quarter_car(cfg: SimConfig, variant: Variant, *, rtol: float = 1e
         t0 = step * dt
         zs, vs, zw, vw = y[:4]
         if step % n_ctrl == 0:
-            tyre_now = kt * (defl0 + np.interp(speed * t0, road_x, road_z) - zw)
+            tyre_now = kt * (defl0 + road.height(speed * t0) - zw)
             demand = controller.force(CornerState(zs - zw, vs - vw, vs, vw, (tyre_now - (ms + mu) * g) / kt))
         if eha is not None:
             u_volt = eha.drive.update(demand - c_bypass * (vs - vw), y[4], y[5], y[6], zs - zw, vs - vw)
@@ -143,16 +141,15 @@ def continuous_quarter_car(cfg: SimConfig, variant: Variant, *, method: str = "L
                                   m.inertia, m.viscous_nm_s_per_rad, h.piston_damping_n_s_per_m)
     c_sky = cfg.controller.sky_damping_n_s_per_m
     speed = cfg.speed_m_s
-    road_x, road_z, road_s = cfg.road.x, cfg.road.z, cfg.road.slope
+    road = cfg.road
     # back-calculation time constants: one per loop, its own crossover
     t_i, t_w, t_p = 1 / (2 * math.pi * params.drive.current_bandwidth_hz), 1 / (2 * math.pi * params.drive.speed_bandwidth_hz), \
         1 / (2 * math.pi * params.drive.pressure_bandwidth_hz)
 
     def rhs(t, y):
         zs, vs, zw, vw, i, w, pl, int_i, int_w, int_p = y
-        x = speed * t
-        zr = np.interp(x, road_x, road_z)
-        vr = np.interp(x, road_x, road_s) * speed
+        zr, sr = road.height_slope(speed * t)
+        vr = sr * speed
         tyre = kt * (defl0 + zr - zw) + ct * (vr - vw)
         tyre = tyre if tyre > 0 else 0.0
         ext, ext_v = zs - zw, vs - vw

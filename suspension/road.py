@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Sequence
 
 import numpy as np
+from scipy.fft import next_fast_len
 
 N0_CYCLES_PER_M = 0.1
 # ISO 8608 Table 1: geometric-mean Gd(n0) per class, m³ (= m²/(cycle/m)); each class is 4× the previous.
@@ -66,8 +67,9 @@ class ISO8608:
         spectrum = self._spectrum(n_pts, dx, np.random.default_rng(self.seed))
         n = np.fft.rfftfreq(n_pts, dx)
         z = np.fft.irfft(spectrum, n_pts)
-        slope = np.fft.irfft(spectrum * (2j * np.pi * n), n_pts)
-        return z, slope
+        spectrum *= 2j * np.pi * n  # in place: a long road's spectrum is the largest array here
+        del n
+        return z, np.fft.irfft(spectrum, n_pts)
 
     def _spectrum(self, n_pts: int, dx: float, rng: np.random.Generator) -> np.ndarray:
         n = np.fft.rfftfreq(n_pts, dx)
@@ -217,14 +219,23 @@ Component = ISO8608 | Bump | Pothole | Step | Sweep | Measured
 
 
 # -- the assembled profile ------------------------------------------------------------------------
+GRIDDED = (ISO8608, Measured)
+
+
 @dataclass
 class RoadProfile:
-    """Sum of components on a uniform grid from ``x_start`` to ``x_end`` (m), spacing ``dx`` (m)."""
+    """Sum of components from ``x_start`` to ``x_end`` (m).
+
+    Random and measured components live on a uniform grid of spacing ``dx`` (m) with their exact
+    slopes, and are read between nodes by cubic Hermite interpolation (fourth-order accurate, its
+    derivative consistent with its height); events are evaluated analytically where they are read.
+    So memory grows with road length only as (x, z, slope) on a 5 cm grid, whatever the events.
+    """
 
     components: Sequence[Component]
     x_start: float
     x_end: float
-    dx: float = 0.01
+    dx: float = 0.05
     fade_in_m: float = 10.0  # raised-cosine fade of the random part, so a run does not start with a jolt
     envelope_m: float = 0.0  # tyre contact-patch moving-average length (0 = point contact)
     x: np.ndarray = field(init=False, repr=False)
@@ -236,25 +247,55 @@ class RoadProfile:
             raise RoadError(f"road length must be > 0 m, got {self.x_start}..{self.x_end}")
         if not self.dx > 0:
             raise RoadError(f"road grid dx must be > 0, got {self.dx}")
+        if self.envelope_m < 0:
+            raise RoadError(f"road.envelope_m must be >= 0, got {self.envelope_m}")
         n = int(math.ceil((self.x_end - self.x_start) / self.dx)) + 1
-        n += n % 2  # an even count keeps the real FFT symmetric
+        n = next_fast_len(n + n % 2, real=True)  # a 5-smooth even count: fast FFTs, no large work buffers
         self.x = self.x_start + self.dx * np.arange(n)
         z, s = np.zeros(n), np.zeros(n)
         for comp in self.components:
-            zc, sc = comp.generate(self.x)
-            if isinstance(comp, ISO8608) and self.fade_in_m > 0:
-                zc, sc = _fade_in(self.x - self.x_start, zc, sc, self.fade_in_m)
-            z += zc
-            s += sc
-        if self.envelope_m > self.dx:
-            width = int(round(self.envelope_m / self.dx)) | 1
-            kernel = np.ones(width) / width
-            z = np.convolve(np.pad(z, width // 2, mode="edge"), kernel, mode="valid")
-            s = np.convolve(np.pad(s, width // 2, mode="edge"), kernel, mode="valid")
+            if isinstance(comp, GRIDDED):
+                zc, sc = comp.generate(self.x)
+                if isinstance(comp, ISO8608) and self.fade_in_m > 0:
+                    head = slice(0, min(n, int(math.ceil(self.fade_in_m / self.dx)) + 1))
+                    zc[head], sc[head] = _fade_in(self.x[head] - self.x_start, zc[head], sc[head], self.fade_in_m)
+                z += zc
+                s += sc
+                del zc, sc
         self.z, self.slope = z, s
+        self._events = [c for c in self.components if not isinstance(c, GRIDDED)]
+        # Contact-patch enveloping: the mean over the patch, by an odd number of points across it.
+        k = max(1, int(math.ceil(self.envelope_m / 0.02))) | 1 if self.envelope_m > 0 else 1
+        self._patch = np.linspace(-self.envelope_m / 2, self.envelope_m / 2, k) if k > 1 else np.zeros(1)
+
+    def _point(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Height and slope of the point-contact road at ``x`` (array, m)."""
+        u = np.clip((x - self.x_start) / self.dx, 0.0, self.x.size - 1.000001)
+        i = u.astype(np.int64)
+        t = u - i
+        z0, z1, s0, s1 = self.z[i], self.z[i + 1], self.slope[i] * self.dx, self.slope[i + 1] * self.dx
+        t2 = t * t
+        t3 = t2 * t
+        z = (2 * t3 - 3 * t2 + 1) * z0 + (t3 - 2 * t2 + t) * s0 + (3 * t2 - 2 * t3) * z1 + (t3 - t2) * s1
+        slope = ((6 * t2 - 6 * t) * (z0 - z1) + (3 * t2 - 4 * t + 1) * s0 + (3 * t2 - 2 * t) * s1) / self.dx
+        outside = (x < self.x_start) | (x > self.x[-1])
+        slope = np.where(outside, 0.0, slope)
+        for event in self._events:
+            ze, se = event.generate(x)
+            z = z + ze
+            slope = slope + se
+        return z, slope
+
+    def height_slope(self, x: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+        """Height (m) and slope dz/dx (–) the tyre sees at ``x`` (m), enveloped over the patch."""
+        x = np.asarray(x, float)
+        if self._patch.size == 1:
+            return self._point(x)
+        zs, ss = self._point(x[..., None] + self._patch)
+        return zs.mean(axis=-1), ss.mean(axis=-1)
 
     def height(self, x: np.ndarray | float) -> np.ndarray:
-        return np.interp(x, self.x, self.z)
+        return self.height_slope(x)[0]
 
     def sample(self, time: np.ndarray, speed_m_s: float | np.ndarray, *, offset_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
         """Height (m) and its time derivative (m/s) under a wheel ``offset_m`` behind the front one,
@@ -270,8 +311,8 @@ class RoadProfile:
             dist = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(time))]) + speed[0] * time[0]
         else:
             dist = speed * time
-        x = dist - offset_m  # the front wheel is at x = 0 at t = 0
-        return np.interp(x, self.x, self.z), np.interp(x, self.x, self.slope) * speed
+        z, slope = self.height_slope(dist - offset_m)  # the front wheel is at x = 0 at t = 0
+        return z, slope * speed
 
 
 def _fade_in(u: np.ndarray, z: np.ndarray, s: np.ndarray, length: float) -> tuple[np.ndarray, np.ndarray]:

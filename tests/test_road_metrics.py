@@ -44,11 +44,24 @@ def test_same_seed_same_road_different_seed_uncorrelated():
 
 
 def test_slope_is_the_derivative_of_height():
-    prof = RoadProfile([ISO8608(seed=4), Bump(x_m=50), Pothole(x_m=80), Step(x_m=120), Sweep(x_m=150)], 0, 600, dx=0.005)
+    prof = RoadProfile([ISO8608(seed=4), Bump(x_m=50), Pothole(x_m=80), Step(x_m=120), Sweep(x_m=150)], 0, 600)
+    x = np.arange(0.0, 600.0, 0.002)
+    z, slope = prof.height_slope(x)
     # Slopes jump at event edges, so compare the integral of the slope with the height instead;
-    # each kink costs the trapezoid at most slope·dx/2 (here 1.3e-3 m at the bump's edge).
-    integral = np.concatenate([[0.0], np.cumsum(0.5 * (prof.slope[1:] + prof.slope[:-1]) * prof.dx)])
-    assert np.max(np.abs(integral - (prof.z - prof.z[0]))) < 0.02 * np.ptp(prof.z)
+    # each kink costs the trapezoid at most slope·dx/2 (5e-4 m at the bump's edge).
+    integral = np.concatenate([[0.0], np.cumsum(0.5 * (slope[1:] + slope[:-1]) * 0.002)])
+    assert np.max(np.abs(integral - (z - z[0]))) < 1e-2 * np.ptp(z)
+
+
+def test_hermite_reading_matches_the_band_limited_profile_between_nodes():
+    prof = RoadProfile([ISO8608(road_class="C", seed=2)], 0, 2000, fade_in_m=0.0)
+    n = prof.x.size
+    # Zero-padding the spectrum gives the exact band-limited values half-way between nodes.
+    spec = np.fft.rfft(prof.z)
+    fine = np.fft.irfft(np.concatenate([spec, np.zeros(n // 2)]), 2 * n) * 2
+    mid = prof.height(prof.x[:-1] + prof.dx / 2)
+    err = mid - fine[1:-1:2]
+    assert rms(err) < 2e-3 * rms(prof.z)
 
 
 def test_sample_in_time_and_rear_delay():
@@ -63,15 +76,17 @@ def test_sample_in_time_and_rear_delay():
 
 def test_fade_in_starts_at_rest():
     prof = RoadProfile([ISO8608(road_class="D", seed=1)], 0, 500, fade_in_m=10)
-    assert prof.z[0] == 0.0 and prof.slope[0] == 0.0
+    z, slope = prof.height_slope(np.array([0.0]))
+    assert z[0] == 0.0 and slope[0] == 0.0
 
 
 def test_bump_height_and_enveloping_smooths_it():
-    sharp = RoadProfile([Bump(x_m=10, height_m=0.1, length_m=0.3)], 0, 30, dx=0.005)
-    soft = RoadProfile([Bump(x_m=10, height_m=0.1, length_m=0.3)], 0, 30, dx=0.005, envelope_m=0.2)
-    assert sharp.z.max() == pytest.approx(0.1, rel=1e-3)
-    assert soft.z.max() < sharp.z.max()
-    assert np.sum(soft.z) == pytest.approx(np.sum(sharp.z), rel=1e-3)  # a moving average keeps the area
+    x = np.arange(0.0, 30.0, 0.001)
+    sharp = RoadProfile([Bump(x_m=10, height_m=0.1, length_m=0.3)], 0, 30).height(x)
+    soft = RoadProfile([Bump(x_m=10, height_m=0.1, length_m=0.3)], 0, 30, envelope_m=0.2).height(x)
+    assert sharp.max() == pytest.approx(0.1, rel=1e-4)
+    assert soft.max() < 0.9 * sharp.max()
+    assert np.sum(soft) == pytest.approx(np.sum(sharp), rel=1e-3)  # a moving average keeps the area
 
 
 def test_coherent_tracks_share_long_waves():
