@@ -1,0 +1,29 @@
+"""The benchmark command runs and its JSON has every figure (shape only: speed is never tested)."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_benchmark_command_writes_every_figure(tmp_path):
+    out = tmp_path / "bench.json"
+    r = subprocess.run([sys.executable, "-m", "benchmarks", "--duration", "0.4", "--peer-duration", "0.4",
+                        "--json", str(out)], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    data = json.loads(out.read_text())
+    assert {"machine", "command", "cases", "ratios", "startup_run_1s_wall_s"} <= set(data)
+    names = {c["case"] for c in data["cases"]}
+    for expected in ("floor_python", "floor_rollout", "ours_quarter_baseline", "ours_quarter_improved",
+                     "ours_half_baseline", "ours_half_improved", "recording_quarter_improved", "hybrid_peer_improved",
+                     "peer_lsoda_1e-03_improved", "peer_radau_1e-06_improved", "batch_1", "batch_16", "batch_256"):
+        assert expected in names, expected
+    for case in data["cases"]:
+        assert case["wall_s"] > 0 and case["peak_rss_mb"] > 0 and case["real_time_factor"] > 0
+    ratios = data["ratios"]
+    for key in ("ours_over_floor_per_sim_s", "recording_overhead", "hybrid_peer_over_ours",
+                "batch_256_cheaper_than_1"):
+        assert isinstance(ratios[key], float)
+    assert set(ratios["peer_over_ours"]) == {c for c in names if c.startswith("peer_")}
