@@ -19,6 +19,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+PEER_RTOLS = ("1e-02", "1e-03", "1e-06")
 
 
 def run_case(name: str, duration: float) -> dict:
@@ -52,7 +53,7 @@ def main(argv: list[str] | None = None) -> int:
     cases = [("floor_python", d), ("floor_rollout", d), ("ours_quarter_passive", d), ("ours_quarter_baseline", d),
              ("ours_quarter_improved", d), ("ours_half_baseline", d), ("ours_half_improved", d),
              ("recording_quarter_improved", d), ("ours_quarter_improved", dp), ("hybrid_peer_improved", dp)]
-    cases += [(f"peer_{m}_{r}_improved", dp) for m in ("lsoda", "radau") for r in ("1e-03", "1e-04", "1e-06")]
+    cases += [(f"peer_{m}_{r}_improved", dp) for m in ("lsoda", "radau") for r in PEER_RTOLS]
     cases += [("batch_1", dp), ("batch_16", dp), ("batch_256", dp / 4)]
     if args.long:
         cases.append(("ours_quarter_improved", 3600.0))
@@ -68,8 +69,10 @@ def main(argv: list[str] | None = None) -> int:
     ours_q = by[("ours_quarter_improved", d)]
     ours_p = by[("ours_quarter_improved", dp)]
     peers = [r for r in results if r["case"].startswith("peer_")]
-    within = [r for r in peers if abs(r["body_accel_rms"] / ours_p["body_accel_rms"] - 1) < 0.01]
-    loosest = max(peers, key=lambda r: float(r["case"].split("_")[2]))
+    # The tight reference: solve_ivp at rtol 1e-8 between the drive's ticks (the exact discrete system).
+    reference = by[("hybrid_peer_improved", dp)]
+    within = [r for r in peers if abs(r["body_accel_rms"] / reference["body_accel_rms"] - 1) < 0.01]
+    loosest = max(within or peers, key=lambda r: float(r["case"].split("_")[2]))
     ratios = {
         "ours_over_floor_per_sim_s": ours_q["wall_s"] / floor["wall_s"],
         "ours_over_rollout_per_sim_s": ours_q["wall_s"] / by[("floor_rollout", d)]["wall_s"],
@@ -78,9 +81,10 @@ def main(argv: list[str] | None = None) -> int:
         "peer_over_ours": {r["case"]: r["wall_s"] / ours_p["wall_s"] for r in peers},
         "hybrid_peer_over_ours": by[("hybrid_peer_improved", dp)]["wall_s"] / ours_p["wall_s"],
         "peer_rms_deviation": {r["case"]: r["body_accel_rms"] / ours_p["body_accel_rms"] - 1 for r in peers},
-        "hybrid_peer_rms_deviation": by[("hybrid_peer_improved", dp)]["body_accel_rms"] / ours_p["body_accel_rms"] - 1,
-        "peers_within_1pct_of_ours": [r["case"] for r in within],
-        "loosest_peer": loosest["case"],
+        "hybrid_peer_rms_deviation": reference["body_accel_rms"] / ours_p["body_accel_rms"] - 1,
+        "peers_within_1pct_of_reference": [r["case"] for r in within],
+        "loosest_peer_within_1pct": loosest["case"],
+        "loosest_peer_over_ours": loosest["wall_s"] / ours_p["wall_s"],
         "batch_us_per_vehicle_step": {n: by[(f"batch_{n}", (dp if n < 256 else dp / 4) * n)]["us_per_step"]
                                       for n in (1, 16, 256)},
     }
@@ -99,6 +103,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"recording overhead:            {ratios['recording_overhead'] * 100:.0f} %  (target ≤ 25 %)")
     for case, ratio in ratios["peer_over_ours"].items():
         print(f"{case:32s} {ratio:6.2f}× our time, body-accel RMS {ratios['peer_rms_deviation'][case] * 100:+.2f} % vs ours")
+    print(f"loosest peer within 1 % of the tight reference: {ratios['loosest_peer_within_1pct']}, "
+          f"{ratios['loosest_peer_over_ours']:.2f}× our time (target ≥ 10×)")
     print(f"{'hybrid_peer_improved':32s} {ratios['hybrid_peer_over_ours']:6.2f}× our time, "
           f"body-accel RMS {ratios['hybrid_peer_rms_deviation'] * 100:+.3f} % vs ours")
     for n, us in ratios["batch_us_per_vehicle_step"].items():

@@ -144,7 +144,7 @@ CASES = {
     "recording_quarter_improved": lambda d: ours("quarter_car", "improved", d, record=True),
     "hybrid_peer_improved": lambda d: hybrid_peer("improved", d),
     **{f"peer_{m.lower()}_{r:.0e}_improved": (lambda d, m=m, r=r: peer(m, r, "improved", d))
-       for m in ("LSODA", "Radau") for r in (1e-3, 1e-4, 1e-6)},
+       for m in ("LSODA", "Radau") for r in (1e-2, 1e-3, 1e-6)},
 }
 
 

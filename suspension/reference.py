@@ -108,8 +108,17 @@ def monolithic_quarter_car(cfg: SimConfig, variant: Variant, *, rtol: float = 1e
     return Result(time=time, signals={"body_accel": acc, "suspension_travel": travel}, info={})
 
 
-def _soft_clamp(x: float, limit: float) -> float:
-    return limit * math.tanh(x / limit)
+def _smooth_clamp(x: float, limit: float) -> float:
+    """clamp(x, ±limit) with its corners rounded over ±2 % of the limit (C∞, slope 1 inside)."""
+    w = SMOOTH_CORNER * limit
+    return 0.5 * (math.sqrt((x + limit) ** 2 + w * w) - math.sqrt((x - limit) ** 2 + w * w))
+
+
+def _smooth_min(a: float, b: float, width: float) -> float:
+    return 0.5 * (a + b - math.sqrt((a - b) ** 2 + width * width))
+
+
+SMOOTH_CORNER = 0.02  # rounding of every limit in the continuous peer, as a fraction of the limit
 
 
 def continuous_quarter_car(cfg: SimConfig, variant: Variant, *, method: str = "LSODA", rtol: float = 1e-6,
@@ -117,9 +126,11 @@ def continuous_quarter_car(cfg: SimConfig, variant: Variant, *, method: str = "L
     """The usual way: the quarter car, the EHA and a *continuous* skyhook + cascade drive as one ODE,
     integrated end to end by ``solve_ivp``.
 
-    An adaptive solver cannot step through hard clamps, so every limit is a smooth ``L·tanh(x/L)``
-    and the PI integrators use back-calculation anti-windup; the drive's inertia feed-forward is
-    left out (it needs the derivative of the speed reference). Returns the body-acceleration trace at
+    An adaptive solver cannot step through hard clamps, so every limit (pressure reference, speed,
+    current, power, voltage) has its corners rounded over ±2 % and the PI integrators use
+    back-calculation anti-windup. The inertia feed-forward takes the speed reference's rate from a
+    first-order filter with the outer loop's period, as the discrete drive's backward difference
+    does. Returns the body-acceleration trace at
     the log rate and the solver's statistics (``nfev``, ``njev``, ``status``).
     """
     if cfg.model != "quarter_car" or variant.kind != "eha":
@@ -145,9 +156,11 @@ def continuous_quarter_car(cfg: SimConfig, variant: Variant, *, method: str = "L
     # back-calculation time constants: one per loop, its own crossover
     t_i, t_w, t_p = 1 / (2 * math.pi * params.drive.current_bandwidth_hz), 1 / (2 * math.pi * params.drive.speed_bandwidth_hz), \
         1 / (2 * math.pi * params.drive.pressure_bandwidth_hz)
+    t_rate = drive.t_outer
+    ff_j = drive.ff_inertia * drive.inertia
 
     def rhs(t, y):
-        zs, vs, zw, vw, i, w, pl, int_i, int_w, int_p = y
+        zs, vs, zw, vw, i, w, pl, int_i, int_w, int_p, w_ref_lag = y
         zr, sr = road.height_slope(speed * t)
         vr = sr * speed
         tyre = kt * (defl0 + zr - zw) + ct * (vr - vw)
@@ -155,29 +168,33 @@ def continuous_quarter_car(cfg: SimConfig, variant: Variant, *, method: str = "L
         ext, ext_v = zs - zw, vs - vw
         # skyhook + the damper's law, tracked as a load pressure with flow feed-forward
         command = -c_sky * vs - c_bypass * ext_v
-        p_ref = _soft_clamp((command + kvp * ext_v) / area, drive.p_relief)
+        p_ref = _smooth_clamp((command + kvp * ext_v) / area, drive.p_relief)
         e_p = p_ref - pl
         flow = area * ext_v + k_flow * p_ref + drive.kp_p * e_p + int_p
         w_unsat = flow / disp
-        w_ref = _soft_clamp(w_unsat, drive.w_max)
+        w_ref = _smooth_clamp(w_unsat, drive.w_max)
+        w_ref_rate = (w_ref - w_ref_lag) / t_rate
         e_w = w_ref - w
-        i_unsat = drive.kp_w * e_w + int_w + kvm * w / ktq
-        i_ref = _soft_clamp(i_unsat, drive.i_max)
+        i_unsat = drive.kp_w * e_w + int_w + (ff_j * w_ref_rate + kvm * w) / ktq
+        i_power = drive.p_max / (ktq * math.sqrt(w * w + 1.0))
+        i_lim = _smooth_min(drive.i_max, i_power, SMOOTH_CORNER * drive.i_max)
+        i_ref = _smooth_clamp(i_unsat, i_lim)
         e_i = i_ref - i
         u_unsat = drive.kp_i * e_i + int_i + kc * w
-        u = _soft_clamp(u_unsat, drive.u_max)
+        u = _smooth_clamp(u_unsat, drive.u_max)
         strut = -ks * ext + area * pl - kvp * ext_v
         return [vs, strut / ms, vw, (-strut + tyre - static_tyre) / mu,
                 (u - R * i - kc * w) / L, (ktq * i - kvm * w - disp * pl) / J, (disp * w - area * ext_v - k_flow * pl) / cap,
                 drive.ki_i * e_i + (u - u_unsat) / (t_i * drive.kp_i),
                 drive.ki_w * e_w + (i_ref - i_unsat) / (t_w * drive.kp_w),
-                drive.ki_p * e_p + (w_ref - w_unsat) * disp / t_p]
+                drive.ki_p * e_p + (w_ref - w_unsat) * disp / t_p,
+                w_ref_rate]
 
     n_log = steps_per("log_hz", cfg.log_hz, cfg.physics_dt)
     n_out = int(round(cfg.duration_s / cfg.physics_dt)) // n_log
     t_eval = (np.arange(n_out) + 1) * n_log * cfg.physics_dt
-    scale = np.array([1e-3, 1e-2, 1e-3, 1e-2, 1.0, 10.0, 1e5, 1.0, 1.0, 1e-5])
-    sol = solve_ivp(rhs, (0.0, float(t_eval[-1])), np.zeros(10), method=method, t_eval=t_eval, rtol=rtol,
+    scale = np.array([1e-3, 1e-2, 1e-3, 1e-2, 1.0, 10.0, 1e5, 1.0, 1.0, 1e-5, 10.0])
+    sol = solve_ivp(rhs, (0.0, float(t_eval[-1])), np.zeros(11), method=method, t_eval=t_eval, rtol=rtol,
                     atol=scale * rtol if atol is None else atol)
     if sol.status != 0:
         raise RuntimeError(f"solve_ivp({method}) failed: {sol.message}")

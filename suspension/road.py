@@ -286,8 +286,25 @@ class RoadProfile:
             slope = slope + se
         return z, slope
 
+    def _point_scalar(self, x: float) -> tuple[float, float]:
+        """`_point` for one Python float, without numpy's per-call overhead (ODE right-hand sides)."""
+        last = self.x.size - 1
+        u = min(max((x - self.x_start) / self.dx, 0.0), last - 0.000001)
+        i = int(u)
+        t = u - i
+        z0, z1 = float(self.z[i]), float(self.z[i + 1])
+        s0, s1 = float(self.slope[i]) * self.dx, float(self.slope[i + 1]) * self.dx
+        t2 = t * t
+        t3 = t2 * t
+        z = (2 * t3 - 3 * t2 + 1) * z0 + (t3 - 2 * t2 + t) * s0 + (3 * t2 - 2 * t3) * z1 + (t3 - t2) * s1
+        inside = self.x_start <= x <= self.x_start + last * self.dx
+        slope = ((6 * t2 - 6 * t) * (z0 - z1) + (3 * t2 - 4 * t + 1) * s0 + (3 * t2 - 2 * t) * s1) / self.dx if inside else 0.0
+        return z, slope
+
     def height_slope(self, x: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
         """Height (m) and slope dz/dx (–) the tyre sees at ``x`` (m), enveloped over the patch."""
+        if isinstance(x, float) and self._patch.size == 1 and not self._events:
+            return self._point_scalar(x)
         x = np.asarray(x, float)
         if self._patch.size == 1:
             return self._point(x)

@@ -8,7 +8,7 @@ from scipy.linalg import solve_continuous_are
 from suspension.control import LQR, Skyhook, design_lqr, quarter_car_matrices
 from suspension.eha import preset
 from suspension.metrics import rms
-from suspension.reference import monolithic_quarter_car
+from suspension.reference import continuous_quarter_car, monolithic_quarter_car
 from suspension.road import ISO8608, RoadProfile
 from suspension.sim import DivergenceError, SimConfig, Variant, simulate
 from suspension.vehicle import VehicleParams
@@ -29,6 +29,20 @@ def test_mujoco_eha_coupling_matches_monolithic_ode(variant):
     ref = monolithic_quarter_car(cfg, variant, rtol=1e-8, atol=1e-10)
     assert rms(ours["body_accel"]) == pytest.approx(rms(ref["body_accel"]), rel=0.01)
     assert rms(ours["suspension_travel"]) == pytest.approx(rms(ref["suspension_travel"]), rel=0.01)
+
+
+def test_continuous_peer_converges_and_agrees_with_the_discrete_drive():
+    """The benchmark's solve_ivp peer (continuous drive, limits rounded over 2 %) is the same system:
+    for the improved EHA, which seldom saturates, within 1 % of ours already at rtol 1e-2, and LSODA
+    at 1e-2 within 0.2 % of Radau at 1e-6. (The baseline, 65 % of the time at its current limit,
+    differs by ~2.5 %: there the rounded limits and back-calculation anti-windup are another drive.)"""
+    cfg = _cfg(duration=10.0)
+    variant = Variant("improved", "eha", preset("improved"))
+    ours = rms(simulate(cfg, variant)["body_accel"])
+    loose = rms(continuous_quarter_car(cfg, variant, method="LSODA", rtol=1e-2)[0]["body_accel"])
+    tight = rms(continuous_quarter_car(cfg, variant, method="Radau", rtol=1e-6)[0]["body_accel"])
+    assert loose == pytest.approx(ours, rel=0.01)
+    assert loose == pytest.approx(tight, rel=2e-3)
 
 
 def test_lqr_cost_equals_riccati_closed_form():

@@ -64,6 +64,16 @@ def test_hermite_reading_matches_the_band_limited_profile_between_nodes():
     assert rms(err) < 2e-3 * rms(prof.z)
 
 
+def test_scalar_reading_equals_array_reading():
+    prof = RoadProfile([ISO8608(road_class="D", seed=5)], 0, 300)
+    xs = np.concatenate([[-1.0, 0.0, 0.013, 151.37, prof.x[-1], 400.0], np.random.default_rng(0).uniform(0, 300, 50)])
+    z, slope = prof.height_slope(xs)
+    for k, x in enumerate(xs):
+        zk, sk = prof.height_slope(float(x))
+        assert isinstance(zk, float) and zk == pytest.approx(z[k], rel=1e-12, abs=1e-15)
+        assert sk == pytest.approx(slope[k], rel=1e-12, abs=1e-15)
+
+
 def test_sample_in_time_and_rear_delay():
     prof = RoadProfile([ISO8608(seed=5)], 0, 500)
     t = np.arange(0, 10, 1e-3)
