@@ -152,6 +152,15 @@ def test_digital_filter_matches_analogue_within_2_percent(fs, w):
     np.testing.assert_allclose(np.abs(h), weighting_gain(f, w), rtol=0.02)
 
 
+def test_streaming_sosfilt_is_scipys_recursion():
+    sos = weighting_sos(2000.0, "Wk")
+    x = np.random.default_rng(3).normal(size=5000)
+    expected = signal.sosfilt(sos, x)
+    y1, state = metrics.sosfilt(sos, x[:1234])
+    y2, _ = metrics.sosfilt(sos, x[1234:], zi=state)
+    assert np.max(np.abs(np.concatenate([y1, y2]) - expected)) <= 1e-12 * np.max(np.abs(expected))
+
+
 def test_rms_vdv_of_analytic_signals():
     dt = 1e-3
     t = np.arange(0, 10, dt)
