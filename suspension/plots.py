@@ -88,22 +88,23 @@ def plot_bode(directory: Path, curves: dict) -> None:
 
 def plot_sweep(directory: Path, rows: list[dict], axes: list[str], metric: str, pareto: list[dict]) -> None:
     """Heatmap over inertia scale × peak torque, the comfort–energy Pareto front, each axis' marginal."""
+    from .sweep import axis_groups, axis_levels
+
     plt = _plt()
     directory.mkdir(parents=True, exist_ok=True)
     ix, it = "eha.inertia_scale", "eha.peak_torque_nm"
     if ix in axes and it in axes:
-        xs = sorted({r[ix] for r in rows})
-        ts = sorted({r[it] for r in rows})
+        (xs, x_of), (ts, t_of) = axis_levels([r[ix] for r in rows]), axis_levels([r[it] for r in rows])
+        cells: dict[tuple[int, int], list[float]] = {}
+        for r in rows:
+            cells.setdefault((t_of(r[it]), x_of(r[ix])), []).append(r[metric])
         grid = np.full((len(ts), len(xs)), np.nan)
-        for i, t in enumerate(ts):
-            for j, x in enumerate(xs):
-                vals = [r[metric] for r in rows if r[ix] == x and r[it] == t]
-                if vals:
-                    grid[i, j] = np.mean(vals)
+        for (i, j), vals in cells.items():
+            grid[i, j] = np.mean(vals)
         fig, ax = plt.subplots(figsize=(6, 5))
         im = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis")
-        ax.set_xticks(range(len(xs)), [f"{x:g}" for x in xs])
-        ax.set_yticks(range(len(ts)), [f"{t:g}" for t in ts])
+        ax.set_xticks(range(len(xs)), xs)
+        ax.set_yticks(range(len(ts)), ts)
         for i in range(len(ts)):
             for j in range(len(xs)):
                 if np.isfinite(grid[i, j]):
@@ -124,10 +125,9 @@ def plot_sweep(directory: Path, rows: list[dict], axes: list[str], metric: str, 
     fig.savefig(directory / "pareto.png", dpi=120)
     plt.close(fig)
     for axis in axes:
-        values = sorted({r[axis] for r in rows}, key=lambda v: (isinstance(v, str), v))
-        means = [np.mean([r[metric] for r in rows if r[axis] == v]) for v in values]
+        groups = axis_groups(rows, axis, metric)
         fig, ax = plt.subplots(figsize=(5, 4))
-        ax.plot([str(v) for v in values], means, "o-")
+        ax.plot([label for label, _ in groups], [np.mean(vals) for _, vals in groups], "o-")
         ax.set_xlabel(axis)
         ax.set_ylabel(f"mean {metric}")
         ax.grid(alpha=0.3)

@@ -340,12 +340,8 @@ def report(path: str | Path, plot_dir: str | Path | None = None, metric: str = "
     lines = [f"{len(rows)} successful rows; axes: {', '.join(axes) or '(none)'}; metric: {metric}"]
     for axis in axes:
         lines.append(f"\nmarginal effect of {axis} on {metric} (mean over the other axes):")
-        groups: dict[Any, list[float]] = {}
-        for r in rows:
-            groups.setdefault(r[axis], []).append(r[metric])
-        for value in sorted(groups, key=lambda x: (isinstance(x, str), x)):
-            vals = groups[value]
-            lines.append(f"  {value!s:>12}: {np.mean(vals):.4g}  (n={len(vals)}, min {np.min(vals):.4g}, max {np.max(vals):.4g})")
+        for label, vals in axis_groups(rows, axis, metric):
+            lines.append(f"  {label:>12}: {np.mean(vals):.4g}  (n={len(vals)}, min {np.min(vals):.4g}, max {np.max(vals):.4g})")
     pareto = pareto_front(rows, metric, "energy_electrical_j")
     lines.append(f"\nPareto front, {metric} vs energy_electrical_j ({len(pareto)} points):")
     for r in pareto:
@@ -357,6 +353,26 @@ def report(path: str | Path, plot_dir: str | Path | None = None, metric: str = "
         plot_sweep(Path(plot_dir), rows, axes, metric, pareto)
         lines.append(f"\nwrote plots to {plot_dir}")
     return "\n".join(lines)
+
+
+def axis_levels(values: list[Any], max_levels: int = 12) -> tuple[list[str], Any]:
+    """Tick labels and a value -> index map: the distinct values of a grid axis, or 8 equal bins
+    (labelled by their centres) of a randomly sampled one."""
+    distinct = sorted(set(values), key=lambda v: (isinstance(v, str), v))
+    if len(distinct) <= max_levels or any(isinstance(v, str) for v in distinct):
+        return [f"{v:g}" if isinstance(v, float) else str(v) for v in distinct], distinct.index
+    edges = np.linspace(distinct[0], distinct[-1], 9)
+    centres = 0.5 * (edges[1:] + edges[:-1])
+    return [f"{c:.3g}" for c in centres], lambda v: min(int(np.searchsorted(edges, v, side="right")) - 1, 7)
+
+
+def axis_groups(rows: list[dict[str, Any]], axis: str, metric: str) -> list[tuple[str, list[float]]]:
+    """The metric's values per level of an axis (see ``axis_levels``), in axis order."""
+    labels, index_of = axis_levels([r[axis] for r in rows])
+    groups: list[list[float]] = [[] for _ in labels]
+    for r in rows:
+        groups[index_of(r[axis])].append(r[metric])
+    return [(label, vals) for label, vals in zip(labels, groups) if vals]
 
 
 def pareto_front(rows: list[dict[str, Any]], a: str, b: str) -> list[dict[str, Any]]:

@@ -112,3 +112,36 @@ def test_design_finds_the_threshold_of_a_fine_scan():
                  tol=0.25, log=lambda *_: None)
     assert out["feasible"] and first - 2 < out["threshold"] <= first + 1e-9
     assert len(out["runs"]) <= 2 + 7  # the two ends and log2(20 / 0.25) bisections
+
+
+def test_report_marginals_pareto_and_plots(tmp_path):
+    """Report on a synthetic table: grid axes by value, a sampled axis in 8 bins, the Pareto front."""
+    import numpy as np
+
+    from suspension.sweep import axis_groups, pareto_front, report, write_table
+
+    rng = np.random.default_rng(0)
+    rows = []
+    for k in range(120):
+        inertia, torque, speed = [1.0, 0.7, 0.46][k % 3], [10.0, 20.0][k % 2], float(rng.uniform(30, 100))
+        comfort = 0.5 * inertia - 0.01 * torque + 0.001 * speed
+        rows.append({"case_id": f"c{k}", "case_index": k, "variant": "baseline", "eha.inertia_scale": inertia,
+                     "eha.peak_torque_nm": torque, "road.speed_kmh": speed, "status": "ok", "error": "",
+                     "body_accel_wk_rms": comfort, "energy_electrical_j": 1e4 * torque / inertia})
+    out = tmp_path / "r.parquet"
+    write_table(out, rows)
+    by_inertia = dict(axis_groups(rows, "eha.inertia_scale", "body_accel_wk_rms"))
+    assert list(by_inertia) == ["0.46", "0.7", "1"]
+    assert np.mean(by_inertia["1"]) == pytest.approx(np.mean([r["body_accel_wk_rms"] for r in rows
+                                                               if r["eha.inertia_scale"] == 1.0]))
+    speed_bins = axis_groups(rows, "road.speed_kmh", "body_accel_wk_rms")
+    assert len(speed_bins) == 8 and sum(len(v) for _, v in speed_bins) == 120
+    front = pareto_front(rows, "body_accel_wk_rms", "energy_electrical_j")
+    for r in rows:  # nothing on the front is dominated
+        for f in front:
+            assert not (r["body_accel_wk_rms"] < f["body_accel_wk_rms"] and r["energy_electrical_j"] < f["energy_electrical_j"])
+    text = report(out, plot_dir=tmp_path / "plots")
+    assert "marginal effect of road.speed_kmh" in text and "Pareto front" in text
+    assert {p.name for p in (tmp_path / "plots").iterdir()} == {
+        "heatmap.png", "pareto.png", "marginal_eha_inertia_scale.png", "marginal_eha_peak_torque_nm.png",
+        "marginal_road_speed_kmh.png"}
