@@ -19,7 +19,7 @@ from .control import LQR, Controller, CornerState, design_lqr
 from .eha import EHA, EHAParams
 from .metrics import MetricsAccumulator, Result
 from .road import RoadProfile
-from .vehicle import Vehicle, VehicleParams
+from .vehicle import WHEEL_DROP_M, Vehicle, VehicleParams
 
 
 class DivergenceError(RuntimeError):
@@ -73,9 +73,15 @@ def eha_for_vehicle(params: EHAParams, vehicle: VehicleParams, size_bypass: bool
     return params.with_overrides(**over)
 
 
-def simulate(cfg: SimConfig, variant: Variant, *, keep_traces: bool = True) -> Result:
+def simulate(cfg: SimConfig, variant: Variant, *, keep_traces: bool = True, engine: str = "auto") -> Result:
     """Run one variant. The result holds the metrics, accumulated as the run goes, and — with
-    ``keep_traces`` — time (s) and named signals at ``log_hz``, SI units."""
+    ``keep_traces`` — time (s) and named signals at ``log_hz``, SI units.
+
+    ``engine``: ``"python"`` (the loop below), ``"compiled"`` (the same loop in ``kernel``, same
+    numbers bit for bit) or ``"auto"`` (compiled when numba is installed and the run is at least
+    ``COMPILED_MIN_STEPS`` long, so short runs do not pay numba's import)."""
+    if engine not in ("auto", "python", "compiled"):
+        raise ValueError(f"engine must be 'auto', 'python' or 'compiled', got {engine!r}")
     dt = cfg.physics_dt
     n_ctrl = steps_per("controller_hz", cfg.controller_hz, dt)
     n_log = steps_per("log_hz", cfg.log_hz, dt)
@@ -112,6 +118,14 @@ def simulate(cfg: SimConfig, variant: Variant, *, keep_traces: bool = True) -> R
     bar = _progress(cfg.progress, n_log_samples * n_log, variant.name)
     kt = p.tyre_stiffness_n_per_m
     stroke = p.stroke_half_m
+    fast = None
+    if engine == "compiled" or (engine == "auto" and n_steps >= COMPILED_MIN_STEPS):
+        kernel = _kernel()
+        if kernel is not None:
+            fast = _CompiledLoop(kernel, veh, controller, variant, ehas, c_bypass, n_ctrl, n_log, block, stroke)
+        elif engine == "compiled":
+            raise RuntimeError("the compiled engine needs numba (pip install 'suspension[fast]') and libmujoco")
+    info["engine"] = "compiled" if fast is not None else "python"
     step0 = 0
     for sample0 in range(0, n_log_samples, block):
         m = min(block, n_log_samples - sample0)
@@ -119,34 +133,11 @@ def simulate(cfg: SimConfig, variant: Variant, *, keep_traces: bool = True) -> R
         # The road under each wheel for this block (the rear wheel runs the wheelbase behind).
         t_block = (step0 + np.arange(n_block)) * dt
         road = [cfg.road.sample(t_block, cfg.speed_m_s, offset_m=o) for o in offsets]
-        road_z = [z.tolist() for z, _ in road]
-        road_v = [v.tolist() for _, v in road]
-        for j in range(n_block):
-            veh.begin_step()
-            zr = [road_z[k][j] for k in range(nc)]
-            vr = [road_v[k][j] for k in range(nc)]
-            veh.apply_tyres(zr, vr)
-            if (step0 + j) % n_ctrl == 0:
-                for k in range(nc):
-                    state = CornerState(veh.suspension_travel(k), veh.suspension_velocity(k), veh.body_velocity(k),
-                                        veh.wheel_velocity(k), (veh.tyre_load[k] - veh.tyre_static[k]) / kt)
-                    demand[k] = controller.force(state)
-            if variant.kind == "ideal":
-                forces = demand[:]
-            elif variant.kind == "eha":
-                for k in range(nc):
-                    v = veh.suspension_velocity(k)
-                    # The drive tracks the damper's law plus the demand; the bypass supplies −c_b·v itself.
-                    forces[k] = ehas[k].step(demand[k] - c_bypass * v, piston_velocity=v,
-                                             piston_position=veh.suspension_travel(k))
-            veh.set_strut_forces(forces)
-            veh.end_step()
-            if (j + 1) % n_log == 0:
-                log.record((j + 1) // n_log - 1, veh, zr, demand, forces, ehas)
-                if not math.isfinite(veh.heave_acceleration()) or any(
-                        abs(veh.suspension_travel(k)) > 3 * stroke for k in range(nc)):
-                    raise DivergenceError(f"{variant.name}: simulation diverged at t = {(step0 + j + 1) * dt:.4f} s "
-                                          f"({veh.state_summary()})")
+        if fast is not None:
+            fast.run(road, step0, n_block, m, log, variant.name)
+        else:
+            _python_block(veh, road, step0, n_block, n_ctrl, n_log, controller, variant, ehas, c_bypass, demand,
+                          forces, log, stroke)
         signals = log.signals(m)
         accumulator.update(signals)
         if keep_traces:
@@ -168,6 +159,116 @@ def simulate(cfg: SimConfig, variant: Variant, *, keep_traces: bool = True) -> R
     time = (np.arange(n_log_samples) + 1) * n_log * dt if keep_traces else np.zeros(0)
     traces = {k: np.concatenate([b[k] for b in kept]) for k in kept[0]} if kept else {}
     return Result(time=time, signals=traces, info=info, metrics=metrics)
+
+
+def _python_block(veh: Vehicle, road, step0: int, n_block: int, n_ctrl: int, n_log: int, controller, variant: Variant,
+                  ehas: list[EHA], c_bypass: float, demand: list[float], forces: list[float], log: "_Log",
+                  stroke: float) -> None:
+    """``n_block`` physics steps of the coupled loop; ``demand`` and ``forces`` carry over (updated in place)."""
+    nc = len(veh.corners)
+    kt = veh.params.tyre_stiffness_n_per_m
+    road_z = [z.tolist() for z, _ in road]
+    road_v = [v.tolist() for _, v in road]
+    for j in range(n_block):
+        veh.begin_step()
+        zr = [road_z[k][j] for k in range(nc)]
+        vr = [road_v[k][j] for k in range(nc)]
+        veh.apply_tyres(zr, vr)
+        if (step0 + j) % n_ctrl == 0:
+            for k in range(nc):
+                state = CornerState(veh.suspension_travel(k), veh.suspension_velocity(k), veh.body_velocity(k),
+                                    veh.wheel_velocity(k), (veh.tyre_load[k] - veh.tyre_static[k]) / kt)
+                demand[k] = controller.force(state)
+        if variant.kind == "ideal":
+            forces[:] = demand
+        elif variant.kind == "eha":
+            for k in range(nc):
+                v = veh.suspension_velocity(k)
+                # The drive tracks the damper's law plus the demand; the bypass supplies −c_b·v itself.
+                forces[k] = ehas[k].step(demand[k] - c_bypass * v, piston_velocity=v,
+                                         piston_position=veh.suspension_travel(k))
+        veh.set_strut_forces(forces)
+        veh.end_step()
+        if (j + 1) % n_log == 0:
+            log.record((j + 1) // n_log - 1, veh, zr, demand, forces, ehas)
+            if not math.isfinite(veh.heave_acceleration()) or any(
+                    abs(veh.suspension_travel(k)) > 3 * stroke for k in range(nc)):
+                raise DivergenceError(f"{variant.name}: simulation diverged at t = {(step0 + j + 1) * veh.timestep:.4f} s "
+                                      f"({veh.state_summary()})")
+
+
+COMPILED_MIN_STEPS = 50_000  # 10 s at the default step: below this numba's import costs more than it saves
+
+
+def _kernel():
+    """The compiled loop's module, or None without numba or a loadable libmujoco."""
+    try:
+        from . import kernel
+    except ImportError:
+        return None
+    return kernel if kernel.mujoco_steps() is not None else None
+
+
+class _CompiledLoop:
+    """Runs blocks of the loop above in ``kernel``; state goes back to the Python objects after each."""
+
+    def __init__(self, kernel, veh: Vehicle, controller, variant: Variant, ehas: list[EHA], c_bypass: float,
+                 n_ctrl: int, n_log: int, block: int, stroke: float) -> None:
+        self.kernel, self.veh, self.ehas = kernel, veh, ehas
+        self.steps = kernel.mujoco_steps()
+        nc = len(veh.corners)
+        g = [veh._qz, veh._vz, veh._qp, veh._vp, 0, 0, 0, 0, 0, 0, 0, 0]
+        for k in range(nc):
+            g[4 + 2 * k], g[5 + 2 * k] = veh._qs[k], veh._vs[k]
+            g[8 + k], g[10 + k] = veh._wheel[k], veh._act[k]
+        self.geometry = np.array(g, np.int64)
+        self.arm = np.array(veh.arm + [0.0] * (2 - nc), float)
+        self.deflection0 = np.array(veh._deflection0, float)
+        self.tyre_static = np.array(veh.tyre_static, float)
+        self.ctrl_kind, self.gains = kernel.controller_gains(controller)
+        self.kind = kernel.VARIANT_KINDS[variant.kind]
+        self.c_bypass = c_bypass
+        self.n_ctrl, self.n_log, self.stroke = n_ctrl, n_log, stroke
+        self.demand, self.forces = np.zeros(nc), np.zeros(nc)
+        self.tyre_load = np.array(veh.tyre_load, float)
+        self.buffer = np.zeros((4 + 20 * nc, block))
+        if ehas:
+            packed = [kernel.pack_eha(e) for e in ehas]
+            self.coef = np.array([c for c, _, _ in packed])
+        else:
+            self.coef = np.zeros((nc, len(kernel._COEF)))
+
+    def run(self, road, step0: int, n_block: int, m: int, log: "_Log", name: str) -> None:
+        k, veh, d = self.kernel, self.veh, self.veh.data
+        if self.ehas:
+            packed = [k.pack_eha(e) for e in self.ehas]
+            state = np.array([s for _, s, _ in packed])
+            ticks = np.array([t for _, _, t in packed], np.int64)
+        else:
+            state, ticks = np.zeros((len(veh.corners), len(k._STATE))), np.zeros(len(veh.corners), np.int64)
+        road_z = np.array([z for z, _ in road])
+        road_v = np.array([v for _, v in road])
+        p = veh.params
+        stop = k.run_block(*self.steps, veh.model._address, d._address, d.qpos, d.qvel, d.qacc, d.xfrc_applied, d.ctrl,
+                              self.geometry, self.arm, self.deflection0, self.tyre_static, p.tyre_stiffness_n_per_m,
+                              p.tyre_damping_n_s_per_m, WHEEL_DROP_M, road_z, road_v, step0, n_block, self.n_ctrl,
+                              self.n_log, self.ctrl_kind, self.gains, self.kind, self.c_bypass, self.coef, state,
+                              ticks, self.demand, self.forces, self.tyre_load, self.buffer, 3 * self.stroke)
+        for e, s, t in zip(self.ehas, state, ticks):
+            k.unpack_eha(e, s, int(t))
+        veh.tyre_load = self.tyre_load.tolist()
+        veh._refresh()
+        buf, a = self.buffer, log.arrays
+        for row, name_ in enumerate(k.BODY_SIGNALS):
+            if name_ in a:
+                a[name_][:m] = buf[row, :m]
+        for corner, suffix in enumerate(log.suffix):
+            for row, name_ in enumerate(k.CORNER_SIGNALS):
+                if name_ + suffix in a:
+                    a[name_ + suffix][:m] = buf[4 + 20 * corner + row, :m]
+        if stop >= 0:
+            raise DivergenceError(f"{name}: simulation diverged at t = {(step0 + stop + 1) * veh.timestep:.4f} s "
+                                  f"({veh.state_summary()})")
 
 
 class _Log:

@@ -82,10 +82,12 @@ def test_lqr_cost_equals_riccati_closed_form():
         assert closed_loop_cost(k * scale) > optimal
 
 
-def test_divergence_stops_with_time_and_state():
+@pytest.mark.parametrize("engine", ["python", "compiled"])
+def test_divergence_stops_with_time_and_state(engine):
     # A tyre stiffer than the explicit tyre coupling can carry at this step.
     cfg = SimConfig(model="quarter_car", vehicle=VehicleParams(tyre_stiffness_n_per_m=1e10),
                     controller=Skyhook(), road=RoadProfile([ISO8608(seed=1)], -10, 200), speed_m_s=20.0,
                     duration_s=2.0, physics_dt=1e-3)
-    with pytest.raises(DivergenceError, match=r"diverged at t = .* s \(body_z="):
-        simulate(cfg, Variant("passive", "passive"))
+    with pytest.raises(DivergenceError, match=r"diverged at t = .* s \(body_z=") as caught:
+        simulate(cfg, Variant("passive", "passive"), engine=engine)
+    assert caught.value.args[0].startswith("passive: simulation diverged at t = 0.0")

@@ -144,7 +144,8 @@ def test_streamed_metrics_equal_metrics_of_the_full_traces():
                 assert r.metrics[key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
 
 
-def test_default_scenario_metrics_are_pinned():
+@pytest.mark.parametrize("engine", ["python", "compiled"])
+def test_default_scenario_metrics_are_pinned(engine):
     """Optimisations must not change results: 5 s of the default scenario against stored numbers."""
     import json
     from pathlib import Path
@@ -153,6 +154,6 @@ def test_default_scenario_metrics_are_pinned():
     spec, _ = sc.load(pinned["scenario"], [f"duration_s={pinned['duration_s']}"])
     cfg = sc.build_config(spec)
     for name, expected in pinned["variants"].items():
-        got = simulate(cfg, sc.build_variant(spec, name), keep_traces=False).metrics
+        got = simulate(cfg, sc.build_variant(spec, name), keep_traces=False, engine=engine).metrics
         for key, value in expected.items():
             assert got[key] == pytest.approx(value, rel=1e-9, abs=1e-12), (name, key)

@@ -1,0 +1,297 @@
+"""The coupled per-step loop compiled with numba: tyres, controller, cascade drive, EHA and the
+MuJoCo step, with no interpreter in between.
+
+It is the same arithmetic as ``sim.simulate``'s Python loop, ``Vehicle``, the controllers,
+``CascadeDrive`` (force mode) and ``EHA.step`` (strut), operation for operation, so both give the
+same numbers bit for bit (``tests/test_kernel.py``). MuJoCo is called through its C library
+(``mj_step1``/``mj_step2`` on the raw model/data pointers); state moves between the Python objects
+and the kernel's flat arrays once per block (one simulated second), so everything outside the loop
+— metrics, energy reports, divergence messages — is unchanged.
+
+Optional: importing this module needs numba (``pip install 'suspension[fast]'``); ``mujoco_steps()``
+is None when ``libmujoco`` cannot be loaded. Either way the Python loop runs instead. The C
+functions are passed in as arguments, never baked into the compiled code, so numba's on-disk cache
+stays valid across processes.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import functools
+import glob
+import math
+import os
+
+import numba
+import numpy as np
+
+# Rows of the log buffer: four body signals, then CORNER_SIGNALS rows per corner.
+BODY_SIGNALS = ("heave_accel", "body_height", "pitch_accel", "pitch")
+CORNER_SIGNALS = ("road_height", "suspension_travel", "suspension_velocity", "tyre_load", "wheel_height",
+                  "body_accel_corner", "force_demand", "force_delivered", "eha_current", "eha_voltage", "eha_speed",
+                  "eha_torque", "eha_torque_limit", "eha_pressure", "eha_pump_flow", "eha_power", "eha_temperature",
+                  "eha_relief_flow", "eha_at_current_limit", "eha_at_speed_limit")
+CONTROLLER_KINDS = {"Skyhook": 0, "Groundhook": 1, "Hybrid": 2, "LQR": 3}
+VARIANT_KINDS = {"passive": 0, "ideal": 1, "eha": 2}
+
+# EHA coefficients (per corner), in this order.
+_COEF = ("a00", "a01", "a02", "a10", "a11", "a12", "a20", "a21", "a22", "bu0", "bu1", "bu2", "be0", "be1", "be2",
+         "R", "L", "J", "kvm", "kt", "A", "D", "C", "k_pump", "k_cyl", "k_byp", "kvp", "p_relief", "dt",
+         "th_decay", "th_rth", "th_amb",
+         "t_current", "t_speed", "t_outer", "kp_i", "ki_i", "kp_w", "ki_w", "kp_p", "ki_p", "ff_inertia", "ff_load",
+         "d_inertia", "d_kvm", "d_kt", "kc", "i_max", "p_max", "w_max", "u_max", "d_area", "d_disp", "leak_total",
+         "vp", "d_p_relief", "ratio_outer", "ratio_speed", "ratio_current")
+# EHA and drive state (per corner), in this order; the energy terms end it.
+_STATE = ("i", "w", "p", "voltage", "temperature", "relief_flow", "time",
+          "int_i", "int_w", "int_outer", "w_ref", "w_ref_prev", "w_ref_rate", "i_ref", "i_limit", "pressure_ref",
+          "sat_current", "sat_voltage", "sat_speed",
+          "electrical_in", "copper_loss", "motor_viscous_loss", "pump_leakage_loss", "cylinder_leakage_loss",
+          "bypass_loss", "relief_loss", "piston_damping_loss", "mechanical_work_out", "stored_final")
+_ENERGY = _STATE[_STATE.index("electrical_in"):]
+_DRIVE_FLOATS = ("int_i", "int_w", "int_outer", "w_ref", "w_ref_prev", "w_ref_rate", "i_ref", "i_limit",
+                 "pressure_ref")
+
+
+@functools.lru_cache(maxsize=1)
+def mujoco_steps():
+    """``mj_step1`` and ``mj_step2`` of the C library the ``mujoco`` module loaded, or None."""
+    import mujoco
+
+    here = os.path.dirname(mujoco.__file__)
+    libs = sorted(glob.glob(os.path.join(here, "libmujoco.so*")) + glob.glob(os.path.join(here, "libmujoco*.dylib"))
+                  + glob.glob(os.path.join(here, "mujoco.dll")))
+    if not libs:
+        return None
+    lib = ctypes.CDLL(libs[0])
+    signature = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)
+    return tuple(signature(ctypes.cast(f, ctypes.c_void_p).value) for f in (lib.mj_step1, lib.mj_step2))
+
+
+njit = numba.njit(cache=True, nogil=True)
+
+
+@njit
+def clamp(value, limit):
+    return limit if value > limit else (-limit if value < -limit else value)
+
+@njit
+def eha_step(c, s, tick, command, v, x):
+    """CascadeDrive.update (force mode) then EHA.step (strut); returns the rod force (N)."""
+    i0, w0, p0 = s[0], s[1], s[2]
+    exo = v
+    # -- drive -------------------------------------------------------------------------------
+    if tick % int(c[56]) == 0:  # outer (force) loop
+        p_ref = clamp((command + c[54] * v) / c[51], c[55])
+        s[15] = p_ref
+        error = p_ref - p0
+        flow = c[51] * v + c[53] * p_ref + c[39] * error + s[9]
+        w_unsat = flow / c[52]
+        w_ref = clamp(w_unsat, c[49])
+        sat = w_ref != w_unsat
+        s[18] = 1.0 if sat else 0.0
+        free = not (sat and error * w_unsat > 0)
+        s[9] += c[40] * error * c[34] * (1.0 if free else 0.0)
+        s[11] = s[10]
+        s[10] = w_ref
+        s[12] = (s[10] - s[11]) / c[34]
+    if tick % int(c[57]) == 0:  # speed loop
+        error = s[10] - w0
+        torque_ff = c[41] * c[43] * s[12] + c[42] * c[52] * p0 + c[44] * w0
+        i_unsat = c[37] * error + s[8] + torque_ff / c[45]
+        speed_abs = abs(w0)
+        denom = c[45] * (1e-9 if 1e-9 > speed_abs else speed_abs)
+        power_limit = c[48] / denom
+        limit = power_limit if power_limit < c[47] else c[47]
+        s[14] = limit
+        i_ref = clamp(i_unsat, limit)
+        sat = i_ref != i_unsat
+        s[16] = 1.0 if sat else 0.0
+        free = not (sat and error * i_unsat > 0)
+        s[8] += c[38] * error * c[33] * (1.0 if free else 0.0)
+        s[13] = i_ref
+    if tick % int(c[58]) == 0:  # current loop
+        error = s[13] - i0
+        u_unsat = c[35] * error + s[7] + c[46] * w0
+        u_new = clamp(u_unsat, c[50])
+        sat = u_new != u_unsat
+        s[17] = 1.0 if sat else 0.0
+        free = not (sat and error * u_unsat > 0)
+        s[7] += c[36] * error * c[32] * (1.0 if free else 0.0)
+        s[3] = u_new
+    u = s[3]
+    # -- EHA: exact ZOH of the linear core, then the relief valve ------------------------------
+    n0 = c[0] * i0 + c[1] * w0 + c[2] * p0 + c[9] * u + c[12] * exo
+    n1 = c[3] * i0 + c[4] * w0 + c[5] * p0 + c[10] * u + c[13] * exo
+    p1 = c[6] * i0 + c[7] * w0 + c[8] * p0 + c[11] * u + c[14] * exo
+    p_cap = clamp(p1, c[27])
+    relief_loss = 0.5 * c[22] * (p1 * p1 - p_cap * p_cap)
+    s[5] = c[22] * (abs(p1) - abs(p_cap)) / c[28]
+    p1 = p_cap
+    i1, w1 = n0, n1
+    h = 0.5 * c[28]
+    pp = p0 * p0 + p1 * p1
+    s[19] += h * u * (i0 + i1)
+    copper = h * c[15] * (i0 * i0 + i1 * i1)
+    s[20] += copper
+    s[21] += h * c[18] * (w0 * w0 + w1 * w1)
+    s[22] += h * c[23] * pp
+    s[23] += h * c[24] * pp
+    s[24] += h * c[25] * pp
+    s[26] += h * c[26] * (v * v + v * v)
+    s[27] += h * ((c[20] * p0 - c[26] * v) * v + (c[20] * p1 - c[26] * v) * v)
+    s[25] += relief_loss
+    s[0], s[1], s[2] = i1, w1, p1
+    s[28] = 0.5 * c[16] * i1 ** 2 + 0.5 * c[17] * w1 ** 2 + 0.5 * c[22] * p1 ** 2
+    steady = c[31] + (copper / c[28]) * c[30]
+    s[4] = steady + (s[4] - steady) * c[29]
+    s[6] += c[28]
+    return c[20] * p1 - c[26] * v
+
+@njit
+def wheel_height(q, g, arm, k, wheel_drop):
+    if g[2] < 0:
+        return q[g[0]] - q[g[4 + 2 * k]]
+    th, st = q[g[2]], q[g[4 + 2 * k]]
+    return q[g[0]] - arm[k] * math.sin(th) - (wheel_drop + st) * math.cos(th) + wheel_drop
+
+@njit
+def wheel_velocity(q, v, g, arm, k, wheel_drop):
+    if g[2] < 0:
+        return v[g[1]] - v[g[5 + 2 * k]]
+    th, w = q[g[2]], v[g[3]]
+    st, sd = q[g[4 + 2 * k]], v[g[5 + 2 * k]]
+    return v[g[1]] - arm[k] * math.cos(th) * w + (wheel_drop + st) * math.sin(th) * w - sd * math.cos(th)
+
+@njit
+def body_velocity(q, v, g, arm, k):
+    if g[2] < 0:
+        return v[g[1]]
+    return v[g[1]] - arm[k] * math.cos(q[g[2]]) * v[g[3]]
+
+@njit
+def run_block(mj_step1, mj_step2, m_ptr, d_ptr, qpos, qvel, qacc, xfrc, ctrl, g, arm, deflection0, tyre_static, tyre_k, tyre_c,
+              wheel_drop, road_z, road_v, step0, n_block, n_ctrl, n_log, ctrl_kind, gains, kind, c_bypass,
+              coef, state, ticks, demand, forces, tyre_load, log, travel_bound):
+    """Advance ``n_block`` physics steps; returns -1, or the step index j at which it diverged."""
+    nc = demand.shape[0]
+    for j in range(n_block):
+        mj_step1(m_ptr, d_ptr)
+        for k in range(nc):  # tyres
+            zw = wheel_height(qpos, g, arm, k, wheel_drop)
+            vw = wheel_velocity(qpos, qvel, g, arm, k, wheel_drop)
+            f = tyre_k * (deflection0[k] + road_z[k, j] - zw) + tyre_c * (road_v[k, j] - vw)
+            f = f if f > 0.0 else 0.0
+            tyre_load[k] = f
+            xfrc[g[8 + k], 2] = f
+        if (step0 + j) % n_ctrl == 0:
+            for k in range(nc):
+                bv = body_velocity(qpos, qvel, g, arm, k)
+                wv = wheel_velocity(qpos, qvel, g, arm, k, wheel_drop)
+                if ctrl_kind == 0:
+                    demand[k] = -gains[0] * bv
+                elif ctrl_kind == 1:
+                    demand[k] = gains[0] * wv
+                elif ctrl_kind == 2:
+                    demand[k] = -gains[2] * gains[0] * bv + (1 - gains[2]) * gains[1] * wv
+                else:
+                    td = (tyre_load[k] - tyre_static[k]) / tyre_k
+                    demand[k] = -(gains[0] * qpos[g[4 + 2 * k]] + gains[1] * bv - gains[2] * td + gains[3] * wv)
+        if kind == 1:
+            for k in range(nc):
+                forces[k] = demand[k]
+        elif kind == 2:
+            for k in range(nc):
+                vel = qvel[g[5 + 2 * k]]
+                forces[k] = eha_step(coef[k], state[k], ticks[k], demand[k] - c_bypass * vel, vel,
+                                     qpos[g[4 + 2 * k]])
+                ticks[k] += 1
+        for k in range(nc):
+            ctrl[g[10 + k]] = forces[k]
+        mj_step2(m_ptr, d_ptr)
+        if (j + 1) % n_log == 0:
+            i = (j + 1) // n_log - 1
+            heave = qacc[g[1]]
+            th = qpos[g[2]] if g[2] >= 0 else 0.0
+            w = qvel[g[3]] if g[3] >= 0 else 0.0
+            pitch_acc = qacc[g[3]] if g[3] >= 0 else 0.0
+            log[0, i] = heave
+            log[1, i] = qpos[g[0]]
+            log[2, i] = pitch_acc
+            log[3, i] = th
+            diverged = not math.isfinite(heave)
+            for k in range(nc):
+                r = 4 + 20 * k
+                travel = qpos[g[4 + 2 * k]]
+                log[r, i] = road_z[k, j]
+                log[r + 1, i] = travel
+                log[r + 2, i] = qvel[g[5 + 2 * k]]
+                log[r + 3, i] = tyre_load[k]
+                log[r + 4, i] = wheel_height(qpos, g, arm, k, wheel_drop)
+                log[r + 5, i] = heave - arm[k] * (math.cos(th) * pitch_acc - math.sin(th) * w * w)
+                log[r + 6, i] = demand[k]
+                log[r + 7, i] = forces[k]
+                if kind == 2:
+                    c, s = coef[k], state[k]
+                    log[r + 8, i] = s[0]
+                    log[r + 9, i] = s[3]
+                    log[r + 10, i] = s[1]
+                    log[r + 11, i] = c[19] * s[0]
+                    log[r + 12, i] = c[19] * s[14]
+                    log[r + 13, i] = s[2]
+                    log[r + 14, i] = c[21] * s[1]
+                    log[r + 15, i] = s[3] * s[0]
+                    log[r + 16, i] = s[4]
+                    log[r + 17, i] = s[5]
+                    log[r + 18, i] = s[16]
+                    log[r + 19, i] = s[18]
+                if abs(travel) > travel_bound:
+                    diverged = True
+            if diverged:
+                return j
+    return -1
+
+
+
+def pack_eha(eha) -> tuple[np.ndarray, np.ndarray, int]:
+    """An ``EHA`` (strut, force mode) as the kernel's coefficient row, state row and drive tick."""
+    d = eha.drive
+    ad, bu, be = eha._ad_rows, eha._bd_u, eha._bd_exo
+    coef = [*ad[0], *ad[1], *ad[2], *bu, *be, eha._R, eha._L, eha._J, eha._kvm, eha._kt, eha._A, eha._D, eha._C,
+            eha._k_pump, eha._k_cyl, eha._k_byp, eha._kvp, eha._p_relief, eha.dt, eha._th_decay, eha._th_rth,
+            eha._th_amb, d.t_current, d.t_speed, d.t_outer, d.kp_i, d.ki_i, d.kp_w, d.ki_w, d.kp_p, d.ki_p,
+            d.ff_inertia, d.ff_load, d.inertia, d.kvm, d.kt, d.kc, d.i_max, d.p_max, d.w_max, d.u_max, d.area, d.disp,
+            d.leak_total, d.vp, d.p_relief, d.ratio_outer, d.ratio_speed, d.ratio_current]
+    e = eha.energy
+    state = [*eha.state, eha.voltage, eha.winding_temperature_c, eha.relief_flow, eha.time,
+             *(getattr(d, n) for n in _DRIVE_FLOATS),
+             float(d.saturated_current), float(d.saturated_voltage), float(d.saturated_speed),
+             *(getattr(e, n) for n in _ENERGY)]
+    return np.array(coef, float), np.array(state, float), d.tick
+
+
+def unpack_eha(eha, state: np.ndarray, tick: int) -> None:
+    """Write the kernel's state row back into the ``EHA`` and its drive."""
+    s = state.tolist()
+    d, e = eha.drive, eha.energy
+    eha.state = s[0:3]
+    eha.voltage, eha.winding_temperature_c, eha.relief_flow, eha.time = s[3:7]
+    for n, value in zip(_DRIVE_FLOATS, s[7:16]):
+        setattr(d, n, value)
+    d.saturated_current, d.saturated_voltage, d.saturated_speed = (bool(v) for v in s[16:19])
+    d.voltage = eha.voltage
+    d.tick = tick
+    for n, value in zip(_ENERGY, s[19:]):
+        setattr(e, n, value)
+
+
+def controller_gains(controller) -> tuple[int, np.ndarray]:
+    name = type(controller).__name__
+    if name == "Skyhook":
+        g = [controller.sky_damping_n_s_per_m]
+    elif name == "Groundhook":
+        g = [controller.ground_damping_n_s_per_m]
+    elif name == "Hybrid":
+        g = [controller.sky_damping_n_s_per_m, controller.ground_damping_n_s_per_m, controller.alpha]
+    else:
+        g = list(controller.gain)
+    return CONTROLLER_KINDS[name], np.array(g + [0.0] * (4 - len(g)), float)

@@ -1,0 +1,41 @@
+"""The compiled loop is the Python loop: same traces, metrics and EHA state, bit for bit."""
+
+import numpy as np
+import pytest
+
+from suspension import scenario as sc
+from suspension.sim import simulate
+
+SCENARIOS = [("iso8608_c_72kmh", []), ("iso8608_c_72kmh_lqr", []), ("half_car_speed_bump_20kmh", []),
+             ("iso8608_b_72kmh", ["controller.type=groundhook"]), ("iso8608_b_72kmh", ["controller.type=hybrid"]),
+             ("half_car_iso8608_c_72kmh", ["eha.inertia_scale=0.7", "eha.peak_torque_nm=14"])]
+
+
+@pytest.mark.parametrize("name,sets", SCENARIOS, ids=lambda x: x if isinstance(x, str) else "-".join(x))
+def test_compiled_loop_equals_python_loop_bit_for_bit(name, sets):
+    spec, _ = sc.load(name, ["duration_s=2.3", *sets])  # blocks of 1 s and a partial one
+    cfg = sc.build_config(spec)
+    for variant in spec.variants:
+        v = sc.build_variant(spec, variant)
+        py = simulate(cfg, v, engine="python")
+        fast = simulate(cfg, v, engine="compiled")
+        assert py.signals.keys() == fast.signals.keys()
+        for key in py.signals:
+            assert np.array_equal(py.signals[key], fast.signals[key]), (variant, key)
+        assert py.metrics == fast.metrics
+        assert (py.info.pop("engine"), fast.info.pop("engine")) == ("python", "compiled")
+        assert py.info == fast.info  # the EHA energy account came back from the kernel intact
+
+
+def test_auto_engine_compiles_long_runs_only():
+    from suspension.sim import COMPILED_MIN_STEPS
+
+    def engine_for(duration_s):
+        spec, _ = sc.load("iso8608_c_72kmh", [f"duration_s={duration_s}"])
+        return simulate(sc.build_config(spec), sc.build_variant(spec, "improved"), keep_traces=False).info["engine"]
+
+    threshold_s = COMPILED_MIN_STEPS * 2e-4
+    assert engine_for(1.0) == "python" and engine_for(threshold_s) == "compiled"
+    spec, _ = sc.load("iso8608_c_72kmh", ["duration_s=1"])
+    with pytest.raises(ValueError, match="engine must be"):
+        simulate(sc.build_config(spec), sc.build_variant(spec, "passive"), engine="numba")
