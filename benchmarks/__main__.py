@@ -52,6 +52,7 @@ def main(argv: list[str] | None = None) -> int:
     d, dp = args.duration, args.peer_duration
     cases = [("floor_python", d), ("floor_rollout", d), ("ours_quarter_passive", d), ("ours_quarter_baseline", d),
              ("ours_quarter_improved", d), ("ours_half_baseline", d), ("ours_half_improved", d),
+             ("ours_python_quarter_improved", d), ("ours_python_half_improved", d),
              ("recording_quarter_improved", d), ("ours_quarter_improved", dp), ("hybrid_peer_improved", dp)]
     cases += [(f"peer_{m}_{r}_improved", dp) for m in ("lsoda", "radau") for r in PEER_RTOLS]
     cases += [("batch_1", dp), ("batch_16", dp), ("batch_256", dp / 4)]
@@ -76,6 +77,8 @@ def main(argv: list[str] | None = None) -> int:
     ratios = {
         "ours_over_floor_per_sim_s": ours_q["wall_s"] / floor["wall_s"],
         "ours_over_rollout_per_sim_s": ours_q["wall_s"] / by[("floor_rollout", d)]["wall_s"],
+        "python_loop_over_floor": by[("ours_python_quarter_improved", d)]["wall_s"] / floor["wall_s"],
+        "python_loop_over_compiled": by[("ours_python_quarter_improved", d)]["wall_s"] / ours_q["wall_s"],
         "ours_baseline_over_floor": by[("ours_quarter_baseline", d)]["wall_s"] / floor["wall_s"],
         "recording_overhead": by[("recording_quarter_improved", d)]["wall_s"] / ours_q["wall_s"] - 1,
         "peer_over_ours": {r["case"]: r["wall_s"] / ours_p["wall_s"] for r in peers},
@@ -100,6 +103,8 @@ def main(argv: list[str] | None = None) -> int:
     Path(args.json).write_text(json.dumps(payload, indent=2) + "\n")
     print(f"\nours / bare mj_step loop:      {ratios['ours_over_floor_per_sim_s']:.2f}×  (target ≤ 2×)")
     print(f"ours / mujoco.rollout:         {ratios['ours_over_rollout_per_sim_s']:.2f}×")
+    print(f"Python loop / bare loop:       {ratios['python_loop_over_floor']:.2f}×  "
+          f"({ratios['python_loop_over_compiled']:.1f}× the compiled loop)")
     print(f"recording overhead:            {ratios['recording_overhead'] * 100:.0f} %  (target ≤ 25 %)")
     for case, ratio in ratios["peer_over_ours"].items():
         print(f"{case:32s} {ratio:6.2f}× our time, body-accel RMS {ratios['peer_rms_deviation'][case] * 100:+.2f} % vs ours")

@@ -62,17 +62,25 @@ def floor_rollout(duration: float) -> dict:
     return {"wall_s": time.perf_counter() - t0, "sim_s": duration, "steps": n}
 
 
-def ours(model: str, variant: str, duration: float, record: bool = False) -> dict:
-    """The full coupled run of the default scenario: road, controller, EHA, metrics (+ recording)."""
+def ours(model: str, variant: str, duration: float, record: bool = False, engine: str = "auto") -> dict:
+    """The full coupled run of the default scenario: road, controller, EHA, metrics (+ recording).
+
+    ``setup_s`` covers loading the scenario and, for the compiled loop, a 10 ms warm-up run that
+    imports numba and loads the compiled code from its cache (``warmup_s``); ``wall_s`` is the run."""
     from suspension import scenario as sc
-    from suspension.sim import simulate
+    from suspension.sim import COMPILED_MIN_STEPS, simulate
 
     t_start = time.perf_counter()
     spec, text, cfg = _default_config(model, duration)
     v = sc.build_variant(spec, variant)
+    compiled = engine == "compiled" or (engine == "auto" and round(duration / cfg.physics_dt) >= COMPILED_MIN_STEPS)
+    t_warm = time.perf_counter()
+    if compiled:
+        simulate(_default_config(model, 0.01)[2], v, keep_traces=False, engine="compiled")
     t0 = time.perf_counter()
-    res = simulate(cfg, v, keep_traces=record)
-    out = {"wall_s": time.perf_counter() - t0, "setup_s": t0 - t_start, "sim_s": duration,
+    res = simulate(cfg, v, keep_traces=record, engine=engine)
+    out = {"wall_s": time.perf_counter() - t0, "setup_s": t0 - t_start, "warmup_s": t0 - t_warm,
+           "engine": res.info["engine"], "sim_s": duration,
            "steps": int(round(duration / cfg.physics_dt)), "body_accel_rms": res.metrics["body_accel_rms"]}
     if record:
         from suspension.recording import write_vehicle_recording
@@ -141,6 +149,8 @@ CASES = {
     "ours_half_baseline": lambda d: ours("half_car", "baseline", d),
     "ours_half_improved": lambda d: ours("half_car", "improved", d),
     "ours_quarter_passive": lambda d: ours("quarter_car", "passive", d),
+    "ours_python_quarter_improved": lambda d: ours("quarter_car", "improved", d, engine="python"),
+    "ours_python_half_improved": lambda d: ours("half_car", "improved", d, engine="python"),
     "recording_quarter_improved": lambda d: ours("quarter_car", "improved", d, record=True),
     "hybrid_peer_improved": lambda d: hybrid_peer("improved", d),
     **{f"peer_{m.lower()}_{r:.0e}_improved": (lambda d, m=m, r=r: peer(m, r, "improved", d))

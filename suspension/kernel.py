@@ -54,9 +54,12 @@ _DRIVE_FLOATS = ("int_i", "int_w", "int_outer", "w_ref", "w_ref_prev", "w_ref_ra
 
 @functools.lru_cache(maxsize=1)
 def mujoco_steps():
-    """``mj_step1`` and ``mj_step2`` of the C library the ``mujoco`` module loaded, or None."""
+    """``mj_step1`` and ``mj_step2`` of the C library the ``mujoco`` module loaded, or None (also when
+    the bindings do not expose the raw ``_address`` of their structs)."""
     import mujoco
 
+    if not (hasattr(mujoco.MjModel, "_address") and hasattr(mujoco.MjData, "_address")):
+        return None
     here = os.path.dirname(mujoco.__file__)
     libs = sorted(glob.glob(os.path.join(here, "libmujoco.so*")) + glob.glob(os.path.join(here, "libmujoco*.dylib"))
                   + glob.glob(os.path.join(here, "mujoco.dll")))
