@@ -78,6 +78,10 @@ def ours(model: str, variant: str, duration: float, record: bool = False, engine
     if compiled:
         simulate(_default_config(model, 0.01)[2], v, keep_traces=False, engine="compiled")
     t0 = time.perf_counter()
+    if record:  # as `suspension run --rrd` does
+        from suspension.recording import prefetch_rerun
+
+        prefetch_rerun()
     res = simulate(cfg, v, keep_traces=record, engine=engine)
     out = {"wall_s": time.perf_counter() - t0, "setup_s": t0 - t_start, "warmup_s": t0 - t_warm,
            "engine": res.info["engine"], "sim_s": duration,

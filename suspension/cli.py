@@ -75,6 +75,10 @@ def _run_variants(args: argparse.Namespace, names: list[str] | None) -> int:
                                                   and (e.below_variant is None or e.below_variant in names)]})
     cfg = sc.build_config(spec, progress=True)
     variants = [sc.build_variant(spec, n) for n in spec.variants]
+    if args.rrd:
+        from .recording import prefetch_rerun
+
+        prefetch_rerun()
     results, metrics = {}, {}
     for v in variants:
         try:

@@ -163,6 +163,7 @@ class _Channel:
 
     def update(self, a: np.ndarray) -> None:
         aw, self.zi = sosfilt(self.sos, a, zi=self.zi)
+        self.last_weighted = aw  # the block's weighted signal, for runs that keep traces
         self.n += a.size
         self.sum_sq += float(np.dot(a, a))
         sq = aw * aw

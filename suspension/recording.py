@@ -22,6 +22,16 @@ OTHER_COLOURS = [(230, 150, 20), (150, 60, 200), (20, 180, 180), (200, 90, 150)]
 VARIANT_SPACING_M = 2.5  # side-by-side offset of the variants' cars in the 3-D view
 
 
+def prefetch_rerun() -> None:
+    """Import Rerun in a background thread. Its import takes ~0.7 s; started before a run, it
+    overlaps the simulation (the compiled loop releases the GIL), so ``--rrd`` costs little more
+    than writing the file."""
+    import importlib
+    import threading
+
+    threading.Thread(target=importlib.import_module, args=("rerun",), daemon=True).start()
+
+
 def variant_colour(name: str, index: int) -> tuple[int, int, int]:
     return VARIANT_COLOURS.get(name, OTHER_COLOURS[index % len(OTHER_COLOURS)])
 
@@ -82,7 +92,7 @@ def log_vehicle_variant(rec, name: str, index: int, result: Result, *, scalar_hz
                 continue
             _series(rec, f"{base}/{entity.format(c=c)}", t, result[key][::stride],
                     f"{name} {label.format(c=c.replace('_', ' '))} [{unit}]", colour)
-    aw = weighted(result["body_accel"], fs, "Wk")
+    aw = result["body_accel_wk"] if "body_accel_wk" in result.signals else weighted(result["body_accel"], fs, "Wk")
     _series(rec, f"{base}/comfort/body_accel_wk", t, aw[::stride], f"{name} body acceleration Wk [m/s²]", colour)
     t0, t1 = float(result.time[0]), float(result.time[-1])
     for sign in (1, -1):

@@ -142,6 +142,7 @@ def simulate(cfg: SimConfig, variant: Variant, *, keep_traces: bool = True, engi
         accumulator.update(signals)
         if keep_traces:
             kept.append({k: v.copy() for k, v in signals.items()})
+            kept[-1]["body_accel_wk"] = accumulator.body.last_weighted
         step0 += n_block
         if bar is not None:
             bar.update(n_block)
