@@ -129,7 +129,6 @@ def hybrid_peer(variant: str, duration: float) -> dict:
 
 def batch(n: int, duration: float) -> dict:
     """N baseline-to-improved EHA quarter cars stepped in lockstep in one MjData."""
-    from suspension import scenario as sc
     from suspension.batch import simulate_batch
     from suspension.eha import preset
     from suspension.sim import Variant

@@ -107,8 +107,16 @@ def simulate(cfg: SimConfig, variant: Variant, *, keep_traces: bool = True, engi
     n_log_samples = n_steps // n_log
     info = {"tyre_load_static_n": float(sum(veh.tyre_static)), "stroke_half_m": p.stroke_half_m,
             "physics_dt_s": dt, "duration_s": n_log_samples * n_log * dt}
-    block = max(1, int(round(cfg.log_hz)))  # one simulated second of samples per block: memory stays flat
-    log = _Log(block, nc, variant.kind == "eha", half=nc == 2)
+    block = max(1, int(round(cfg.log_hz)))  # metrics are fed one simulated second at a time
+    kernel = None
+    if engine == "compiled" or (engine == "auto" and n_steps >= COMPILED_MIN_STEPS):
+        kernel = _kernel()
+        if kernel is None and engine == "compiled":
+            raise RuntimeError("the compiled engine needs numba (pip install 'suspension[fast]') and libmujoco")
+    # The compiled loop hands back to the interpreter every COMPILED_CHUNK_BLOCKS seconds rather than
+    # every second: fewer waits for the GIL while a recording's Rerun import runs. Memory stays flat.
+    chunk = block * (COMPILED_CHUNK_BLOCKS if kernel is not None else 1)
+    log = _Log(chunk, nc, variant.kind == "eha", half=nc == 2)
     for suffix, load in zip(log.suffix, veh.tyre_static):
         info["tyre_load_static_corner_n" + suffix] = float(load)
     accumulator = MetricsAccumulator(cfg.log_hz, info)
@@ -116,36 +124,31 @@ def simulate(cfg: SimConfig, variant: Variant, *, keep_traces: bool = True, engi
     demand = [0.0] * nc
     forces = [0.0] * nc
     bar = _progress(cfg.progress, n_log_samples * n_log, variant.name)
-    kt = p.tyre_stiffness_n_per_m
     stroke = p.stroke_half_m
-    fast = None
-    if engine == "compiled" or (engine == "auto" and n_steps >= COMPILED_MIN_STEPS):
-        kernel = _kernel()
-        if kernel is not None:
-            fast = _CompiledLoop(kernel, veh, controller, variant, ehas, c_bypass, n_ctrl, n_log, block, stroke)
-        elif engine == "compiled":
-            raise RuntimeError("the compiled engine needs numba (pip install 'suspension[fast]') and libmujoco")
+    fast = (_CompiledLoop(kernel, veh, controller, variant, ehas, c_bypass, n_ctrl, n_log, chunk, stroke)
+            if kernel is not None else None)
     info["engine"] = "compiled" if fast is not None else "python"
     step0 = 0
-    for sample0 in range(0, n_log_samples, block):
-        m = min(block, n_log_samples - sample0)
-        n_block = m * n_log
-        # The road under each wheel for this block (the rear wheel runs the wheelbase behind).
-        t_block = (step0 + np.arange(n_block)) * dt
-        road = [cfg.road.sample(t_block, cfg.speed_m_s, offset_m=o) for o in offsets]
+    for chunk0 in range(0, n_log_samples, chunk):
+        m_chunk = min(chunk, n_log_samples - chunk0)
+        n_chunk = m_chunk * n_log
+        # The road under each wheel for this chunk (the rear wheel runs the wheelbase behind).
+        t_chunk = (step0 + np.arange(n_chunk)) * dt
+        road = [cfg.road.sample(t_chunk, cfg.speed_m_s, offset_m=o) for o in offsets]
         if fast is not None:
-            fast.run(road, step0, n_block, m, log, variant.name)
+            fast.run(road, step0, n_chunk, m_chunk, log, variant.name)
         else:
-            _python_block(veh, road, step0, n_block, n_ctrl, n_log, controller, variant, ehas, c_bypass, demand,
+            _python_block(veh, road, step0, n_chunk, n_ctrl, n_log, controller, variant, ehas, c_bypass, demand,
                           forces, log, stroke)
-        signals = log.signals(m)
-        accumulator.update(signals)
-        if keep_traces:
-            kept.append({k: v.copy() for k, v in signals.items()})
-            kept[-1]["body_accel_wk"] = accumulator.body.last_weighted
-        step0 += n_block
+        for sub0 in range(0, m_chunk, block):
+            signals = log.signals(sub0, min(block, m_chunk - sub0))
+            accumulator.update(signals)
+            if keep_traces:
+                kept.append({k: v.copy() for k, v in signals.items()})
+                kept[-1]["body_accel_wk"] = accumulator.body.last_weighted
+        step0 += n_chunk
         if bar is not None:
-            bar.update(n_block)
+            bar.update(n_chunk)
     if bar is not None:
         bar.close()
     if ehas:
@@ -199,6 +202,7 @@ def _python_block(veh: Vehicle, road, step0: int, n_block: int, n_ctrl: int, n_l
 
 
 COMPILED_MIN_STEPS = 50_000  # 10 s at the default step: below this numba's import costs more than it saves
+COMPILED_CHUNK_BLOCKS = 10  # seconds of simulated time per call of the compiled loop
 
 
 def _kernel():
@@ -325,9 +329,9 @@ class _Log:
                 a["eha_at_current_limit" + s][i] = e.drive.saturated_current
                 a["eha_at_speed_limit" + s][i] = e.drive.saturated_speed
 
-    def signals(self, m: int) -> dict[str, np.ndarray]:
-        """The first ``m`` samples of every trace (views), plus the whole-vehicle signals."""
-        a = {k: v[:m] for k, v in self.arrays.items()}
+    def signals(self, start: int, m: int) -> dict[str, np.ndarray]:
+        """Samples ``start`` to ``start + m`` of every trace (views), plus the whole-vehicle signals."""
+        a = {k: v[start:start + m] for k, v in self.arrays.items()}
         # The comfort signal is the body's vertical acceleration: at the CG for the half car.
         a["body_accel"] = a["heave_accel"]
         if self.half:

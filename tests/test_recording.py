@@ -77,7 +77,6 @@ def test_blueprint_is_in_the_file(compare_recording):
 
 
 def test_recorded_values_match_the_run(compare_recording, tmp_path):
-    from suspension.metrics import Result  # noqa: F401  (the run's result object below)
     from suspension.sim import simulate
 
     spec, _ = sc.load("iso8608_c_72kmh", ["duration_s=0.4"])
