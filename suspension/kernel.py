@@ -5,11 +5,11 @@ It is the same arithmetic as ``sim.simulate``'s Python loop, ``Vehicle``, the co
 ``CascadeDrive`` (force mode) and ``EHA.step`` (strut), operation for operation, so both give the
 same numbers bit for bit (``tests/test_kernel.py``). MuJoCo is called through its C library
 (``mj_step1``/``mj_step2`` on the raw model/data pointers); state moves between the Python objects
-and the kernel's flat arrays once per block (one simulated second), so everything outside the loop
+and the kernel's flat arrays once per call (ten simulated seconds), so everything outside the loop
 — metrics, energy reports, divergence messages — is unchanged.
 
-Optional: importing this module needs numba (``pip install 'suspension[fast]'``); ``mujoco_steps()``
-is None when ``libmujoco`` cannot be loaded. Either way the Python loop runs instead. The C
+Importing this module needs numba (a dependency of the package); ``mujoco_steps()`` is None when
+``libmujoco`` cannot be loaded. Without either, ``sim`` runs the Python loop instead. The C
 functions are passed in as arguments, never baked into the compiled code, so numba's on-disk cache
 stays valid across processes.
 """
@@ -76,6 +76,7 @@ njit = numba.njit(cache=True, nogil=True)
 @njit
 def clamp(value, limit):
     return limit if value > limit else (-limit if value < -limit else value)
+
 
 @njit
 def eha_step(c, s, tick, command, v, x):
@@ -150,12 +151,14 @@ def eha_step(c, s, tick, command, v, x):
     s[6] += c[28]
     return c[20] * p1 - c[26] * v
 
+
 @njit
 def wheel_height(q, g, arm, k, wheel_drop):
     if g[2] < 0:
         return q[g[0]] - q[g[4 + 2 * k]]
     th, st = q[g[2]], q[g[4 + 2 * k]]
     return q[g[0]] - arm[k] * math.sin(th) - (wheel_drop + st) * math.cos(th) + wheel_drop
+
 
 @njit
 def wheel_velocity(q, v, g, arm, k, wheel_drop):
@@ -165,15 +168,17 @@ def wheel_velocity(q, v, g, arm, k, wheel_drop):
     st, sd = q[g[4 + 2 * k]], v[g[5 + 2 * k]]
     return v[g[1]] - arm[k] * math.cos(th) * w + (wheel_drop + st) * math.sin(th) * w - sd * math.cos(th)
 
+
 @njit
 def body_velocity(q, v, g, arm, k):
     if g[2] < 0:
         return v[g[1]]
     return v[g[1]] - arm[k] * math.cos(q[g[2]]) * v[g[3]]
 
+
 @njit
-def run_block(mj_step1, mj_step2, m_ptr, d_ptr, qpos, qvel, qacc, xfrc, ctrl, g, arm, deflection0, tyre_static, tyre_k, tyre_c,
-              wheel_drop, road_z, road_v, step0, n_block, n_ctrl, n_log, ctrl_kind, gains, kind, c_bypass,
+def run_block(mj_step1, mj_step2, m_ptr, d_ptr, qpos, qvel, qacc, xfrc, ctrl, g, arm, deflection0, tyre_static,
+              tyre_k, tyre_c, wheel_drop, road_z, road_v, step0, n_block, n_ctrl, n_log, ctrl_kind, gains, kind, c_bypass,
               coef, state, ticks, demand, forces, tyre_load, log, travel_bound):
     """Advance ``n_block`` physics steps; returns -1, or the step index j at which it diverged."""
     nc = demand.shape[0]
@@ -252,7 +257,6 @@ def run_block(mj_step1, mj_step2, m_ptr, d_ptr, qpos, qvel, qacc, xfrc, ctrl, g,
             if diverged:
                 return j
     return -1
-
 
 
 def pack_eha(eha) -> tuple[np.ndarray, np.ndarray, int]:

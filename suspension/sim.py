@@ -112,7 +112,7 @@ def simulate(cfg: SimConfig, variant: Variant, *, keep_traces: bool = True, engi
     if engine == "compiled" or (engine == "auto" and n_steps >= COMPILED_MIN_STEPS):
         kernel = _kernel()
         if kernel is None and engine == "compiled":
-            raise RuntimeError("the compiled engine needs numba (pip install 'suspension[fast]') and libmujoco")
+            raise RuntimeError("the compiled engine needs numba (pip install numba) and a loadable libmujoco")
     # The compiled loop hands back to the interpreter every COMPILED_CHUNK_BLOCKS seconds rather than
     # every second: fewer waits for the GIL while a recording's Rerun import runs. Memory stays flat.
     chunk = block * (COMPILED_CHUNK_BLOCKS if kernel is not None else 1)
@@ -197,8 +197,8 @@ def _python_block(veh: Vehicle, road, step0: int, n_block: int, n_ctrl: int, n_l
             log.record((j + 1) // n_log - 1, veh, zr, demand, forces, ehas)
             if not math.isfinite(veh.heave_acceleration()) or any(
                     abs(veh.suspension_travel(k)) > 3 * stroke for k in range(nc)):
-                raise DivergenceError(f"{variant.name}: simulation diverged at t = {(step0 + j + 1) * veh.timestep:.4f} s "
-                                      f"({veh.state_summary()})")
+                raise DivergenceError(f"{variant.name}: simulation diverged at "
+                                      f"t = {(step0 + j + 1) * veh.timestep:.4f} s ({veh.state_summary()})")
 
 
 COMPILED_MIN_STEPS = 50_000  # 10 s at the default step: below this numba's import costs more than it saves

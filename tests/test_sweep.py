@@ -139,7 +139,8 @@ def test_report_marginals_pareto_and_plots(tmp_path):
     front = pareto_front(rows, "body_accel_wk_rms", "energy_electrical_j")
     for r in rows:  # nothing on the front is dominated
         for f in front:
-            assert not (r["body_accel_wk_rms"] < f["body_accel_wk_rms"] and r["energy_electrical_j"] < f["energy_electrical_j"])
+            assert not (r["body_accel_wk_rms"] < f["body_accel_wk_rms"]
+                        and r["energy_electrical_j"] < f["energy_electrical_j"])
     text = report(out, plot_dir=tmp_path / "plots")
     assert "marginal effect of road.speed_kmh" in text and "Pareto front" in text
     assert {p.name for p in (tmp_path / "plots").iterdir()} == {
