@@ -79,24 +79,21 @@ def ours(model: str, variant: str, duration: float, record: bool = False, engine
         simulate(_default_config(model, 0.01)[2], v, keep_traces=False, engine="compiled")
     t0 = time.perf_counter()
     if record:  # as `suspension run --rrd` does
-        from suspension.recording import prefetch_rerun
+        from suspension.recording import RecordingWriter
 
-        prefetch_rerun()
+        recorder = RecordingWriter()
     res = simulate(cfg, v, keep_traces=record, engine=engine)
     out = {"wall_s": time.perf_counter() - t0, "setup_s": t0 - t_start, "warmup_s": t0 - t_warm,
            "engine": res.info["engine"], "sim_s": duration,
            "steps": int(round(duration / cfg.physics_dt)), "body_accel_rms": res.metrics["body_accel_rms"]}
     if record:
-        from suspension.recording import write_vehicle_recording
-
         t1 = time.perf_counter()
         with tempfile.TemporaryDirectory() as d:
             path = Path(d) / "bench.rrd"
-            write_vehicle_recording(path, scenario_name=spec.name, scenario_text=text, model=spec.model,
-                                    results={variant: res}, metrics={variant: res.metrics}, eha_variants=[variant],
-                                    stroke_half_m=cfg.vehicle.stroke_half_m,
-                                    relief_pa=v.eha.hydraulic.relief_pressure, speed_m_s=cfg.speed_m_s,
-                                    wheelbase_m=cfg.vehicle.wheelbase_m)
+            recorder.write(path, scenario_name=spec.name, scenario_text=text, model=spec.model,
+                           results={variant: res}, metrics={variant: res.metrics}, eha_variants=[variant],
+                           stroke_half_m=cfg.vehicle.stroke_half_m, relief_pa=v.eha.hydraulic.relief_pressure,
+                           speed_m_s=cfg.speed_m_s, wheelbase_m=cfg.vehicle.wheelbase_m)
             out["rrd_mb"] = path.stat().st_size / 1e6
         out["record_s"] = time.perf_counter() - t1
         out["wall_s"] += out["record_s"]

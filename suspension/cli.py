@@ -75,19 +75,22 @@ def _run_variants(args: argparse.Namespace, names: list[str] | None) -> int:
                                                   and (e.below_variant is None or e.below_variant in names)]})
     cfg = sc.build_config(spec, progress=True)
     variants = [sc.build_variant(spec, n) for n in spec.variants]
+    recorder = None
     if args.rrd:
-        from .recording import prefetch_rerun
+        from .recording import RecordingWriter
 
-        prefetch_rerun()
+        recorder = RecordingWriter()
     results, metrics = {}, {}
-    for v in variants:
-        try:
-            res = simulate(cfg, v, keep_traces=bool(args.rrd))
-        except DivergenceError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return EXIT_EXPECT
-        results[v.name] = res
-        metrics[v.name] = res.metrics
+    try:
+        for v in variants:
+            results[v.name] = simulate(cfg, v, keep_traces=recorder is not None)
+            metrics[v.name] = results[v.name].metrics
+    except DivergenceError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_EXPECT
+    finally:
+        if recorder is not None and len(results) < len(variants):
+            recorder.close()
     expect = sc.check_expectations(spec, metrics)
     payload = {"scenario": spec.model_dump(by_alias=True), "variants": {n: {"metrics": m} for n, m in metrics.items()},
                "expect": expect}
@@ -96,12 +99,10 @@ def _run_variants(args: argparse.Namespace, names: list[str] | None) -> int:
         print(("PASS " if e["passed"] else "FAIL ") + e["message"])
     if args.json:
         _write_json(args.json, payload)
-    if args.rrd:
-        from .recording import write_vehicle_recording
-
+    if recorder is not None:
         eha_names = [v.name for v in variants if v.kind == "eha"]
         relief = variants[[v.name for v in variants].index(eha_names[0])].eha.hydraulic.relief_pressure if eha_names else None
-        _atomic_write(args.rrd, lambda p: write_vehicle_recording(
+        _atomic_write(args.rrd, lambda p: recorder.write(
             p, scenario_name=spec.name, scenario_text=text, model=spec.model, results=results, metrics=metrics,
             eha_variants=eha_names, stroke_half_m=cfg.vehicle.stroke_half_m, relief_pa=relief,
             speed_m_s=cfg.speed_m_s, wheelbase_m=cfg.vehicle.wheelbase_m, scalar_hz=args.rrd_hz))

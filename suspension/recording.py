@@ -22,14 +22,55 @@ OTHER_COLOURS = [(230, 150, 20), (150, 60, 200), (20, 180, 180), (200, 90, 150)]
 VARIANT_SPACING_M = 2.5  # side-by-side offset of the variants' cars in the 3-D view
 
 
-def prefetch_rerun() -> None:
-    """Import Rerun in a background thread. Its import takes ~0.7 s; started before a run, it
-    overlaps the simulation (the compiled loop releases the GIL), so ``--rrd`` costs little more
-    than writing the file."""
-    import importlib
-    import threading
+class RecordingWriter:
+    """Writes a vehicle recording from a child process that imports Rerun (~0.7 s) while the
+    simulation runs in this one, on another core and without sharing the GIL. Start it before the
+    run, call ``write`` after; ``close`` ends the child if the run fails."""
 
-    threading.Thread(target=importlib.import_module, args=("rerun",), daemon=True).start()
+    def __init__(self) -> None:
+        import multiprocessing as mp
+        import threading
+
+        # fork shares the imports already done (the child only adds Rerun's); but forking a process
+        # that runs other threads can deadlock the child, so then a fresh interpreter is spawned.
+        single = threading.active_count() == 1
+        ctx = mp.get_context("fork" if single and "fork" in mp.get_all_start_methods() else "spawn")
+        self._conn, child = ctx.Pipe()
+        self._proc = ctx.Process(target=_serve_recording, args=(child,), daemon=True)
+        self._proc.start()
+        child.close()
+
+    def write(self, path: Path, **kwargs) -> None:
+        """``write_vehicle_recording(path, **kwargs)`` in the child; its error, if any, raised here."""
+        try:
+            self._conn.send((str(path), kwargs))
+            error = self._conn.recv()
+        except (EOFError, OSError):
+            error = "the recording process ended unexpectedly"
+        finally:
+            self.close()
+        if error:
+            raise RuntimeError(f"recording failed: {error}")
+
+    def close(self) -> None:
+        self._conn.close()
+        self._proc.join(timeout=5)
+        if self._proc.is_alive():
+            self._proc.terminate()
+
+
+def _serve_recording(conn) -> None:
+    import rerun  # noqa: F401  (the import is why this process exists: it runs during the simulation)
+
+    try:
+        path, kwargs = conn.recv()
+    except EOFError:  # the run failed: nothing to write
+        return
+    try:
+        write_vehicle_recording(Path(path), **kwargs)
+        conn.send("")
+    except Exception as exc:  # noqa: BLE001  (reported to the parent, which raises it)
+        conn.send(f"{type(exc).__name__}: {exc}")
 
 
 def variant_colour(name: str, index: int) -> tuple[int, int, int]:

@@ -103,6 +103,23 @@ def test_failed_run_leaves_no_recording(tmp_path):
     assert not path.exists() and not list(tmp_path.iterdir())
 
 
+def test_diverged_run_leaves_no_recording(tmp_path, capsys):
+    path = tmp_path / "diverged.rrd"
+    code = main(["run", "iso8608_c_72kmh", "--variant", "passive", "--duration", "1", "--rrd", str(path),
+                 "--set", "vehicle.tyre_stiffness_n_per_m=1e10", "--set", "physics_dt_s=1e-3"])
+    assert code == 1 and "diverged at t =" in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())
+
+
+def test_writer_process_reports_its_error_and_leaves_no_file(tmp_path):
+    from suspension.recording import RecordingWriter
+
+    writer = RecordingWriter()
+    with pytest.raises(RuntimeError, match="recording failed: TypeError"):
+        writer.write(tmp_path / "x.rrd", no_such_argument=1)
+    assert not list(tmp_path.iterdir())
+
+
 def test_bench_recording(tmp_path):
     path = tmp_path / "b.rrd"
     assert main(["eha", "bench", "--test", "sine", "--rrd", str(path)]) == 0
