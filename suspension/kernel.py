@@ -259,21 +259,26 @@ def run_block(mj_step1, mj_step2, m_ptr, d_ptr, qpos, qvel, qacc, xfrc, ctrl, g,
     return -1
 
 
-def pack_eha(eha) -> tuple[np.ndarray, np.ndarray, int]:
-    """An ``EHA`` (strut, force mode) as the kernel's coefficient row, state row and drive tick."""
+def eha_coefficients(eha) -> np.ndarray:
+    """An ``EHA``'s (strut, force mode) constant coefficients, in the order of ``_COEF``."""
     d = eha.drive
     ad, bu, be = eha._ad_rows, eha._bd_u, eha._bd_exo
-    coef = [*ad[0], *ad[1], *ad[2], *bu, *be, eha._R, eha._L, eha._J, eha._kvm, eha._kt, eha._A, eha._D, eha._C,
-            eha._k_pump, eha._k_cyl, eha._k_byp, eha._kvp, eha._p_relief, eha.dt, eha._th_decay, eha._th_rth,
-            eha._th_amb, d.t_current, d.t_speed, d.t_outer, d.kp_i, d.ki_i, d.kp_w, d.ki_w, d.kp_p, d.ki_p,
-            d.ff_inertia, d.ff_load, d.inertia, d.kvm, d.kt, d.kc, d.i_max, d.p_max, d.w_max, d.u_max, d.area, d.disp,
-            d.leak_total, d.vp, d.p_relief, d.ratio_outer, d.ratio_speed, d.ratio_current]
-    e = eha.energy
+    return np.array([*ad[0], *ad[1], *ad[2], *bu, *be, eha._R, eha._L, eha._J, eha._kvm, eha._kt, eha._A, eha._D,
+                     eha._C, eha._k_pump, eha._k_cyl, eha._k_byp, eha._kvp, eha._p_relief, eha.dt, eha._th_decay,
+                     eha._th_rth, eha._th_amb, d.t_current, d.t_speed, d.t_outer, d.kp_i, d.ki_i, d.kp_w, d.ki_w,
+                     d.kp_p, d.ki_p, d.ff_inertia, d.ff_load, d.inertia, d.kvm, d.kt, d.kc, d.i_max, d.p_max, d.w_max,
+                     d.u_max, d.area, d.disp, d.leak_total, d.vp, d.p_relief, d.ratio_outer, d.ratio_speed,
+                     d.ratio_current], float)
+
+
+def pack_eha(eha) -> tuple[np.ndarray, int]:
+    """An ``EHA``'s state and its drive's as the kernel's state row (order of ``_STATE``) and tick."""
+    d, e = eha.drive, eha.energy
     state = [*eha.state, eha.voltage, eha.winding_temperature_c, eha.relief_flow, eha.time,
              *(getattr(d, n) for n in _DRIVE_FLOATS),
              float(d.saturated_current), float(d.saturated_voltage), float(d.saturated_speed),
              *(getattr(e, n) for n in _ENERGY)]
-    return np.array(coef, float), np.array(state, float), d.tick
+    return np.array(state, float), d.tick
 
 
 def unpack_eha(eha, state: np.ndarray, tick: int) -> None:

@@ -154,6 +154,7 @@ class _Channel:
     def __init__(self, fs_hz: float, weighting: str, window_s: float = 1.0) -> None:
         self.sos = weighting_sos(float(fs_hz), weighting)
         self.zi = np.zeros((self.sos.shape[0], 2))
+        self.last_weighted = np.zeros(0)  # the latest block's weighted signal, for runs that keep traces
         self.dt = 1.0 / fs_hz
         self.window = max(1, int(round(window_s * fs_hz)))
         self.tail = np.zeros(0)
@@ -163,7 +164,7 @@ class _Channel:
 
     def update(self, a: np.ndarray) -> None:
         aw, self.zi = sosfilt(self.sos, a, zi=self.zi)
-        self.last_weighted = aw  # the block's weighted signal, for runs that keep traces
+        self.last_weighted = aw
         self.n += a.size
         self.sum_sq += float(np.dot(a, a))
         sq = aw * aw

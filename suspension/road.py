@@ -222,6 +222,16 @@ Component = ISO8608 | Bump | Pothole | Step | Sweep | Measured
 GRIDDED = (ISO8608, Measured)
 
 
+def _hermite(t, z0, z1, s0, s1, dx):
+    """Cubic Hermite height and slope at fraction ``t`` of a grid cell of ``dx`` (m), from the end
+    heights and end slopes × dx; floats or arrays alike."""
+    t2 = t * t
+    t3 = t2 * t
+    z = (2 * t3 - 3 * t2 + 1) * z0 + (t3 - 2 * t2 + t) * s0 + (3 * t2 - 2 * t3) * z1 + (t3 - t2) * s1
+    slope = ((6 * t2 - 6 * t) * (z0 - z1) + (3 * t2 - 4 * t + 1) * s0 + (3 * t2 - 2 * t) * s1) / dx
+    return z, slope
+
+
 @dataclass
 class RoadProfile:
     """Sum of components from ``x_start`` to ``x_end`` (m).
@@ -273,11 +283,7 @@ class RoadProfile:
         u = np.clip((x - self.x_start) / self.dx, 0.0, self.x.size - 1.000001)
         i = u.astype(np.int64)
         t = u - i
-        z0, z1, s0, s1 = self.z[i], self.z[i + 1], self.slope[i] * self.dx, self.slope[i + 1] * self.dx
-        t2 = t * t
-        t3 = t2 * t
-        z = (2 * t3 - 3 * t2 + 1) * z0 + (t3 - 2 * t2 + t) * s0 + (3 * t2 - 2 * t3) * z1 + (t3 - t2) * s1
-        slope = ((6 * t2 - 6 * t) * (z0 - z1) + (3 * t2 - 4 * t + 1) * s0 + (3 * t2 - 2 * t) * s1) / self.dx
+        z, slope = _hermite(t, self.z[i], self.z[i + 1], self.slope[i] * self.dx, self.slope[i + 1] * self.dx, self.dx)
         outside = (x < self.x_start) | (x > self.x[-1])
         slope = np.where(outside, 0.0, slope)
         for event in self._events:
@@ -292,14 +298,10 @@ class RoadProfile:
         u = min(max((x - self.x_start) / self.dx, 0.0), last - 0.000001)
         i = int(u)
         t = u - i
-        z0, z1 = float(self.z[i]), float(self.z[i + 1])
-        s0, s1 = float(self.slope[i]) * self.dx, float(self.slope[i + 1]) * self.dx
-        t2 = t * t
-        t3 = t2 * t
-        z = (2 * t3 - 3 * t2 + 1) * z0 + (t3 - 2 * t2 + t) * s0 + (3 * t2 - 2 * t3) * z1 + (t3 - t2) * s1
+        z, slope = _hermite(t, float(self.z[i]), float(self.z[i + 1]), float(self.slope[i]) * self.dx,
+                            float(self.slope[i + 1]) * self.dx, self.dx)
         inside = self.x_start <= x <= self.x_start + last * self.dx
-        slope = ((6 * t2 - 6 * t) * (z0 - z1) + (3 * t2 - 4 * t + 1) * s0 + (3 * t2 - 2 * t) * s1) / self.dx if inside else 0.0
-        return z, slope
+        return z, slope if inside else 0.0
 
     def height_slope(self, x: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
         """Height (m) and slope dz/dx (–) the tyre sees at ``x`` (m), enveloped over the patch."""

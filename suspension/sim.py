@@ -237,28 +237,25 @@ class _CompiledLoop:
         self.demand, self.forces = np.zeros(nc), np.zeros(nc)
         self.tyre_load = np.array(veh.tyre_load, float)
         self.buffer = np.zeros((4 + 20 * nc, block))
-        if ehas:
-            packed = [kernel.pack_eha(e) for e in ehas]
-            self.coef = np.array([c for c, _, _ in packed])
-        else:
-            self.coef = np.zeros((nc, len(kernel._COEF)))
+        self.coef = (np.array([kernel.eha_coefficients(e) for e in ehas]) if ehas
+                     else np.zeros((nc, len(kernel._COEF))))
 
     def run(self, road, step0: int, n_block: int, m: int, log: "_Log", name: str) -> None:
         k, veh, d = self.kernel, self.veh, self.veh.data
         if self.ehas:
             packed = [k.pack_eha(e) for e in self.ehas]
-            state = np.array([s for _, s, _ in packed])
-            ticks = np.array([t for _, _, t in packed], np.int64)
+            state = np.array([s for s, _ in packed])
+            ticks = np.array([t for _, t in packed], np.int64)
         else:
             state, ticks = np.zeros((len(veh.corners), len(k._STATE))), np.zeros(len(veh.corners), np.int64)
         road_z = np.array([z for z, _ in road])
         road_v = np.array([v for _, v in road])
         p = veh.params
         stop = k.run_block(*self.steps, veh.model._address, d._address, d.qpos, d.qvel, d.qacc, d.xfrc_applied, d.ctrl,
-                              self.geometry, self.arm, self.deflection0, self.tyre_static, p.tyre_stiffness_n_per_m,
-                              p.tyre_damping_n_s_per_m, WHEEL_DROP_M, road_z, road_v, step0, n_block, self.n_ctrl,
-                              self.n_log, self.ctrl_kind, self.gains, self.kind, self.c_bypass, self.coef, state,
-                              ticks, self.demand, self.forces, self.tyre_load, self.buffer, 3 * self.stroke)
+                           self.geometry, self.arm, self.deflection0, self.tyre_static, p.tyre_stiffness_n_per_m,
+                           p.tyre_damping_n_s_per_m, WHEEL_DROP_M, road_z, road_v, step0, n_block, self.n_ctrl,
+                           self.n_log, self.ctrl_kind, self.gains, self.kind, self.c_bypass, self.coef, state,
+                           ticks, self.demand, self.forces, self.tyre_load, self.buffer, 3 * self.stroke)
         for e, s, t in zip(self.ehas, state, ticks):
             k.unpack_eha(e, s, int(t))
         veh.tyre_load = self.tyre_load.tolist()
