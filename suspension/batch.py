@@ -15,7 +15,7 @@ from .control import LQR, CornerState, design_lqr
 from .eha import EHA
 from .metrics import MetricsAccumulator
 from .road import RoadProfile
-from .sim import DivergenceError, SimConfig, Variant, eha_for_vehicle, steps_per
+from .sim import DivergenceError, SimConfig, Variant, eha_for_vehicle, eha_substeps, steps_per
 from .vehicle import GRAVITY, build_fleet
 
 
@@ -48,7 +48,13 @@ def simulate_batch(cfg: SimConfig, variants: list[Variant], roads: list[RoadProf
     if isinstance(controller, LQR):
         controller = design_lqr(controller, p.sprung_mass_kg, p.unsprung_mass_kg, p.spring_stiffness_n_per_m,
                                 p.damping_n_s_per_m, p.tyre_stiffness_n_per_m)
-    singles = [EHA(eha_for_vehicle(v.eha, p, cfg.size_bypass_to_damper), dt, mode="force") for v in variants]
+    params = [eha_for_vehicle(v.eha, p, cfg.size_bypass_to_damper) for v in variants]
+    n_sub = {eha_substeps(e, dt) for e in params}
+    if len(n_sub) != 1:
+        raise ValueError("batched EHA variants need one common current-loop rate")
+    n_sub = n_sub.pop()
+    h = dt / n_sub
+    singles = [EHA(e, h, mode="force") for e in params]
     eha = EHA.stacked(singles)
     byp = np.array([e.params.hydraulic.bypass_m3_per_s_pa for e in singles])
     area = np.array([e.params.hydraulic.piston_area_m2 for e in singles])
@@ -83,8 +89,14 @@ def simulate_batch(cfg: SimConfig, variants: list[Variant], roads: list[RoadProf
             xfrc[wheels, 2] = tyre
             if (step0 + j) % n_ctrl == 0:
                 demand = controller.force(CornerState(travel, travel_v, body_v, wheel_v, (tyre - static) / kt))
-            data.ctrl[acts] = eha.step(demand - c_bypass * travel_v, piston_velocity=travel_v,
-                                       piston_position=travel)
+            travel_a = data.qacc[vs]  # the last step's, as in sim.simulate
+            total = 0.0
+            for sub in range(n_sub):
+                ts = sub * h
+                sub_v = travel_v + travel_a * ts
+                total = total + eha.step(demand - c_bypass * sub_v, piston_velocity=sub_v,
+                                         piston_position=travel + (travel_v + 0.5 * travel_a * ts) * ts)
+            data.ctrl[acts] = total / n_sub
             mujoco.mj_step2(model, data)
             if (j + 1) % n_log == 0:
                 i = (j + 1) // n_log - 1

@@ -178,8 +178,8 @@ def body_velocity(q, v, g, arm, k):
 
 @njit
 def run_block(mj_step1, mj_step2, m_ptr, d_ptr, qpos, qvel, qacc, xfrc, ctrl, g, arm, deflection0, tyre_static,
-              tyre_k, tyre_c, wheel_drop, road_z, road_v, step0, n_block, n_ctrl, n_log, ctrl_kind, gains, kind, c_bypass,
-              coef, state, ticks, demand, forces, tyre_load, log, travel_bound):
+              tyre_k, tyre_c, wheel_drop, road_z, road_v, step0, n_block, n_ctrl, n_log, ctrl_kind, gains, kind, n_sub,
+              c_bypass, coef, state, ticks, demand, forces, tyre_load, log, travel_bound):
     """Advance ``n_block`` physics steps; returns -1, or the step index j at which it diverged."""
     nc = demand.shape[0]
     for j in range(n_block):
@@ -209,10 +209,15 @@ def run_block(mj_step1, mj_step2, m_ptr, d_ptr, qpos, qvel, qacc, xfrc, ctrl, g,
                 forces[k] = demand[k]
         elif kind == 2:
             for k in range(nc):
-                vel = qvel[g[5 + 2 * k]]
-                forces[k] = eha_step(coef[k], state[k], ticks[k], demand[k] - c_bypass * vel, vel,
-                                     qpos[g[4 + 2 * k]])
-                ticks[k] += 1
+                vel, x, acc = qvel[g[5 + 2 * k]], qpos[g[4 + 2 * k]], qacc[g[5 + 2 * k]]
+                total = 0.0
+                for sub in range(n_sub):
+                    ts = sub * coef[k, 28]
+                    vs = vel + acc * ts
+                    total += eha_step(coef[k], state[k], ticks[k], demand[k] - c_bypass * vs, vs,
+                                      x + (vel + 0.5 * acc * ts) * ts)
+                    ticks[k] += 1
+                forces[k] = total / n_sub
         for k in range(nc):
             ctrl[g[10 + k]] = forces[k]
         mj_step2(m_ptr, d_ptr)

@@ -20,6 +20,7 @@ from .control import CONTROLLERS
 from .eha.params import PRESETS, ParameterError, override_names, preset
 from .road import ISO8608, Bump, Measured, Pothole, RoadError, RoadProfile, Step, Sweep
 from .sim import SimConfig, Variant
+from .sim import check_rates as sim_rates
 from .vehicle import VehicleError, VehicleParams
 
 KMH = 1 / 3.6
@@ -257,9 +258,20 @@ def load(name_or_path: str, sets: list[str] | None = None) -> tuple[ScenarioSpec
     path = resolve_path(name_or_path)
     raw = apply_sets(load_raw(path), sets or [])
     spec = validate(raw, str(path))
+    check_rates(spec, str(path))
     if spec.road.csv and not Path(spec.road.csv).is_absolute():
         spec.road.csv = str((path.parent / spec.road.csv).resolve())
     return spec, yaml.safe_dump(raw, sort_keys=False)
+
+
+def check_rates(spec: ScenarioSpec, source: str = "scenario") -> None:
+    """The controller, logging and every EHA variant's drive rates must fit ``physics_dt_s``."""
+    variants = [None] + [build_variant(spec, name).eha for name in spec.variants if name not in ("passive", "ideal")]
+    for eha in variants:
+        try:
+            sim_rates(spec.physics_dt_s, spec.controller_hz, spec.log_hz, eha)
+        except ValueError as exc:
+            raise ScenarioError(f"{source}: {exc}") from None
 
 
 # -- building ---------------------------------------------------------------------------------------

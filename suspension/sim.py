@@ -3,8 +3,13 @@
 Each physics step: MuJoCo kinematics of the current state (mj_step1); tyre forces from the road;
 the controller (at its rate) from named readouts; each strut's actuator — none (``passive``), the
 exact force law (``ideal``) or the EHA model stepped with the measured strut motion; then
-integration (mj_step2). Controller, EHA drive and logging periods must be integer multiples of
-the physics step.
+integration (mj_step2). Controller and logging periods must be integer multiples of the physics
+step.
+
+The EHA and its drive run at their own step, never longer than the drive's current-loop period.
+A physics step that is an integer multiple n of that period (multirate) advances the EHA n times
+inside it, with the strut velocity extrapolated from MuJoCo's last strut acceleration, and applies
+the mean rod force over the step. With n = 1 (the default 0.2 ms step) this is the plain loop.
 """
 
 from __future__ import annotations
@@ -17,6 +22,7 @@ import numpy as np
 
 from .control import LQR, Controller, CornerState, design_lqr
 from .eha import EHA, EHAParams
+from .eha.drive import CascadeDrive
 from .metrics import MetricsAccumulator, Result
 from .road import RoadProfile
 from .vehicle import WHEEL_DROP_M, Vehicle, VehicleParams
@@ -65,6 +71,28 @@ def steps_per(name: str, rate_hz: float, dt: float) -> int:
     return n
 
 
+def eha_substeps(params: EHAParams, physics_dt: float) -> int:
+    """EHA steps per physics step: 1 while ``physics_dt`` (s) is at most the drive's current-loop
+    period, else the integer multiple of it that ``physics_dt`` must be."""
+    period = 1.0 / params.drive.current_loop_hz
+    ratio = physics_dt / period
+    if ratio <= 1.0 + 1e-9:
+        return 1
+    n = round(ratio)
+    if abs(ratio - n) > 1e-6 * ratio:
+        raise ValueError(f"physics_dt_s = {physics_dt:g} s must be at most, or an integer multiple of, the EHA "
+                         f"drive's current-loop period {period:g} s (current_loop_hz = {params.drive.current_loop_hz:g})")
+    return n
+
+
+def check_rates(physics_dt: float, controller_hz: float, log_hz: float, eha: EHAParams | None = None) -> None:
+    """Raise ValueError (one line, naming the rate) unless the rates fit the physics step (s)."""
+    steps_per("controller_hz", controller_hz, physics_dt)
+    steps_per("log_hz", log_hz, physics_dt)
+    if eha is not None:
+        CascadeDrive(eha, physics_dt / eha_substeps(eha, physics_dt), "force")
+
+
 def eha_for_vehicle(params: EHAParams, vehicle: VehicleParams, size_bypass: bool) -> EHAParams:
     """The strut's EHA: its stroke is the vehicle's; its bypass is sized to the passive damper."""
     over: dict[str, float] = {"stroke_half_m": vehicle.stroke_half_m}
@@ -97,16 +125,18 @@ def simulate(cfg: SimConfig, variant: Variant, *, keep_traces: bool = True, engi
                                 p.damping_n_s_per_m, p.tyre_stiffness_n_per_m)
     ehas: list[EHA] = []
     c_bypass = 0.0
+    n_sub = 1
     if variant.kind == "eha":
         eha_params = eha_for_vehicle(variant.eha, p, cfg.size_bypass_to_damper)
-        ehas = [EHA(eha_params, dt, mode="force") for _ in range(nc)]
+        n_sub = eha_substeps(eha_params, dt)
+        ehas = [EHA(eha_params, dt / n_sub, mode="force") for _ in range(nc)]
         h = eha_params.hydraulic
         c_bypass = h.piston_area_m2 ** 2 / h.bypass_m3_per_s_pa if h.bypass_m3_per_s_pa > 0 else 0.0
 
     offsets = [0.0] if nc == 1 else [0.0, p.wheelbase_m]
     n_log_samples = n_steps // n_log
     info = {"tyre_load_static_n": float(sum(veh.tyre_static)), "stroke_half_m": p.stroke_half_m,
-            "physics_dt_s": dt, "duration_s": n_log_samples * n_log * dt}
+            "physics_dt_s": dt, "duration_s": n_log_samples * n_log * dt, "eha_substeps": n_sub}
     block = max(1, int(round(cfg.log_hz)))  # metrics are fed one simulated second at a time
     kernel = None
     if engine == "compiled" or (engine == "auto" and n_steps >= COMPILED_MIN_STEPS):
@@ -125,7 +155,7 @@ def simulate(cfg: SimConfig, variant: Variant, *, keep_traces: bool = True, engi
     forces = [0.0] * nc
     bar = _progress(cfg.progress, n_log_samples * n_log, variant.name)
     stroke = p.stroke_half_m
-    fast = (_CompiledLoop(kernel, veh, controller, variant, ehas, c_bypass, n_ctrl, n_log, chunk, stroke)
+    fast = (_CompiledLoop(kernel, veh, controller, variant, ehas, n_sub, c_bypass, n_ctrl, n_log, chunk, stroke)
             if kernel is not None else None)
     info["engine"] = "compiled" if fast is not None else "python"
     step0 = 0
@@ -138,8 +168,8 @@ def simulate(cfg: SimConfig, variant: Variant, *, keep_traces: bool = True, engi
         if fast is not None:
             fast.run(road, step0, n_chunk, m_chunk, log, variant.name)
         else:
-            _python_block(veh, road, step0, n_chunk, n_ctrl, n_log, controller, variant, ehas, c_bypass, demand,
-                          forces, log, stroke)
+            _python_block(veh, road, step0, n_chunk, n_ctrl, n_log, controller, variant, ehas, n_sub, c_bypass,
+                          demand, forces, log, stroke)
         for sub0 in range(0, m_chunk, block):
             signals = log.signals(sub0, min(block, m_chunk - sub0))
             accumulator.update(signals)
@@ -166,7 +196,7 @@ def simulate(cfg: SimConfig, variant: Variant, *, keep_traces: bool = True, engi
 
 
 def _python_block(veh: Vehicle, road, step0: int, n_block: int, n_ctrl: int, n_log: int, controller, variant: Variant,
-                  ehas: list[EHA], c_bypass: float, demand: list[float], forces: list[float], log: "_Log",
+                  ehas: list[EHA], n_sub: int, c_bypass: float, demand: list[float], forces: list[float], log: "_Log",
                   stroke: float) -> None:
     """``n_block`` physics steps of the coupled loop; ``demand`` and ``forces`` carry over (updated in place)."""
     nc = len(veh.corners)
@@ -186,11 +216,17 @@ def _python_block(veh: Vehicle, road, step0: int, n_block: int, n_ctrl: int, n_l
         if variant.kind == "ideal":
             forces[:] = demand
         elif variant.kind == "eha":
+            h = ehas[0].dt
             for k in range(nc):
-                v = veh.suspension_velocity(k)
-                # The drive tracks the damper's law plus the demand; the bypass supplies −c_b·v itself.
-                forces[k] = ehas[k].step(demand[k] - c_bypass * v, piston_velocity=v,
-                                         piston_position=veh.suspension_travel(k))
+                v, x, a = veh.suspension_velocity(k), veh.suspension_travel(k), veh.suspension_acceleration(k)
+                total = 0.0
+                for sub in range(n_sub):  # one pass unless multirate; then the rod force is the step's mean
+                    ts = sub * h
+                    vs = v + a * ts
+                    # The drive tracks the damper's law plus the demand; the bypass supplies −c_b·v itself.
+                    total += ehas[k].step(demand[k] - c_bypass * vs, piston_velocity=vs,
+                                          piston_position=x + (v + 0.5 * a * ts) * ts)
+                forces[k] = total / n_sub
         veh.set_strut_forces(forces)
         veh.end_step()
         if (j + 1) % n_log == 0:
@@ -217,8 +253,8 @@ def _kernel():
 class _CompiledLoop:
     """Runs blocks of the loop above in ``kernel``; state goes back to the Python objects after each."""
 
-    def __init__(self, kernel, veh: Vehicle, controller, variant: Variant, ehas: list[EHA], c_bypass: float,
-                 n_ctrl: int, n_log: int, block: int, stroke: float) -> None:
+    def __init__(self, kernel, veh: Vehicle, controller, variant: Variant, ehas: list[EHA], n_sub: int,
+                 c_bypass: float, n_ctrl: int, n_log: int, block: int, stroke: float) -> None:
         self.kernel, self.veh, self.ehas = kernel, veh, ehas
         self.steps = kernel.mujoco_steps()
         nc = len(veh.corners)
@@ -232,7 +268,7 @@ class _CompiledLoop:
         self.tyre_static = np.array(veh.tyre_static, float)
         self.ctrl_kind, self.gains = kernel.controller_gains(controller)
         self.kind = kernel.VARIANT_KINDS[variant.kind]
-        self.c_bypass = c_bypass
+        self.c_bypass, self.n_sub = c_bypass, n_sub
         self.n_ctrl, self.n_log, self.stroke = n_ctrl, n_log, stroke
         self.demand, self.forces = np.zeros(nc), np.zeros(nc)
         self.tyre_load = np.array(veh.tyre_load, float)
@@ -254,7 +290,7 @@ class _CompiledLoop:
         stop = k.run_block(*self.steps, veh.model._address, d._address, d.qpos, d.qvel, d.qacc, d.xfrc_applied, d.ctrl,
                            self.geometry, self.arm, self.deflection0, self.tyre_static, p.tyre_stiffness_n_per_m,
                            p.tyre_damping_n_s_per_m, WHEEL_DROP_M, road_z, road_v, step0, n_block, self.n_ctrl,
-                           self.n_log, self.ctrl_kind, self.gains, self.kind, self.c_bypass, self.coef, state,
+                           self.n_log, self.ctrl_kind, self.gains, self.kind, self.n_sub, self.c_bypass, self.coef, state,
                            ticks, self.demand, self.forces, self.tyre_load, self.buffer, 3 * self.stroke)
         for e, s, t in zip(self.ehas, state, ticks):
             k.unpack_eha(e, s, int(t))

@@ -242,6 +242,10 @@ class Vehicle:
     def suspension_velocity(self, k: int) -> float:
         return self._v[self._vs[k]]
 
+    def suspension_acceleration(self, k: int) -> float:
+        """Strut k's extension acceleration (m/s²) of the last step: valid from ``end_step`` until the next."""
+        return float(self.data.qacc[self._vs[k]])
+
     def wheel_height(self, k: int) -> float:
         """Wheel centre height from its static position (m)."""
         q = self._q

@@ -8,10 +8,13 @@ from suspension.eha import preset
 from suspension.sim import Variant, simulate
 
 
-def test_batch_equals_single_runs_with_different_actuators_and_roads():
-    spec, _ = sc.load("iso8608_c_72kmh", ["duration_s=1.5"])
+@pytest.mark.parametrize("physics_dt_s", [2e-4, 1e-3])  # single-rate, and five EHA steps per physics step
+def test_batch_equals_single_runs_with_different_actuators_and_roads(physics_dt_s):
+    spec, _ = sc.load("iso8608_c_72kmh", ["duration_s=1.5", f"physics_dt_s={physics_dt_s}"])
     cfg = sc.build_config(spec)
     other_road = sc.build_road(sc.load("iso8608_c_72kmh", ["duration_s=1.5", "road.seed=9"])[0])
+    assert simulate(cfg, Variant("improved", "eha", preset("improved")), keep_traces=False).info["eha_substeps"] == (
+        1 if physics_dt_s == 2e-4 else 5)
     variants = [Variant("baseline", "eha", preset("baseline")), Variant("improved", "eha", preset("improved")),
                 Variant("mid", "eha", preset("baseline", inertia_scale=0.7, peak_torque_nm=15.0))]
     roads = [cfg.road, cfg.road, other_road]

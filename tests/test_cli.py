@@ -26,6 +26,10 @@ def _write(tmp_path, text, name="s.yaml"):
     (BASE.replace("[passive, ideal]", "[passive, turbo]"), "unknown variant 'turbo'"),
     ("name: t\nroad: [unclosed\n", "malformed YAML"),
     (BASE.replace("seed: 1}", "seed: 1, n_min_cycles_per_m: 3}"), "band reversed"),
+    (BASE + "controller_hz: 300\n", "controller_hz = 300 Hz is not an integer divisor"),
+    (BASE.replace("[passive, ideal]", "[passive, baseline]") + "physics_dt_s: 5.0e-4\n",
+     "physics_dt_s = 0.0005 s must be at most, or an integer multiple of, the EHA drive's current-loop period"),
+    (BASE.replace("[passive, ideal]", "[improved]") + "eha: {current_loop_hz: 3000}\n", "current_loop_hz = 3000 Hz"),
 ])
 def test_bad_input_exits_2_with_one_line_and_no_output(tmp_path, capsys, text, needle):
     out = tmp_path / "out.json"

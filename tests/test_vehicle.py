@@ -66,6 +66,19 @@ def test_halving_the_physics_step_changes_eha_result_under_one_percent():
     assert a.info["eha_energy_residual_fraction"] < 1e-3
 
 
+@pytest.mark.parametrize("name", ["baseline", "improved"])
+def test_multirate_physics_step_of_five_eha_steps_stays_within_0p2_percent(name):
+    """A 1 ms MuJoCo step with the EHA and drive at their own 0.2 ms inside it (velocity extrapolated,
+    mean force applied) gives the 0.2 ms run's comfort figures on an ISO road (measured: 0.04 %)."""
+    v = Variant(name, "eha", preset(name))
+    fine = simulate(_config(duration=6.0, physics_dt=2e-4), v)
+    coarse = simulate(_config(duration=6.0, physics_dt=1e-3), v)
+    assert (fine.info["eha_substeps"], coarse.info["eha_substeps"]) == (1, 5)
+    for key in ("body_accel_rms", "body_accel_wk_rms", "suspension_travel_rms", "tyre_load_rms", "power_mean_w"):
+        assert coarse.metrics[key] == pytest.approx(fine.metrics[key], rel=2e-3), key
+    assert coarse.info["eha_energy_residual_fraction"] < 1e-3
+
+
 def test_rates_must_divide_the_physics_step():
     with pytest.raises(ValueError, match="not an integer divisor"):
         simulate(_config(duration=0.1, controller_hz=3000.0), Variant("passive", "passive"))
