@@ -2,7 +2,7 @@
 
 Measures, in one run on this machine, each case in a fresh process (so peak RSS is its own):
 floor (bare mj_step loop, mujoco.rollout), ours (coupled default scenario: quarter and half car,
-baseline and improved), peer (solve_ivp LSODA/Radau on a smoothed ODE of the same system, and
+baseline and improved; and the improved EHA with a 1 ms multirate physics step), peer (solve_ivp LSODA/Radau on a smoothed ODE of the same system, and
 solve_ivp between the discrete drive's ticks), recording (--rrd on), start-up of the CLI, and with
 ``--long`` a one-hour drive for the memory target. Prints a table and writes JSON.
 """
@@ -50,12 +50,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", default="benchmarks/results.json")
     args = ap.parse_args(argv)
     d, dp = args.duration, args.peer_duration
+    batch_s = {1: dp, 16: dp, 256: dp / 4}  # simulated seconds per vehicle
     cases = [("floor_python", d), ("floor_rollout", d), ("ours_quarter_passive", d), ("ours_quarter_baseline", d),
              ("ours_quarter_improved", d), ("ours_half_baseline", d), ("ours_half_improved", d),
+             ("ours_multirate_quarter_improved", d), ("ours_multirate_half_improved", d),
              ("ours_python_quarter_improved", d), ("ours_python_half_improved", d),
-             ("recording_quarter_improved", d), ("ours_quarter_improved", dp), ("hybrid_peer_improved", dp)]
+             ("recording_quarter_improved", d), ("ours_quarter_improved", dp), ("ours_multirate_quarter_improved", dp),
+             ("hybrid_peer_improved", dp)]
     cases += [(f"peer_{m}_{r}_improved", dp) for m in ("lsoda", "radau") for r in PEER_RTOLS]
-    cases += [("batch_1", dp), ("batch_16", dp), ("batch_256", dp / 4)]
+    cases += [(f"batch_{n}", s) for n, s in batch_s.items()]
     if args.long:
         cases.append(("ours_quarter_improved", 3600.0))
     results = []
@@ -69,11 +72,15 @@ def main(argv: list[str] | None = None) -> int:
     floor = by[("floor_python", d)]
     ours_q = by[("ours_quarter_improved", d)]
     ours_p = by[("ours_quarter_improved", dp)]
+    multi_p = by[("ours_multirate_quarter_improved", dp)]
     peers = [r for r in results if r["case"].startswith("peer_")]
     # The tight reference: solve_ivp at rtol 1e-8 between the drive's ticks (the exact discrete system).
     reference = by[("hybrid_peer_improved", dp)]
     within = [r for r in peers if abs(r["body_accel_rms"] / reference["body_accel_rms"] - 1) < 0.01]
-    loosest = max(within or peers, key=lambda r: float(r["case"].split("_")[2]))
+    # The peer to beat: the loosest tolerance within 1 %, and of the methods there, the faster.
+    loosest_rtol = max(float(r["case"].split("_")[2]) for r in within or peers)
+    loosest = min((r for r in within or peers if float(r["case"].split("_")[2]) == loosest_rtol),
+                  key=lambda r: r["wall_s"])
     ratios = {
         "ours_over_floor_per_sim_s": ours_q["wall_s"] / floor["wall_s"],
         "ours_over_rollout_per_sim_s": ours_q["wall_s"] / by[("floor_rollout", d)]["wall_s"],
@@ -88,8 +95,14 @@ def main(argv: list[str] | None = None) -> int:
         "peers_within_1pct_of_reference": [r["case"] for r in within],
         "loosest_peer_within_1pct": loosest["case"],
         "loosest_peer_over_ours": loosest["wall_s"] / ours_p["wall_s"],
-        "batch_us_per_vehicle_step": {n: by[(f"batch_{n}", (dp if n < 256 else dp / 4) * n)]["us_per_step"]
-                                      for n in (1, 16, 256)},
+        "multirate_over_ours_per_sim_s": by[("ours_multirate_quarter_improved", d)]["wall_s"] / ours_q["wall_s"],
+        "multirate_half_over_ours_per_sim_s": (by[("ours_multirate_half_improved", d)]["wall_s"]
+                                               / by[("ours_half_improved", d)]["wall_s"]),
+        "multirate_rms_deviation": multi_p["body_accel_rms"] / ours_p["body_accel_rms"] - 1,
+        "multirate_rms_deviation_from_reference": multi_p["body_accel_rms"] / reference["body_accel_rms"] - 1,
+        "ours_rms_deviation_from_reference": ours_p["body_accel_rms"] / reference["body_accel_rms"] - 1,
+        "loosest_peer_over_ours_multirate": loosest["wall_s"] / multi_p["wall_s"],
+        "batch_us_per_vehicle_step": {n: by[(f"batch_{n}", s * n)]["us_per_step"] for n, s in batch_s.items()},
     }
     ratios["batch_256_cheaper_than_1"] = (ratios["batch_us_per_vehicle_step"][1]
                                           / ratios["batch_us_per_vehicle_step"][256])
@@ -110,6 +123,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{case:32s} {ratio:6.2f}× our time, body-accel RMS {ratios['peer_rms_deviation'][case] * 100:+.2f} % vs ours")
     print(f"loosest peer within 1 % of the tight reference: {ratios['loosest_peer_within_1pct']}, "
           f"{ratios['loosest_peer_over_ours']:.2f}× our time (target ≥ 10×)")
+    print(f"multirate (1 ms MuJoCo step, EHA at 0.2 ms inside): {ratios['multirate_over_ours_per_sim_s']:.2f}× our "
+          f"time (half car {ratios['multirate_half_over_ours_per_sim_s']:.2f}×), body-accel RMS "
+          f"{ratios['multirate_rms_deviation'] * 100:+.3f} % vs ours; loosest peer "
+          f"{ratios['loosest_peer_over_ours_multirate']:.2f}× its time (target ≥ 10×)")
     print(f"{'hybrid_peer_improved':32s} {ratios['hybrid_peer_over_ours']:6.2f}× our time, "
           f"body-accel RMS {ratios['hybrid_peer_rms_deviation'] * 100:+.3f} % vs ours")
     for n, us in ratios["batch_us_per_vehicle_step"].items():

@@ -20,11 +20,15 @@ def _rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # Linux: kB
 
 
-def _default_config(model: str, duration: float):
+MULTIRATE_DT_S = 1e-3  # physics step of the multirate cases: five 0.2 ms EHA steps in each
+
+
+def _default_config(model: str, duration: float, physics_dt: float | None = None):
     from suspension import scenario as sc
 
     name = "iso8608_c_72kmh" if model == "quarter_car" else "half_car_iso8608_c_72kmh"
-    spec, text = sc.load(name, [f"duration_s={duration}"])
+    sets = [f"duration_s={duration}"] + ([f"physics_dt_s={physics_dt}"] if physics_dt is not None else [])
+    spec, text = sc.load(name, sets)
     return spec, text, sc.build_config(spec)
 
 
@@ -62,21 +66,23 @@ def floor_rollout(duration: float) -> dict:
     return {"wall_s": time.perf_counter() - t0, "sim_s": duration, "steps": n}
 
 
-def ours(model: str, variant: str, duration: float, record: bool = False, engine: str = "auto") -> dict:
-    """The full coupled run of the default scenario: road, controller, EHA, metrics (+ recording).
+def ours(model: str, variant: str, duration: float, record: bool = False, engine: str = "auto",
+         physics_dt: float | None = None) -> dict:
+    """The full coupled run of the default scenario: road, controller, EHA, metrics (+ recording);
+    ``physics_dt`` (s) replaces the scenario's MuJoCo step (the multirate cases).
 
     ``setup_s`` covers loading the scenario and, for the compiled loop, a 10 ms warm-up run that
     imports numba and loads the compiled code from its cache (``warmup_s``); ``wall_s`` is the run."""
     from suspension import scenario as sc
-    from suspension.sim import COMPILED_MIN_STEPS, simulate
+    from suspension.sim import auto_compiles, simulate
 
     t_start = time.perf_counter()
-    spec, text, cfg = _default_config(model, duration)
+    spec, text, cfg = _default_config(model, duration, physics_dt)
     v = sc.build_variant(spec, variant)
-    compiled = engine == "compiled" or (engine == "auto" and round(duration / cfg.physics_dt) >= COMPILED_MIN_STEPS)
+    compiled = engine == "compiled" or (engine == "auto" and auto_compiles(cfg, v))
     t_warm = time.perf_counter()
     if compiled:
-        simulate(_default_config(model, 0.01)[2], v, keep_traces=False, engine="compiled")
+        simulate(_default_config(model, 0.01, physics_dt)[2], v, keep_traces=False, engine="compiled")
     t0 = time.perf_counter()
     if record:  # as `suspension run --rrd` does
         from suspension.recording import RecordingWriter
@@ -85,7 +91,8 @@ def ours(model: str, variant: str, duration: float, record: bool = False, engine
     res = simulate(cfg, v, keep_traces=record, engine=engine)
     out = {"wall_s": time.perf_counter() - t0, "setup_s": t0 - t_start, "warmup_s": t0 - t_warm,
            "engine": res.info["engine"], "sim_s": duration,
-           "steps": int(round(duration / cfg.physics_dt)), "body_accel_rms": res.metrics["body_accel_rms"]}
+           "steps": int(round(duration / cfg.physics_dt)), "eha_substeps": res.info["eha_substeps"],
+           "body_accel_rms": res.metrics["body_accel_rms"]}
     if record:
         t1 = time.perf_counter()
         with tempfile.TemporaryDirectory() as d:
@@ -149,6 +156,8 @@ CASES = {
     "ours_half_baseline": lambda d: ours("half_car", "baseline", d),
     "ours_half_improved": lambda d: ours("half_car", "improved", d),
     "ours_quarter_passive": lambda d: ours("quarter_car", "passive", d),
+    "ours_multirate_quarter_improved": lambda d: ours("quarter_car", "improved", d, physics_dt=MULTIRATE_DT_S),
+    "ours_multirate_half_improved": lambda d: ours("half_car", "improved", d, physics_dt=MULTIRATE_DT_S),
     "ours_python_quarter_improved": lambda d: ours("quarter_car", "improved", d, engine="python"),
     "ours_python_half_improved": lambda d: ours("half_car", "improved", d, engine="python"),
     "recording_quarter_improved": lambda d: ours("quarter_car", "improved", d, record=True),

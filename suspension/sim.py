@@ -107,7 +107,7 @@ def simulate(cfg: SimConfig, variant: Variant, *, keep_traces: bool = True, engi
 
     ``engine``: ``"python"`` (the loop below), ``"compiled"`` (the same loop in ``kernel``, same
     numbers bit for bit) or ``"auto"`` (compiled when numba is installed and the run is at least
-    ``COMPILED_MIN_STEPS`` long, so short runs do not pay numba's import)."""
+    ``COMPILED_MIN_STEPS`` EHA steps long, so short runs do not pay numba's import)."""
     if engine not in ("auto", "python", "compiled"):
         raise ValueError(f"engine must be 'auto', 'python' or 'compiled', got {engine!r}")
     dt = cfg.physics_dt
@@ -139,7 +139,7 @@ def simulate(cfg: SimConfig, variant: Variant, *, keep_traces: bool = True, engi
             "physics_dt_s": dt, "duration_s": n_log_samples * n_log * dt, "eha_substeps": n_sub}
     block = max(1, int(round(cfg.log_hz)))  # metrics are fed one simulated second at a time
     kernel = None
-    if engine == "compiled" or (engine == "auto" and n_steps >= COMPILED_MIN_STEPS):
+    if engine == "compiled" or (engine == "auto" and auto_compiles(cfg, variant)):
         kernel = _kernel()
         if kernel is None and engine == "compiled":
             raise RuntimeError("the compiled engine needs numba (pip install numba) and a loadable libmujoco")
@@ -238,6 +238,15 @@ def _python_block(veh: Vehicle, road, step0: int, n_block: int, n_ctrl: int, n_l
 
 
 COMPILED_MIN_STEPS = 50_000  # 10 s at the default step: below this numba's import costs more than it saves
+
+
+def auto_compiles(cfg: SimConfig, variant: Variant) -> bool:
+    """Whether ``engine="auto"`` takes the compiled loop: the run's EHA steps (physics steps when
+    there is no EHA) reach ``COMPILED_MIN_STEPS``."""
+    steps = int(round(cfg.duration_s / cfg.physics_dt))
+    if variant.kind == "eha":
+        steps *= eha_substeps(variant.eha, cfg.physics_dt)
+    return steps >= COMPILED_MIN_STEPS
 COMPILED_CHUNK_BLOCKS = 10  # seconds of simulated time per call of the compiled loop
 
 

@@ -18,6 +18,7 @@ def test_benchmark_command_writes_every_figure(tmp_path):
     names = {c["case"] for c in data["cases"]}
     for expected in ("floor_python", "floor_rollout", "ours_quarter_baseline", "ours_quarter_improved",
                      "ours_half_baseline", "ours_half_improved", "ours_python_quarter_improved",
+                     "ours_multirate_quarter_improved", "ours_multirate_half_improved",
                      "recording_quarter_improved", "hybrid_peer_improved",
                      "peer_lsoda_1e-03_improved", "peer_radau_1e-06_improved", "batch_1", "batch_16", "batch_256"):
         assert expected in names, expected
@@ -25,6 +26,7 @@ def test_benchmark_command_writes_every_figure(tmp_path):
         assert case["wall_s"] > 0 and case["peak_rss_mb"] > 0 and case["real_time_factor"] > 0
     ratios = data["ratios"]
     for key in ("ours_over_floor_per_sim_s", "python_loop_over_floor", "recording_overhead", "hybrid_peer_over_ours",
-                "batch_256_cheaper_than_1"):
+                "batch_256_cheaper_than_1", "loosest_peer_over_ours", "loosest_peer_over_ours_multirate",
+                "multirate_rms_deviation"):
         assert isinstance(ratios[key], float)
     assert set(ratios["peer_over_ours"]) == {c for c in names if c.startswith("peer_")}

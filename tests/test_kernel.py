@@ -31,12 +31,15 @@ def test_compiled_loop_equals_python_loop_bit_for_bit(name, sets):
 def test_auto_engine_compiles_long_runs_only():
     from suspension.sim import COMPILED_MIN_STEPS
 
-    def engine_for(duration_s):
-        spec, _ = sc.load("iso8608_c_72kmh", [f"duration_s={duration_s}"])
-        return simulate(sc.build_config(spec), sc.build_variant(spec, "improved"), keep_traces=False).info["engine"]
+    def engine_for(duration_s, variant="improved", physics_dt_s=2e-4):
+        spec, _ = sc.load("iso8608_c_72kmh", [f"duration_s={duration_s}", f"physics_dt_s={physics_dt_s}"])
+        return simulate(sc.build_config(spec), sc.build_variant(spec, variant), keep_traces=False).info["engine"]
 
     threshold_s = COMPILED_MIN_STEPS * 2e-4
     assert engine_for(1.0) == "python" and engine_for(threshold_s) == "compiled"
+    # The threshold counts EHA steps: five per 1 ms physics step, none on the passive car.
+    assert engine_for(threshold_s, physics_dt_s=1e-3) == "compiled"
+    assert engine_for(threshold_s, "passive", physics_dt_s=1e-3) == "python"
     spec, _ = sc.load("iso8608_c_72kmh", ["duration_s=1"])
     with pytest.raises(ValueError, match="engine must be"):
         simulate(sc.build_config(spec), sc.build_variant(spec, "passive"), engine="numba")
