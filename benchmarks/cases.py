@@ -32,38 +32,54 @@ def _default_config(model: str, duration: float, physics_dt: float | None = None
     return spec, text, sc.build_config(spec)
 
 
-def floor_python(duration: float) -> dict:
-    """A bare Python loop of mj_step on the same quarter car at the same step, constant input."""
+def _floor_model():
+    """The quarter car with a constant strut force and, on the wheel, a constant upward force equal to
+    the car's weight: it rests at static equilibrium, as our runs do. (Without that support it falls
+    onto its end stop and MuJoCo's constraint solver runs every step: about 1 µs more per step.)"""
     import mujoco
 
-    from suspension.vehicle import VehicleParams, build_model
+    from suspension.vehicle import GRAVITY, VehicleParams, build_model
 
-    model = build_model("quarter_car", VehicleParams(), timestep=2e-4, strut_damping=True)
+    p = VehicleParams()
+    model = build_model("quarter_car", p, timestep=2e-4, strut_damping=True)
+    wheel = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "wheel_corner")
+    xfrc = np.zeros((model.nbody, 6))
+    xfrc[wheel, 2] = (p.sprung_mass_kg + p.unsprung_mass_kg) * GRAVITY
+    return model, np.array([100.0]), xfrc
+
+
+def floor_python(duration: float) -> dict:
+    """A bare Python loop of mj_step on the same quarter car at the same step, constant inputs."""
+    import mujoco
+
+    model, ctrl, xfrc = _floor_model()
     data = mujoco.MjData(model)
-    data.ctrl[0] = 100.0
+    data.ctrl[:] = ctrl
+    data.xfrc_applied[:] = xfrc
     n = int(round(duration / model.opt.timestep))
     t0 = time.perf_counter()
     for _ in range(n):
         mujoco.mj_step(model, data)
-    return {"wall_s": time.perf_counter() - t0, "sim_s": duration, "steps": n}
+    wall = time.perf_counter() - t0
+    return {"wall_s": wall, "sim_s": duration, "steps": n, "constraints_active": int(data.nefc)}
 
 
 def floor_rollout(duration: float) -> dict:
-    """The same model and input through mujoco.rollout (C++ loop)."""
+    """The same model and inputs through mujoco.rollout (C++ loop)."""
     import mujoco
     from mujoco import rollout
 
-    from suspension.vehicle import VehicleParams, build_model
-
-    model = build_model("quarter_car", VehicleParams(), timestep=2e-4, strut_damping=True)
+    model, ctrl, xfrc = _floor_model()
     data = mujoco.MjData(model)
     n = int(round(duration / model.opt.timestep))
     state = np.zeros(mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS))
     mujoco.mj_getState(model, data, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
-    control = np.full((1, n, model.nu), 100.0)
+    spec = int(mujoco.mjtState.mjSTATE_CTRL) | int(mujoco.mjtState.mjSTATE_XFRC_APPLIED)
+    control = np.concatenate([ctrl, xfrc.ravel()])[None, None, :]
     t0 = time.perf_counter()
-    rollout.rollout(model, data, state[None, :], control)
-    return {"wall_s": time.perf_counter() - t0, "sim_s": duration, "steps": n}
+    states, _ = rollout.rollout(model, data, state[None, :], control, control_spec=spec, nstep=n)
+    wall = time.perf_counter() - t0
+    return {"wall_s": wall, "sim_s": duration, "steps": n, "final_qpos": states[0, -1, 1:1 + model.nq].tolist()}
 
 
 def ours(model: str, variant: str, duration: float, record: bool = False, engine: str = "auto",

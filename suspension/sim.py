@@ -267,13 +267,9 @@ class _CompiledLoop:
         self.kernel, self.veh, self.ehas = kernel, veh, ehas
         self.steps = kernel.mujoco_steps()
         nc = len(veh.corners)
-        g = [veh._qz, veh._vz, veh._qp, veh._vp, 0, 0, 0, 0, 0, 0, 0, 0]
-        for k in range(nc):
-            g[4 + 2 * k], g[5 + 2 * k] = veh._qs[k], veh._vs[k]
-            g[8 + k], g[10 + k] = veh._wheel[k], veh._act[k]
-        self.geometry = np.array(g, np.int64)
+        self.geometry = np.array(veh.layout(), np.int64)
         self.arm = np.array(veh.arm + [0.0] * (2 - nc), float)
-        self.deflection0 = np.array(veh._deflection0, float)
+        self.deflection0 = np.array(veh.tyre_static_deflection, float)
         self.tyre_static = np.array(veh.tyre_static, float)
         self.ctrl_kind, self.gains = kernel.controller_gains(controller)
         self.kind = kernel.VARIANT_KINDS[variant.kind]
@@ -304,7 +300,7 @@ class _CompiledLoop:
         for e, s, t in zip(self.ehas, state, ticks):
             k.unpack_eha(e, s, int(t))
         veh.tyre_load = self.tyre_load.tolist()
-        veh._refresh()
+        veh.refresh()
         buf, a = self.buffer, log.arrays
         for row, name_ in enumerate(k.BODY_SIGNALS):
             if name_ in a:

@@ -175,19 +175,36 @@ class Vehicle:
         self._deflection0 = [f / params.tyre_stiffness_n_per_m for f in self.tyre_static]
         self.tyre_load = [f for f in self.tyre_static]
         self.timestep = timestep
-        self._refresh()
+        self.refresh()
 
     # -- stepping ----------------------------------------------------------------------------------
     def begin_step(self) -> None:
         mujoco.mj_step1(self.model, self.data)
-        self._refresh()
+        self.refresh()
 
     def end_step(self) -> None:
         mujoco.mj_step2(self.model, self.data)
-        self._refresh()
+        self.refresh()
 
-    def _refresh(self) -> None:
-        # Readouts use Python copies of the state: one conversion per step instead of one per read.
+    def layout(self) -> list[int]:
+        """Where the state lives, for code that reads ``data`` directly (the compiled loop): qpos and
+        dof addresses of heave and pitch (−1 on the quarter car), then per corner of two (zeros for a
+        missing one) the strut's qpos and dof addresses, then the wheel body ids and strut actuator ids."""
+        out = [self._qz, self._vz, self._qp, self._vp] + [0] * 8
+        for k in range(len(self.corners)):
+            out[4 + 2 * k], out[5 + 2 * k] = self._qs[k], self._vs[k]
+            out[8 + k], out[10 + k] = self._wheel[k], self._act[k]
+        return out
+
+    @property
+    def tyre_static_deflection(self) -> list[float]:
+        """Each tyre's static deflection under its corner's weight (m)."""
+        return list(self._deflection0)
+
+    def refresh(self) -> None:
+        """Re-read the state (also after ``data`` was advanced from outside ``begin_step``/``end_step``).
+
+        Readouts use Python copies of the state: one conversion per step instead of one per read."""
         self._q = self.data.qpos.tolist()
         self._v = self.data.qvel.tolist()
 
