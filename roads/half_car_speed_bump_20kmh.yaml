@@ -2,6 +2,9 @@
 name: half-car-speed-bump-20kmh
 model: half_car
 duration_s: 8
+# The struts hit their end stops: impact figures converge at first order in the step (README,
+# "Choosing the physics step"); at 25 µs body-acceleration RMS is within 0.4 % of its limit.
+physics_dt_s: 2.5e-5
 road: {type: bump, x_m: 15, height_mm: 80, length_m: 0.5, speed_kmh: 20, envelope_m: 0.2}
 controller: {type: skyhook, sky_damping_n_s_per_m: 2.0e4}
 variants: [passive, ideal, baseline, improved]
