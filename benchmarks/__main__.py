@@ -1,6 +1,7 @@
 """``python -m benchmarks [--duration S] [--peer-duration S] [--long] [--json PATH]``
 
-Measures, in one run on this machine, each case in a fresh process (so peak RSS is its own):
+Measures, in one run on this machine, each case in a fresh process (so peak RSS is its own; the
+short cases three times, keeping the median):
 floor (bare mj_step loop, mujoco.rollout), ours (coupled default scenario: quarter and half car,
 baseline and improved; and the improved EHA with a 1 ms multirate physics step), peer (solve_ivp LSODA/Radau on a smoothed ODE of the same system, and
 solve_ivp between the discrete drive's ticks), recording (--rrd on), start-up of the CLI, and with
@@ -63,7 +64,12 @@ def main(argv: list[str] | None = None) -> int:
         cases.append(("ours_quarter_improved", 3600.0))
     results = []
     for name, dur in cases:
-        r = run_case(name, dur)
+        # The short cases run three times and keep the median: one stray process on a 2-core machine
+        # moves a 1 s case by 10-30 %, and the ratios quoted are between such cases.
+        reps = 3 if dur <= 60.0 and not name.startswith(("ours_python", "peer", "hybrid", "batch")) else 1
+        runs = sorted((run_case(name, dur) for _ in range(reps)), key=lambda x: x["wall_s"])
+        r = runs[len(runs) // 2]
+        r["wall_s_runs"] = [x["wall_s"] for x in runs]
         results.append(r)
         print(f"  {name:32s} {dur:7.0f} s  wall {r['wall_s']:8.3f} s  RTF {r['real_time_factor']:8.1f}"
               + (f"  {r['us_per_step']:6.2f} µs/step" if "us_per_step" in r else "")

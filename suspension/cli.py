@@ -425,6 +425,17 @@ def recording_args(sp: argparse.ArgumentParser, default_hz: float = 250.0) -> No
     sp.add_argument("--spawn", action="store_true", help="open the Rerun viewer on the recording")
 
 
+def cmd_bench(args: argparse.Namespace) -> int:
+    """``python -m benchmarks`` of the source checkout this package runs from, arguments passed on."""
+    import subprocess
+
+    root = Path(__file__).resolve().parent.parent
+    if not (root / "benchmarks" / "__main__.py").is_file():
+        raise UsageError("bench: the benchmarks live in the source checkout (benchmarks/), not in an installed "
+                         "wheel; run it from a clone installed with pip install -e .")
+    return subprocess.call([sys.executable, "-m", "benchmarks", *args.bench_args], cwd=root)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="suspension", description="EHA active suspension simulator")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -472,6 +483,11 @@ def build_parser() -> argparse.ArgumentParser:
     de.add_argument("--json", metavar="PATH")
     de.set_defaults(func=cmd_design)
 
+    bn = sub.add_parser("bench", help="performance benchmarks: python -m benchmarks [--duration S] "
+                                      "[--peer-duration S] [--long] [--json PATH]", add_help=False)
+    bn.add_argument("bench_args", nargs=argparse.REMAINDER)
+    bn.set_defaults(func=cmd_bench)
+
     eha = sub.add_parser("eha", help="the paper's actuator study")
     esub = eha.add_subparsers(dest="eha_command", required=True, parser_class=_Parser)
     an = esub.add_parser("analyze", help="Sections 2-3 figures from the parameters")
@@ -512,7 +528,10 @@ def main(argv: list[str] | None = None) -> int:
     from .scenario import ScenarioError
     from .vehicle import VehicleError
 
+    argv = sys.argv[1:] if argv is None else argv
     try:
+        if argv[:1] == ["bench"]:  # every argument, options too, belongs to python -m benchmarks
+            return cmd_bench(argparse.Namespace(bench_args=argv[1:]))
         args = build_parser().parse_args(argv)
         return args.func(args)
     except (UsageError, ScenarioError, ParameterError, RoadError, VehicleError) as exc:

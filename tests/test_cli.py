@@ -104,3 +104,8 @@ def test_python_dash_m_entry_point():
     r = subprocess.run([sys.executable, "-m", "suspension", "eha", "bench", "--test", "cube"], capture_output=True,
                        text=True)
     assert r.returncode == 2 and "invalid choice" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_bench_passes_its_arguments_to_the_benchmark_command(capfd):
+    assert main(["bench", "--duration"]) == 2  # python -m benchmarks's own usage error
+    assert "--duration: expected one argument" in capfd.readouterr().err
