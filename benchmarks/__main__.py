@@ -52,7 +52,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     d, dp = args.duration, args.peer_duration
     batch_s = {1: dp, 16: dp, 256: dp / 4}  # simulated seconds per vehicle
-    cases = [("floor_python", d), ("floor_rollout", d), ("ours_quarter_passive", d), ("ours_quarter_baseline", d),
+    cases = [("floor_python", d), ("floor_rollout", d), ("floor_compiled", d), ("ours_quarter_passive", d), ("ours_quarter_baseline", d),
              ("ours_quarter_improved", d), ("ours_half_baseline", d), ("ours_half_improved", d),
              ("ours_multirate_quarter_improved", d), ("ours_multirate_half_improved", d),
              ("ours_python_quarter_improved", d), ("ours_python_half_improved", d),
@@ -90,6 +90,7 @@ def main(argv: list[str] | None = None) -> int:
     ratios = {
         "ours_over_floor_per_sim_s": ours_q["wall_s"] / floor["wall_s"],
         "ours_over_rollout_per_sim_s": ours_q["wall_s"] / by[("floor_rollout", d)]["wall_s"],
+        "ours_over_mujoco_only_per_sim_s": ours_q["wall_s"] / by[("floor_compiled", d)]["wall_s"],
         "python_loop_over_floor": by[("ours_python_quarter_improved", d)]["wall_s"] / floor["wall_s"],
         "python_loop_over_compiled": by[("ours_python_quarter_improved", d)]["wall_s"] / ours_q["wall_s"],
         "ours_baseline_over_floor": by[("ours_quarter_baseline", d)]["wall_s"] / floor["wall_s"],
@@ -122,6 +123,8 @@ def main(argv: list[str] | None = None) -> int:
     Path(args.json).write_text(json.dumps(payload, indent=2) + "\n")
     print(f"\nours / bare mj_step loop:      {ratios['ours_over_floor_per_sim_s']:.2f}×  (target ≤ 2×)")
     print(f"ours / mujoco.rollout:         {ratios['ours_over_rollout_per_sim_s']:.2f}×")
+    print(f"ours / MuJoCo's steps alone:   {ratios['ours_over_mujoco_only_per_sim_s']:.2f}×  (mj_step1 + mj_step2 "
+          f"from a numba loop)")
     print(f"Python loop / bare loop:       {ratios['python_loop_over_floor']:.2f}×  "
           f"({ratios['python_loop_over_compiled']:.1f}× the compiled loop)")
     print(f"recording overhead:            {ratios['recording_overhead'] * 100:.0f} %  (target ≤ 25 %)")

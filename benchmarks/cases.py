@@ -64,6 +64,34 @@ def floor_python(duration: float) -> dict:
     return {"wall_s": wall, "sim_s": duration, "steps": n, "constraints_active": int(data.nefc)}
 
 
+def floor_compiled(duration: float) -> dict:
+    """The same model and inputs, ``mj_step1`` + ``mj_step2`` called from a numba loop as our compiled
+    loop calls them, and nothing else: MuJoCo's own cost per step."""
+    import mujoco
+    import numba
+
+    from suspension.kernel import mujoco_steps
+
+    model, ctrl, xfrc = _floor_model()
+    data = mujoco.MjData(model)
+    data.ctrl[:] = ctrl
+    data.xfrc_applied[:] = xfrc
+    step1, step2 = mujoco_steps()
+
+    @numba.njit(nogil=True)
+    def loop(f1, f2, m_ptr, d_ptr, n):
+        for _ in range(n):
+            f1(m_ptr, d_ptr)
+            f2(m_ptr, d_ptr)
+
+    n = int(round(duration / model.opt.timestep))
+    loop(step1, step2, model._address, data._address, 1)  # compiles; not timed
+    t0 = time.perf_counter()
+    loop(step1, step2, model._address, data._address, n)
+    wall = time.perf_counter() - t0
+    return {"wall_s": wall, "sim_s": duration, "steps": n, "constraints_active": int(data.nefc)}
+
+
 def floor_rollout(duration: float) -> dict:
     """The same model and inputs through mujoco.rollout (C++ loop)."""
     import mujoco
@@ -167,6 +195,7 @@ CASES = {
     **{f"batch_{n}": (lambda d, n=n: batch(n, d)) for n in (1, 16, 256)},
     "floor_python": lambda d: floor_python(d),
     "floor_rollout": lambda d: floor_rollout(d),
+    "floor_compiled": lambda d: floor_compiled(d),
     "ours_quarter_baseline": lambda d: ours("quarter_car", "baseline", d),
     "ours_quarter_improved": lambda d: ours("quarter_car", "improved", d),
     "ours_half_baseline": lambda d: ours("half_car", "baseline", d),

@@ -16,7 +16,7 @@ def test_benchmark_command_writes_every_figure(tmp_path):
     data = json.loads(out.read_text())
     assert {"machine", "command", "cases", "ratios", "startup_run_1s_wall_s"} <= set(data)
     names = {c["case"] for c in data["cases"]}
-    for expected in ("floor_python", "floor_rollout", "ours_quarter_baseline", "ours_quarter_improved",
+    for expected in ("floor_python", "floor_rollout", "floor_compiled", "ours_quarter_baseline", "ours_quarter_improved",
                      "ours_half_baseline", "ours_half_improved", "ours_python_quarter_improved",
                      "ours_multirate_quarter_improved", "ours_multirate_half_improved",
                      "recording_quarter_improved", "hybrid_peer_improved",
