@@ -94,9 +94,7 @@ def _run_variants(args: argparse.Namespace, names: list[str] | None) -> int:
     expect = sc.check_expectations(spec, metrics)
     payload = {"scenario": spec.model_dump(by_alias=True), "variants": {n: {"metrics": m} for n, m in metrics.items()},
                "expect": expect}
-    _print_table(spec.name, metrics)
-    for e in expect:
-        print(("PASS " if e["passed"] else "FAIL ") + e["message"])
+    # Files first, then the terminal: a reader that goes away (`| head`) cannot cost an output file.
     if args.json:
         _write_json(args.json, payload)
     if recorder is not None:
@@ -106,6 +104,10 @@ def _run_variants(args: argparse.Namespace, names: list[str] | None) -> int:
             p, scenario_name=spec.name, scenario_text=text, model=spec.model, results=results, metrics=metrics,
             eha_variants=eha_names, stroke_half_m=cfg.vehicle.stroke_half_m, relief_pa=relief,
             speed_m_s=cfg.speed_m_s, wheelbase_m=cfg.vehicle.wheelbase_m, scalar_hz=args.rrd_hz))
+    _print_table(spec.name, metrics)
+    for e in expect:
+        print(("PASS " if e["passed"] else "FAIL ") + e["message"])
+    if recorder is not None:
         print(f"wrote {args.rrd}")
         _spawn(args)
     return EXIT_OK if all(e["passed"] for e in expect) else EXIT_EXPECT
@@ -533,7 +535,12 @@ def main(argv: list[str] | None = None) -> int:
         if argv[:1] == ["bench"]:  # every argument, options too, belongs to python -m benchmarks
             return cmd_bench(argparse.Namespace(bench_args=argv[1:]))
         args = build_parser().parse_args(argv)
-        return args.func(args)
+        code = args.func(args)
+        sys.stdout.flush()  # a closed pipe shows here, not in the interpreter's exit
+        return code
+    except BrokenPipeError:  # the reader (e.g. `| head`) has gone: stop quietly, as Unix tools do
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 128 + 13  # SIGPIPE
     except (UsageError, ScenarioError, ParameterError, RoadError, VehicleError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -109,3 +109,14 @@ def test_python_dash_m_entry_point():
 def test_bench_passes_its_arguments_to_the_benchmark_command(capfd):
     assert main(["bench", "--duration"]) == 2  # python -m benchmarks's own usage error
     assert "--duration: expected one argument" in capfd.readouterr().err
+
+
+def test_output_into_a_closed_pipe_stops_quietly_after_writing_its_files(tmp_path):
+    out = tmp_path / "m.json"
+    proc = subprocess.Popen([sys.executable, "-m", "suspension", "run", "iso8608_c_72kmh", "--variant", "passive",
+                             "--duration", "0.2", "--json", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()  # like `| head` that has already exited
+    err = proc.stderr.read()
+    assert proc.wait() == 141
+    assert b"Traceback" not in err and b"BrokenPipe" not in err
+    assert json.loads(out.read_text())["variants"]["passive"]["metrics"]["body_accel_rms"] > 0
