@@ -107,10 +107,25 @@ def _run_variants(args: argparse.Namespace, names: list[str] | None) -> int:
     _print_table(spec.name, metrics)
     for e in expect:
         print(("PASS " if e["passed"] else "FAIL ") + e["message"])
+    _note_end_stops(spec.physics_dt_s, metrics)
     if recorder is not None:
         print(f"wrote {args.rrd}")
         _spawn(args)
     return EXIT_OK if all(e["passed"] for e in expect) else EXIT_EXPECT
+
+
+END_STOP_STEP_S = 2.5e-5  # the step the shipped speed bumps use: their RMS within 0.4 % of its limit
+
+
+def _note_end_stops(physics_dt_s: float, metrics: dict[str, dict[str, float]]) -> None:
+    """One line on stderr when struts hit their end stops at a step too coarse for the impacts."""
+    hits = {name: m.get("end_stop_time_fraction", 0.0) for name, m in metrics.items()}
+    worst = max(hits, key=hits.get)
+    if hits[worst] > 0 and physics_dt_s > END_STOP_STEP_S * (1 + 1e-9):
+        print(f"note: the struts hit their end stops ({worst}: {hits[worst] * 100:.2g} % of the time) at "
+              f"physics_dt_s = {physics_dt_s:g} s; impact figures converge slowly in the step (6 % high at 2e-4 s "
+              f"on the shipped speed bump): {END_STOP_STEP_S:g} s is within 0.4 % (README: Choosing the physics step)",
+              file=sys.stderr)
 
 
 def _check_output(args: argparse.Namespace) -> None:
