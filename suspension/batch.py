@@ -35,6 +35,8 @@ def simulate_batch(cfg: SimConfig, variants: list[Variant], roads: list[RoadProf
     n_log = steps_per("log_hz", cfg.log_hz, dt)
     p = cfg.vehicle
     model = build_fleet(p, n, timestep=dt, strut_damping=False)
+    k_impact = cfg.impact_substeps
+    fine = build_fleet(p, n, timestep=dt / k_impact, strut_damping=False) if k_impact > 1 else model
     data = mujoco.MjData(model)
     name = lambda kind, s, k: mujoco.mj_name2id(model, kind, f"v{k}_{s}")  # noqa: E731
     jnt = mujoco.mjtObj.mjOBJ_JOINT
@@ -71,6 +73,14 @@ def simulate_batch(cfg: SimConfig, variants: list[Variant], roads: list[RoadProf
     log = {k: np.zeros((n, block)) for k in names}
     demand = np.zeros(n)
     xfrc = data.xfrc_applied
+
+    def tyres(j: int) -> np.ndarray:
+        q, v = data.qpos, data.qvel
+        wheel_z, wheel_v = q[qz] - q[qs], v[vz] - v[vs]
+        tyre = np.maximum(kt * (defl0 + zr_all[:, j] - wheel_z) + ct * (vr_all[:, j] - wheel_v), 0.0)
+        xfrc[wheels, 2] = tyre
+        return tyre
+
     step0 = 0
     for sample0 in range(0, n_samples, block):
         m = min(block, n_samples - sample0)
@@ -80,13 +90,15 @@ def simulate_batch(cfg: SimConfig, variants: list[Variant], roads: list[RoadProf
         zr_all = np.array([z for z, _ in road])
         vr_all = np.array([v for _, v in road])
         for j in range(n_block):
+            # One MjData: while any car is at an end stop, the whole fleet takes the fine steps.
+            near = k_impact > 1 and bool(np.any(np.abs(data.qpos[qs]) + 2.0 * dt * np.abs(data.qvel[vs])
+                                                > p.stroke_half_m))
             mujoco.mj_step1(model, data)
             q, v = data.qpos, data.qvel
             travel, travel_v = q[qs], v[vs]
             body_v = v[vz]
-            wheel_z, wheel_v = q[qz] - travel, body_v - travel_v
-            tyre = np.maximum(kt * (defl0 + zr_all[:, j] - wheel_z) + ct * (vr_all[:, j] - wheel_v), 0.0)
-            xfrc[wheels, 2] = tyre
+            wheel_v = body_v - travel_v
+            tyre = tyres(j)
             if (step0 + j) % n_ctrl == 0:
                 demand = controller.force(CornerState(travel, travel_v, body_v, wheel_v, (tyre - static) / kt))
             travel_a = data.qacc[vs]  # the last step's, as in sim.simulate
@@ -97,7 +109,11 @@ def simulate_batch(cfg: SimConfig, variants: list[Variant], roads: list[RoadProf
                 total = total + eha.step(demand - c_bypass * sub_v, piston_velocity=sub_v,
                                          piston_position=travel + (travel_v + 0.5 * travel_a * ts) * ts)
             data.ctrl[acts] = total / n_sub
-            mujoco.mj_step2(model, data)
+            mujoco.mj_step2(fine if near else model, data)
+            for _ in range(k_impact - 1 if near else 0):
+                mujoco.mj_step1(fine, data)
+                tyre = tyres(j)
+                mujoco.mj_step2(fine, data)
             if (j + 1) % n_log == 0:
                 i = (j + 1) // n_log - 1
                 log["body_accel"][:, i] = data.qacc[vz]

@@ -107,25 +107,26 @@ def _run_variants(args: argparse.Namespace, names: list[str] | None) -> int:
     _print_table(spec.name, metrics)
     for e in expect:
         print(("PASS " if e["passed"] else "FAIL ") + e["message"])
-    _note_end_stops(spec.physics_dt_s, metrics)
+    _note_end_stops(spec.physics_dt_s, spec.impact_substeps, metrics)
     if recorder is not None:
         print(f"wrote {args.rrd}")
         _spawn(args)
     return EXIT_OK if all(e["passed"] for e in expect) else EXIT_EXPECT
 
 
-END_STOP_STEP_S = 2.5e-5  # the step the shipped speed bumps use: their RMS within 0.4 % of its limit
+END_STOP_STEP_S = 2.5e-5  # a step at which the stops' contact converges without sub-stepping
 
 
-def _note_end_stops(physics_dt_s: float, metrics: dict[str, dict[str, float]]) -> None:
-    """One line on stderr when struts hit their end stops at a step too coarse for the impacts."""
+def _note_end_stops(physics_dt_s: float, impact_substeps: int, metrics: dict[str, dict[str, float]]) -> None:
+    """One line on stderr when struts hit their end stops with impact sub-stepping turned off at a
+    step too coarse for the contact."""
     hits = {name: m.get("end_stop_time_fraction", 0.0) for name, m in metrics.items()}
     worst = max(hits, key=hits.get)
-    if hits[worst] > 0 and physics_dt_s > END_STOP_STEP_S * (1 + 1e-9):
+    if hits[worst] > 0 and impact_substeps == 1 and physics_dt_s > END_STOP_STEP_S * (1 + 1e-9):
         print(f"note: the struts hit their end stops ({worst}: {hits[worst] * 100:.2g} % of the time) at "
-              f"physics_dt_s = {physics_dt_s:g} s; impact figures converge slowly in the step (6 % high at 2e-4 s "
-              f"on the shipped speed bump): {END_STOP_STEP_S:g} s is within 0.4 % (README: Choosing the physics step)",
-              file=sys.stderr)
+              f"physics_dt_s = {physics_dt_s:g} s with impact_substeps = 1; impact figures converge at first order "
+              f"in the step (6 % high at 2e-4 s on the shipped speed bump): keep impact_substeps (default 8) or use "
+              f"physics_dt_s <= {END_STOP_STEP_S:g} s (README: Choosing the physics step)", file=sys.stderr)
 
 
 def _check_output(args: argparse.Namespace) -> None:

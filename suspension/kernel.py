@@ -177,20 +177,34 @@ def body_velocity(q, v, g, arm, k):
 
 
 @njit
-def run_block(mj_step1, mj_step2, m_ptr, d_ptr, qpos, qvel, qacc, xfrc, ctrl, g, arm, deflection0, tyre_static,
-              tyre_k, tyre_c, wheel_drop, road_z, road_v, step0, n_block, n_ctrl, n_log, ctrl_kind, gains, kind, n_sub,
-              c_bypass, coef, state, ticks, demand, forces, tyre_load, log, travel_bound):
-    """Advance ``n_block`` physics steps; returns -1, or the step index j at which it diverged."""
+def apply_tyres(qpos, qvel, xfrc, g, arm, deflection0, tyre_k, tyre_c, wheel_drop, road_z, road_v, j, tyre_load):
+    for k in range(tyre_load.shape[0]):
+        zw = wheel_height(qpos, g, arm, k, wheel_drop)
+        vw = wheel_velocity(qpos, qvel, g, arm, k, wheel_drop)
+        f = tyre_k * (deflection0[k] + road_z[k, j] - zw) + tyre_c * (road_v[k, j] - vw)
+        f = f if f > 0.0 else 0.0
+        tyre_load[k] = f
+        xfrc[g[8 + k], 2] = f
+
+
+@njit
+def run_block(mj_step1, mj_step2, m_ptr, fine_ptr, d_ptr, qpos, qvel, qacc, xfrc, ctrl, g, arm, deflection0,
+              tyre_static, tyre_k, tyre_c, wheel_drop, road_z, road_v, step0, n_block, n_ctrl, n_log, ctrl_kind, gains,
+              kind, n_sub, impact_k, reach, stroke, c_bypass, coef, state, ticks, demand, forces, tyre_load, log,
+              travel_bound):
+    """Advance ``n_block`` physics steps; returns -1, or the step index j at which it diverged.
+
+    ``impact_k`` > 1: a step starting within ``reach`` (s) of travel at present speed of a strut's
+    ``stroke`` (m) is integrated on the ``fine_ptr`` model in ``impact_k`` steps."""
     nc = demand.shape[0]
     for j in range(n_block):
+        near = False
+        if impact_k > 1:
+            for k in range(nc):
+                if abs(qpos[g[4 + 2 * k]]) + reach * abs(qvel[g[5 + 2 * k]]) > stroke:
+                    near = True
         mj_step1(m_ptr, d_ptr)
-        for k in range(nc):  # tyres
-            zw = wheel_height(qpos, g, arm, k, wheel_drop)
-            vw = wheel_velocity(qpos, qvel, g, arm, k, wheel_drop)
-            f = tyre_k * (deflection0[k] + road_z[k, j] - zw) + tyre_c * (road_v[k, j] - vw)
-            f = f if f > 0.0 else 0.0
-            tyre_load[k] = f
-            xfrc[g[8 + k], 2] = f
+        apply_tyres(qpos, qvel, xfrc, g, arm, deflection0, tyre_k, tyre_c, wheel_drop, road_z, road_v, j, tyre_load)
         if (step0 + j) % n_ctrl == 0:
             for k in range(nc):
                 bv = body_velocity(qpos, qvel, g, arm, k)
@@ -220,7 +234,15 @@ def run_block(mj_step1, mj_step2, m_ptr, d_ptr, qpos, qvel, qacc, xfrc, ctrl, g,
                 forces[k] = total / n_sub
         for k in range(nc):
             ctrl[g[10 + k]] = forces[k]
-        mj_step2(m_ptr, d_ptr)
+        if near:
+            mj_step2(fine_ptr, d_ptr)
+            for _ in range(impact_k - 1):
+                mj_step1(fine_ptr, d_ptr)
+                apply_tyres(qpos, qvel, xfrc, g, arm, deflection0, tyre_k, tyre_c, wheel_drop, road_z, road_v, j,
+                            tyre_load)
+                mj_step2(fine_ptr, d_ptr)
+        else:
+            mj_step2(m_ptr, d_ptr)
         if (j + 1) % n_log == 0:
             i = (j + 1) // n_log - 1
             heave = qacc[g[1]]

@@ -121,6 +121,7 @@ class ScenarioSpec(_Strict):
     model: Literal["quarter_car", "half_car"] = "quarter_car"
     duration_s: float = Field(60.0, gt=0, le=7200)
     physics_dt_s: float = Field(2e-4, gt=0, le=2e-3)
+    impact_substeps: int = Field(8, ge=1, le=64)
     controller_hz: float = Field(1000.0, gt=0)
     log_hz: float = Field(1000.0, ge=1000.0)
     description: str = ""
@@ -336,7 +337,8 @@ def build_config(spec: ScenarioSpec, *, progress: bool = False, road: RoadProfil
     road = build_road(spec) if road is None else road
     return SimConfig(model=spec.model, vehicle=build_vehicle(spec), controller=build_controller(spec), road=road,
                      speed_m_s=spec.road.speed_kmh * KMH, duration_s=spec.duration_s, physics_dt=spec.physics_dt_s,
-                     controller_hz=spec.controller_hz, log_hz=spec.log_hz, progress=progress)
+                     controller_hz=spec.controller_hz, log_hz=spec.log_hz, progress=progress,
+                     impact_substeps=spec.impact_substeps)
 
 
 def check_expectations(spec: ScenarioSpec, metrics: dict[str, dict[str, float]]) -> list[dict[str, Any]]:

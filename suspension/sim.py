@@ -10,6 +10,10 @@ The EHA and its drive run at their own step, never longer than the drive's curre
 A physics step that is an integer multiple n of that period (multirate) advances the EHA n times
 inside it, with the strut velocity extrapolated from MuJoCo's last strut acceleration, and applies
 the mean rod force over the step. With n = 1 (the default 0.2 ms step) this is the plain loop.
+
+A step that starts at or near a strut's end stop is integrated by MuJoCo in ``impact_substeps``
+fine steps (strut forces held, tyres recomputed on the step's road): the stops' contact is the one
+part of the car whose error is first order in the step at 0.2 ms.
 """
 
 from __future__ import annotations
@@ -59,6 +63,7 @@ class SimConfig:
     controller_hz: float = 1000.0
     log_hz: float = 1000.0
     size_bypass_to_damper: bool = True  # EHA bypass orifice gives the passive damping: K_b = A²/c
+    impact_substeps: int = 8  # MuJoCo steps per physics step while a strut is at an end stop; 1 = off
     progress: bool = False
     extra_signals: bool = True
 
@@ -117,7 +122,7 @@ def simulate(cfg: SimConfig, variant: Variant, *, keep_traces: bool = True, engi
         raise ValueError(f"log_hz must be at least 1000 Hz for the ISO 2631-1 filters, got {cfg.log_hz:g}")
     n_steps = int(round(cfg.duration_s / dt))
     p = cfg.vehicle
-    veh = Vehicle(cfg.model, p, timestep=dt, strut_damping=variant.kind != "eha")
+    veh = Vehicle(cfg.model, p, timestep=dt, strut_damping=variant.kind != "eha", impact_substeps=cfg.impact_substeps)
     nc = len(veh.corners)
     controller = cfg.controller
     if isinstance(controller, LQR):
@@ -204,6 +209,7 @@ def _python_block(veh: Vehicle, road, step0: int, n_block: int, n_ctrl: int, n_l
     road_z = [z.tolist() for z, _ in road]
     road_v = [v.tolist() for _, v in road]
     for j in range(n_block):
+        near = veh.near_end_stop()  # decided on the state at the step's start, as in the kernel
         veh.begin_step()
         zr = [road_z[k][j] for k in range(nc)]
         vr = [road_v[k][j] for k in range(nc)]
@@ -228,7 +234,10 @@ def _python_block(veh: Vehicle, road, step0: int, n_block: int, n_ctrl: int, n_l
                                           piston_position=x + (v + 0.5 * a * ts) * ts)
                 forces[k] = total / n_sub
         veh.set_strut_forces(forces)
-        veh.end_step()
+        veh.end_step(fine=near)
+        if near:
+            for _ in range(veh.impact_substeps - 1):
+                veh.impact_substep(zr, vr)
         if (j + 1) % n_log == 0:
             log.record((j + 1) // n_log - 1, veh, zr, demand, forces, ehas)
             if not math.isfinite(veh.heave_acceleration()) or any(
@@ -292,10 +301,11 @@ class _CompiledLoop:
         road_z = np.array([z for z, _ in road])
         road_v = np.array([v for _, v in road])
         p = veh.params
-        stop = k.run_block(*self.steps, veh.model._address, d._address, d.qpos, d.qvel, d.qacc, d.xfrc_applied, d.ctrl,
-                           self.geometry, self.arm, self.deflection0, self.tyre_static, p.tyre_stiffness_n_per_m,
-                           p.tyre_damping_n_s_per_m, WHEEL_DROP_M, road_z, road_v, step0, n_block, self.n_ctrl,
-                           self.n_log, self.ctrl_kind, self.gains, self.kind, self.n_sub, self.c_bypass, self.coef, state,
+        stop = k.run_block(*self.steps, veh.model._address, veh.fine_model._address, d._address, d.qpos, d.qvel,
+                           d.qacc, d.xfrc_applied, d.ctrl, self.geometry, self.arm, self.deflection0, self.tyre_static,
+                           p.tyre_stiffness_n_per_m, p.tyre_damping_n_s_per_m, WHEEL_DROP_M, road_z, road_v, step0,
+                           n_block, self.n_ctrl, self.n_log, self.ctrl_kind, self.gains, self.kind, self.n_sub,
+                           veh.impact_substeps, 2.0 * veh.timestep, p.stroke_half_m, self.c_bypass, self.coef, state,
                            ticks, self.demand, self.forces, self.tyre_load, self.buffer, 3 * self.stroke)
         for e, s, t in zip(self.ehas, state, ticks):
             k.unpack_eha(e, s, int(t))

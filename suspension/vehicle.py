@@ -148,13 +148,24 @@ class Vehicle:
 
     Call ``begin_step()`` (kinematics of the current state), read, ``set_strut_forces``,
     ``apply_tyres``, then ``end_step()`` (integrate) — MuJoCo's mj_step1 / mj_step2 split.
+
+    ``impact_substeps`` k > 1: a step that starts at, or within two steps' travel of, an end stop is
+    integrated as k MuJoCo steps of ``timestep``/k (``near_end_stop``, ``end_step(fine=True)``,
+    ``impact_substep``): the stops' 5 ms contact converges at first order in the step, the rest of
+    the car does not need it.
     """
 
-    def __init__(self, model: str, params: VehicleParams, *, timestep: float, strut_damping: bool) -> None:
+    def __init__(self, model: str, params: VehicleParams, *, timestep: float, strut_damping: bool,
+                 impact_substeps: int = 1) -> None:
+        if not (isinstance(impact_substeps, int) and impact_substeps >= 1):
+            raise VehicleError(f"impact_substeps must be an integer >= 1, got {impact_substeps!r}")
         self.name = model
         self.params = params
         self.corners = MODELS[model]
         self.model = compiled_model(model, params, timestep, strut_damping)
+        self.impact_substeps = impact_substeps
+        self.fine_model = (compiled_model(model, params, timestep / impact_substeps, strut_damping)
+                           if impact_substeps > 1 else self.model)
         self.data = mujoco.MjData(self.model)
         m = self.model
         jid = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)  # noqa: E731
@@ -182,8 +193,25 @@ class Vehicle:
         mujoco.mj_step1(self.model, self.data)
         self.refresh()
 
-    def end_step(self) -> None:
-        mujoco.mj_step2(self.model, self.data)
+    def end_step(self, fine: bool = False) -> None:
+        """Integrate one step, or (``fine``) the first of ``impact_substeps`` steps."""
+        mujoco.mj_step2(self.fine_model if fine else self.model, self.data)
+        self.refresh()
+
+    def near_end_stop(self) -> bool:
+        """Whether a strut is at its end stop, or within two steps' travel at its present speed (m, m/s)."""
+        if self.impact_substeps == 1:
+            return False
+        stroke, reach = self.params.stroke_half_m, 2.0 * self.timestep
+        q, v = self._q, self._v
+        return any(abs(q[a]) + reach * abs(v[b]) > stroke for a, b in zip(self._qs, self._vs))
+
+    def impact_substep(self, road_z: list[float], road_v: list[float]) -> None:
+        """One further fine step: kinematics, tyres on the step's road, integration; strut forces held."""
+        mujoco.mj_step1(self.fine_model, self.data)
+        self.refresh()
+        self.apply_tyres(road_z, road_v)
+        mujoco.mj_step2(self.fine_model, self.data)
         self.refresh()
 
     def layout(self) -> list[int]:

@@ -27,6 +27,18 @@ def test_batch_equals_single_runs_with_different_actuators_and_roads(physics_dt_
     assert batch[1]["body_accel_rms"] < batch[0]["body_accel_rms"]
 
 
+def test_batch_substeps_end_stop_impacts_as_a_single_run_does():
+    spec, _ = sc.load("speed_bump_20kmh", ["road.x_m=5", "duration_s=2", "physics_dt_s=2e-4"])
+    cfg = sc.build_config(spec)
+    v = Variant("baseline", "eha", preset("baseline"))
+    alone = simulate(cfg, v, keep_traces=False).metrics
+    assert alone["end_stop_time_fraction"] > 0
+    (got,) = simulate_batch(cfg, [v])
+    for key, value in alone.items():
+        if isinstance(value, float):
+            assert got[key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
+
+
 def test_batch_refuses_what_it_does_not_cover():
     spec, _ = sc.load("iso8608_c_72kmh", ["duration_s=0.1"])
     cfg = sc.build_config(spec)
