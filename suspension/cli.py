@@ -107,7 +107,7 @@ def _run_variants(args: argparse.Namespace, names: list[str] | None) -> int:
     _print_table(spec.name, metrics)
     for e in expect:
         print(("PASS " if e["passed"] else "FAIL ") + e["message"])
-    _note_end_stops(spec.physics_dt_s, spec.impact_substeps, metrics)
+    _note_end_stops(spec, metrics)
     if recorder is not None:
         print(f"wrote {args.rrd}")
         _spawn(args)
@@ -115,18 +115,26 @@ def _run_variants(args: argparse.Namespace, names: list[str] | None) -> int:
 
 
 END_STOP_STEP_S = 2.5e-5  # a step at which the stops' contact converges without sub-stepping
+END_STOP_LOG_HZ = 20_000.0  # a log that resolves the body's impact spikes instead of point-sampling them
 
 
-def _note_end_stops(physics_dt_s: float, impact_substeps: int, metrics: dict[str, dict[str, float]]) -> None:
-    """One line on stderr when struts hit their end stops with impact sub-stepping turned off at a
-    step too coarse for the contact."""
+def _note_end_stops(spec, metrics: dict[str, dict[str, float]]) -> None:
+    """One line on stderr when struts hit their end stops and the impacts are under-resolved: logged
+    below END_STOP_LOG_HZ, or stepped coarser than END_STOP_STEP_S without impact sub-steps."""
     hits = {name: m.get("end_stop_time_fraction", 0.0) for name, m in metrics.items()}
     worst = max(hits, key=hits.get)
-    if hits[worst] > 0 and impact_substeps == 1 and physics_dt_s > END_STOP_STEP_S * (1 + 1e-9):
-        print(f"note: the struts hit their end stops ({worst}: {hits[worst] * 100:.2g} % of the time) at "
-              f"physics_dt_s = {physics_dt_s:g} s with impact_substeps = 1; impact figures converge at first order "
-              f"in the step (6 % high at 2e-4 s on the shipped speed bump): keep impact_substeps (default 8) or use "
-              f"physics_dt_s <= {END_STOP_STEP_S:g} s (README: Choosing the physics step)", file=sys.stderr)
+    if hits[worst] <= 0:
+        return
+    reasons = []
+    if spec.log_hz < END_STOP_LOG_HZ:
+        reasons.append(f"log_hz = {spec.log_hz:g} point-samples the impact spikes (use {END_STOP_LOG_HZ:g})")
+    if spec.impact_substeps == 1 and spec.physics_dt_s > END_STOP_STEP_S * (1 + 1e-9):
+        reasons.append(f"impact_substeps = 1 at physics_dt_s = {spec.physics_dt_s:g} s (keep 8, or use "
+                       f"{END_STOP_STEP_S:g} s)")
+    if reasons:
+        print(f"note: the struts hit their end stops ({worst}: {hits[worst] * 100:.2g} % of the time) and impact "
+              f"figures depend on the resolution: {'; '.join(reasons)} (README: Choosing the physics step)",
+              file=sys.stderr)
 
 
 def _check_output(args: argparse.Namespace) -> None:

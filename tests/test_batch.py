@@ -28,7 +28,7 @@ def test_batch_equals_single_runs_with_different_actuators_and_roads(physics_dt_
 
 
 def test_batch_substeps_end_stop_impacts_as_a_single_run_does():
-    spec, _ = sc.load("speed_bump_20kmh", ["road.x_m=5", "duration_s=2", "physics_dt_s=2e-4"])
+    spec, _ = sc.load("speed_bump_20kmh", ["road.x_m=5", "duration_s=2", "physics_dt_s=2e-4", "log_hz=1000"])
     cfg = sc.build_config(spec)
     v = Variant("baseline", "eha", preset("baseline"))
     alone = simulate(cfg, v, keep_traces=False).metrics

@@ -122,13 +122,13 @@ def test_output_into_a_closed_pipe_stops_quietly_after_writing_its_files(tmp_pat
     assert json.loads(out.read_text())["variants"]["passive"]["metrics"]["body_accel_rms"] > 0
 
 
-def test_end_stop_hits_at_a_coarse_step_without_impact_substeps_get_a_note(capsys):
-    run = ["run", "speed_bump_20kmh", "--variant", "passive", "--duration", "4", "--set", "physics_dt_s=2e-4"]
-    assert main(run + ["--set", "impact_substeps=1"]) == 0
+def test_end_stop_hits_that_are_under_resolved_get_a_note(capsys):
+    run = ["run", "speed_bump_20kmh", "--variant", "passive", "--duration", "4"]
+    assert main(run + ["--set", "physics_dt_s=2e-4", "--set", "impact_substeps=1", "--set", "log_hz=1000"]) == 0
     err = capsys.readouterr().err
     assert "note: the struts hit their end stops (passive:" in err and "\n" not in err.strip()
-    assert main(run) == 0  # impacts sub-stepped (the default)
+    assert "log_hz = 1000" in err and "impact_substeps = 1" in err
+    assert main(run) == 0  # the shipped 25 µs step and 20 kHz log
     assert "end stops" not in capsys.readouterr().err
-    assert main(["run", "iso8608_c_72kmh", "--variant", "passive", "--duration", "2", "--set",
-                 "impact_substeps=1"]) == 0  # no hits
+    assert main(["run", "iso8608_c_72kmh", "--variant", "passive", "--duration", "2"]) == 0  # no hits
     assert "end stops" not in capsys.readouterr().err

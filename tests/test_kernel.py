@@ -6,11 +6,12 @@ import pytest
 from suspension import scenario as sc
 from suspension.sim import simulate
 
-SCENARIOS = [("iso8608_c_72kmh", []), ("iso8608_c_72kmh_lqr", []), ("half_car_speed_bump_20kmh", ["physics_dt_s=2e-4", "road.x_m=5"]),
-             ("speed_bump_20kmh", ["physics_dt_s=2e-4", "road.x_m=5"]),  # end-stop impacts, sub-stepped
+SCENARIOS = [("iso8608_c_72kmh", []), ("iso8608_c_72kmh_lqr", []),
+             ("half_car_speed_bump_20kmh", ["physics_dt_s=2e-4", "log_hz=1000", "road.x_m=5"]),
+             ("speed_bump_20kmh", ["physics_dt_s=2e-4", "log_hz=5000", "road.x_m=5"]),  # end-stop impacts, sub-stepped
              ("iso8608_b_72kmh", ["controller.type=groundhook"]), ("iso8608_b_72kmh", ["controller.type=hybrid"]),
              ("half_car_iso8608_c_72kmh", ["eha.inertia_scale=0.7", "eha.peak_torque_nm=14"]),
-             ("iso8608_c_72kmh", ["physics_dt_s=1e-3"]), ("half_car_speed_bump_20kmh", ["physics_dt_s=1e-3"])]
+             ("iso8608_c_72kmh", ["physics_dt_s=1e-3"]), ("half_car_speed_bump_20kmh", ["physics_dt_s=1e-3", "log_hz=1000"])]
 
 
 @pytest.mark.parametrize("name,sets", SCENARIOS, ids=lambda x: x if isinstance(x, str) else "-".join(x))

@@ -81,12 +81,12 @@ def test_multirate_physics_step_of_five_eha_steps_stays_within_0p2_percent(name)
 
 @pytest.mark.parametrize("name", ["passive", "baseline"])
 def test_end_stop_impacts_substepped_at_the_default_step_match_a_25us_run(name):
-    """Striking the end stops: at 0.2 ms MuJoCo's stop contact (5 ms time constant) is 5-6 % off in
-    body-acceleration RMS; with the impact steps taken in 8 fine steps, within 1.5 % (measured
-    1.0 % passive, 0.1 % baseline) of a 25 µs run."""
+    """Striking the end stops (1 kHz log): at 0.2 ms MuJoCo's stop contact (5 ms time constant) is
+    5-6 % off in body-acceleration RMS; with the impact steps taken in 8 fine steps, within 1.5 %
+    (measured 1.0 % passive, 0.1 % baseline) of a 25 µs run."""
     def rms_at(dt, k):
         spec, _ = sc.load("speed_bump_20kmh", ["road.x_m=5", "duration_s=3", f"physics_dt_s={dt}",
-                                               f"impact_substeps={k}"])
+                                               f"impact_substeps={k}", "log_hz=1000"])
         r = simulate(sc.build_config(spec), sc.build_variant(spec, name), keep_traces=False)
         assert r.metrics["end_stop_time_fraction"] > 0.005
         return r.metrics["body_accel_rms"]
