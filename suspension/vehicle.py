@@ -204,7 +204,10 @@ class Vehicle:
             return False
         stroke, reach = self.params.stroke_half_m, 2.0 * self.timestep
         q, v = self._q, self._v
-        return any(abs(q[a]) + reach * abs(v[b]) > stroke for a, b in zip(self._qs, self._vs))
+        for a, b in zip(self._qs, self._vs):  # a plain loop: this runs every physics step
+            if abs(q[a]) + reach * abs(v[b]) > stroke:
+                return True
+        return False
 
     def impact_substep(self, road_z: list[float], road_v: list[float]) -> None:
         """One further fine step: kinematics, tyres on the step's road, integration; strut forces held."""
