@@ -3,8 +3,8 @@
 Measures, in one run on this machine, each case in a fresh process (so peak RSS is its own; the
 short cases three times, keeping the median):
 floor (bare mj_step loop, mujoco.rollout), ours (coupled default scenario: quarter and half car,
-baseline and improved; and the improved EHA with a 1 ms multirate physics step), peer (solve_ivp LSODA/Radau on a smoothed ODE of the same system, and
-solve_ivp between the discrete drive's ticks), recording (--rrd on), start-up of the CLI, and with
+baseline and improved; and the improved EHA with a 1 ms multirate physics step), peer (solve_ivp
+LSODA/Radau on a smoothed ODE of the same system, and solve_ivp between the discrete drive's ticks), recording (--rrd on), start-up of the CLI, and with
 ``--long`` a one-hour drive for the memory target. Prints a table and writes JSON.
 """
 
@@ -52,8 +52,8 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     d, dp = args.duration, args.peer_duration
     batch_s = {1: dp, 16: dp, 256: dp / 4}  # simulated seconds per vehicle
-    cases = [("floor_python", d), ("floor_rollout", d), ("floor_compiled", d), ("ours_quarter_passive", d), ("ours_quarter_baseline", d),
-             ("ours_quarter_improved", d), ("ours_half_baseline", d), ("ours_half_improved", d),
+    cases = [("floor_python", d), ("floor_rollout", d), ("floor_compiled", d), ("ours_quarter_passive", d),
+             ("ours_quarter_baseline", d), ("ours_quarter_improved", d), ("ours_half_baseline", d), ("ours_half_improved", d),
              ("ours_multirate_quarter_improved", d), ("ours_multirate_half_improved", d),
              ("ours_python_quarter_improved", d), ("ours_python_half_improved", d),
              ("recording_quarter_improved", d), ("ours_quarter_improved", dp), ("ours_multirate_quarter_improved", dp),

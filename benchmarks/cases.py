@@ -35,7 +35,8 @@ def _default_config(model: str, duration: float, physics_dt: float | None = None
 def _floor_model():
     """The quarter car with a constant strut force and, on the wheel, a constant upward force equal to
     the car's weight: it rests at static equilibrium, as our runs do. (Without that support it falls
-    onto its end stop and MuJoCo's constraint solver runs every step: about 1 µs more per step.)"""
+    onto its end stop and MuJoCo's constraint solver runs every step: about 1 µs more per step.)
+    Returns the model, an MjData with those inputs set, and the inputs."""
     import mujoco
 
     from suspension.vehicle import GRAVITY, VehicleParams, build_model
@@ -45,17 +46,18 @@ def _floor_model():
     wheel = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "wheel_corner")
     xfrc = np.zeros((model.nbody, 6))
     xfrc[wheel, 2] = (p.sprung_mass_kg + p.unsprung_mass_kg) * GRAVITY
-    return model, np.array([100.0]), xfrc
+    ctrl = np.array([100.0])
+    data = mujoco.MjData(model)
+    data.ctrl[:] = ctrl
+    data.xfrc_applied[:] = xfrc
+    return model, data, ctrl, xfrc
 
 
 def floor_python(duration: float) -> dict:
     """A bare Python loop of mj_step on the same quarter car at the same step, constant inputs."""
     import mujoco
 
-    model, ctrl, xfrc = _floor_model()
-    data = mujoco.MjData(model)
-    data.ctrl[:] = ctrl
-    data.xfrc_applied[:] = xfrc
+    model, data, _, _ = _floor_model()
     n = int(round(duration / model.opt.timestep))
     t0 = time.perf_counter()
     for _ in range(n):
@@ -72,10 +74,7 @@ def floor_compiled(duration: float) -> dict:
 
     from suspension.kernel import mujoco_steps
 
-    model, ctrl, xfrc = _floor_model()
-    data = mujoco.MjData(model)
-    data.ctrl[:] = ctrl
-    data.xfrc_applied[:] = xfrc
+    model, data, _, _ = _floor_model()
     step1, step2 = mujoco_steps()
 
     @numba.njit(nogil=True)
@@ -97,8 +96,7 @@ def floor_rollout(duration: float) -> dict:
     import mujoco
     from mujoco import rollout
 
-    model, ctrl, xfrc = _floor_model()
-    data = mujoco.MjData(model)
+    model, data, ctrl, xfrc = _floor_model()
     n = int(round(duration / model.opt.timestep))
     state = np.zeros(mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS))
     mujoco.mj_getState(model, data, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)

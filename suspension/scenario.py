@@ -267,8 +267,8 @@ def load(name_or_path: str, sets: list[str] | None = None) -> tuple[ScenarioSpec
 
 def check_rates(spec: ScenarioSpec, source: str = "scenario") -> None:
     """The controller, logging and every EHA variant's drive rates must fit ``physics_dt_s``."""
-    variants = [None] + [build_variant(spec, name).eha for name in spec.variants if name not in ("passive", "ideal")]
-    for eha in variants:
+    ehas = [build_variant(spec, name).eha for name in spec.variants if name not in ("passive", "ideal")]
+    for eha in [None, *ehas]:  # None: the controller and log rates alone, for every variant
         try:
             sim_rates(spec.physics_dt_s, spec.controller_hz, spec.log_hz, eha)
         except ValueError as exc:

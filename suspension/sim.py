@@ -86,7 +86,8 @@ def eha_substeps(params: EHAParams, physics_dt: float) -> int:
     n = round(ratio)
     if abs(ratio - n) > 1e-6 * ratio:
         raise ValueError(f"physics_dt_s = {physics_dt:g} s must be at most, or an integer multiple of, the EHA "
-                         f"drive's current-loop period {period:g} s (current_loop_hz = {params.drive.current_loop_hz:g})")
+                         f"drive's current-loop period {period:g} s "
+                         f"(current_loop_hz = {params.drive.current_loop_hz:g})")
     return n
 
 
@@ -208,6 +209,7 @@ def _python_block(veh: Vehicle, road, step0: int, n_block: int, n_ctrl: int, n_l
     kt = veh.params.tyre_stiffness_n_per_m
     road_z = [z.tolist() for z, _ in road]
     road_v = [v.tolist() for _, v in road]
+    h = ehas[0].dt if ehas else 0.0  # the EHA step: physics_dt / n_sub
     for j in range(n_block):
         near = veh.near_end_stop()  # decided on the state at the step's start, as in the kernel
         veh.begin_step()
@@ -222,7 +224,6 @@ def _python_block(veh: Vehicle, road, step0: int, n_block: int, n_ctrl: int, n_l
         if variant.kind == "ideal":
             forces[:] = demand
         elif variant.kind == "eha":
-            h = ehas[0].dt
             for k in range(nc):
                 v, x, a = veh.suspension_velocity(k), veh.suspension_travel(k), veh.suspension_acceleration(k)
                 total = 0.0
@@ -247,6 +248,7 @@ def _python_block(veh: Vehicle, road, step0: int, n_block: int, n_ctrl: int, n_l
 
 
 COMPILED_MIN_STEPS = 50_000  # 10 s at the default step: below this numba's import costs more than it saves
+COMPILED_CHUNK_BLOCKS = 10  # seconds of simulated time per call of the compiled loop
 
 
 def auto_compiles(cfg: SimConfig, variant: Variant) -> bool:
@@ -256,7 +258,6 @@ def auto_compiles(cfg: SimConfig, variant: Variant) -> bool:
     if variant.kind == "eha":
         steps *= eha_substeps(variant.eha, cfg.physics_dt)
     return steps >= COMPILED_MIN_STEPS
-COMPILED_CHUNK_BLOCKS = 10  # seconds of simulated time per call of the compiled loop
 
 
 def _kernel():

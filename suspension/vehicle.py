@@ -189,8 +189,9 @@ class Vehicle:
         self.refresh()
 
     # -- stepping ----------------------------------------------------------------------------------
-    def begin_step(self) -> None:
-        mujoco.mj_step1(self.model, self.data)
+    def begin_step(self, fine: bool = False) -> None:
+        """Kinematics of the current state; ``fine`` on an impact sub-step."""
+        mujoco.mj_step1(self.fine_model if fine else self.model, self.data)
         self.refresh()
 
     def end_step(self, fine: bool = False) -> None:
@@ -211,11 +212,9 @@ class Vehicle:
 
     def impact_substep(self, road_z: list[float], road_v: list[float]) -> None:
         """One further fine step: kinematics, tyres on the step's road, integration; strut forces held."""
-        mujoco.mj_step1(self.fine_model, self.data)
-        self.refresh()
+        self.begin_step(fine=True)
         self.apply_tyres(road_z, road_v)
-        mujoco.mj_step2(self.fine_model, self.data)
-        self.refresh()
+        self.end_step(fine=True)
 
     def layout(self) -> list[int]:
         """Where the state lives, for code that reads ``data`` directly (the compiled loop): qpos and

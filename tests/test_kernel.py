@@ -11,7 +11,8 @@ SCENARIOS = [("iso8608_c_72kmh", []), ("iso8608_c_72kmh_lqr", []),
              ("speed_bump_20kmh", ["physics_dt_s=2e-4", "log_hz=5000", "road.x_m=5"]),  # end-stop impacts, sub-stepped
              ("iso8608_b_72kmh", ["controller.type=groundhook"]), ("iso8608_b_72kmh", ["controller.type=hybrid"]),
              ("half_car_iso8608_c_72kmh", ["eha.inertia_scale=0.7", "eha.peak_torque_nm=14"]),
-             ("iso8608_c_72kmh", ["physics_dt_s=1e-3"]), ("half_car_speed_bump_20kmh", ["physics_dt_s=1e-3", "log_hz=1000"])]
+             ("iso8608_c_72kmh", ["physics_dt_s=1e-3"]),
+             ("half_car_speed_bump_20kmh", ["physics_dt_s=1e-3", "log_hz=1000"])]
 
 
 @pytest.mark.parametrize("name,sets", SCENARIOS, ids=lambda x: x if isinstance(x, str) else "-".join(x))
