@@ -39,7 +39,7 @@ def startup_s() -> float:
     """Wall time of `suspension run` on a 1 s scenario, whole process."""
     t0 = time.perf_counter()
     subprocess.run([sys.executable, "-m", "suspension", "run", "iso8608_c_72kmh", "--variant", "improved",
-                    "--duration", "1"], capture_output=True, check=True, cwd=ROOT)
+                    "--duration", "1", "--skip-expect"], capture_output=True, check=True, cwd=ROOT)
     return time.perf_counter() - t0
 
 

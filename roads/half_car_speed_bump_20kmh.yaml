@@ -2,11 +2,10 @@
 name: half-car-speed-bump-20kmh
 model: half_car
 duration_s: 8
-# The struts hit their end stops (README, "Choosing the physics step"): a 25 µs step (impacts
-# sub-stepped to 3 µs) and a 20 kHz log, so that the body's impact spikes are resolved rather than
-# point-sampled at 1 kHz. Body-acceleration RMS then moves < 0.3 % from 50 to 12.5 µs.
+# The struts hit their end stops (README, "Choosing the physics step"): at a 25 µs step the
+# unweighted acceleration RMS and peaks of the impacts are converged to 0.1 %; the 1 kHz log
+# holds interval means, so the comfort figures need no faster log.
 physics_dt_s: 2.5e-5
-log_hz: 20000
 road: {type: bump, x_m: 15, height_mm: 80, length_m: 0.5, speed_kmh: 20, envelope_m: 0.2}
 controller: {type: skyhook, sky_damping_n_s_per_m: 2.0e4}
 variants: [passive, ideal, baseline, improved]

@@ -13,9 +13,9 @@ import numpy as np
 
 from .control import LQR, CornerState, design_lqr
 from .eha import EHA
-from .metrics import MetricsAccumulator
+from .metrics import END_STOP_FRACTION, CarTotals, MetricsAccumulator, Motor, StrutTotals
 from .road import RoadProfile
-from .sim import DivergenceError, SimConfig, Variant, eha_for_vehicle, eha_substeps, steps_per
+from .sim import DIVERGED_TRAVEL_FACTOR, DivergenceError, SimConfig, Variant, eha_for_vehicle, eha_substeps, steps_per
 from .vehicle import GRAVITY, build_fleet
 
 
@@ -65,12 +65,15 @@ def simulate_batch(cfg: SimConfig, variants: list[Variant], roads: list[RoadProf
     defl0 = static / p.tyre_stiffness_n_per_m
     kt, ct = p.tyre_stiffness_n_per_m, p.tyre_damping_n_s_per_m
     n_samples = int(round(cfg.duration_s / dt)) // n_log
-    info = {"tyre_load_static_n": static, "stroke_half_m": p.stroke_half_m}
-    accs = [MetricsAccumulator(cfg.log_hz, info) for _ in range(n)]
+    accs = [MetricsAccumulator(cfg.log_hz) for _ in range(n)]
     block = max(1, int(round(cfg.log_hz)))
-    names = ("body_accel", "suspension_travel", "tyre_load", "eha_power", "eha_torque", "eha_current",
-             "eha_at_current_limit", "eha_at_speed_limit", "eha_pressure", "eha_relief_flow", "eha_temperature")
-    log = {k: np.zeros((n, block)) for k in names}
+    body_accel = np.zeros((n, block))  # mean over each log interval, as in sim.simulate
+    interval = n_log * dt
+    last_velocity = np.zeros(n)
+    at_stop = END_STOP_FRACTION * p.stroke_half_m
+    # Per-step totals of each car, as metrics.StrutTotals / CarTotals fields.
+    steps = travel_sq = travel_peak = end_stop = tyre_sq = liftoff = body_sq = body_peak = np.zeros(n)
+    power_peak = np.full(n, -np.inf)
     demand = np.zeros(n)
     xfrc = data.xfrc_applied
 
@@ -89,6 +92,7 @@ def simulate_batch(cfg: SimConfig, variants: list[Variant], roads: list[RoadProf
         road = [r.sample(t_block, cfg.speed_m_s) for r in roads]
         zr_all = np.array([z for z, _ in road])
         vr_all = np.array([v for _, v in road])
+        finite = np.ones(n, bool)
         for j in range(n_block):
             # One MjData: while any car is at an end stop, the whole fleet takes the fine steps.
             near = k_impact > 1 and bool(np.any(np.abs(data.qpos[qs]) + 2.0 * dt * np.abs(data.qvel[vs])
@@ -108,38 +112,45 @@ def simulate_batch(cfg: SimConfig, variants: list[Variant], roads: list[RoadProf
                 sub_v = travel_v + travel_a * ts
                 total = total + eha.step(demand - c_bypass * sub_v, piston_velocity=sub_v,
                                          piston_position=travel + (travel_v + 0.5 * travel_a * ts) * ts)
+                power_peak = np.maximum(power_peak, eha.step_power)  # one motor per car: its power is the car's
             data.ctrl[acts] = total / n_sub
             mujoco.mj_step2(fine if near else model, data)
             for _ in range(k_impact - 1 if near else 0):
                 mujoco.mj_step1(fine, data)
                 tyre = tyres(j)
                 mujoco.mj_step2(fine, data)
+            heave = (data.qvel[vz] - body_v) / dt  # the step's mean acceleration
+            body_sq = body_sq + heave * heave
+            body_peak = np.maximum(body_peak, np.abs(heave))
+            x = data.qpos[qs]
+            steps = steps + 1.0
+            travel_sq = travel_sq + x * x
+            x = np.abs(x)
+            travel_peak = np.maximum(travel_peak, x)
+            end_stop = end_stop + (x >= at_stop)
+            dyn = tyre - static
+            tyre_sq = tyre_sq + dyn * dyn
+            liftoff = liftoff + (tyre <= 0.0)
             if (j + 1) % n_log == 0:
                 i = (j + 1) // n_log - 1
-                log["body_accel"][:, i] = data.qacc[vz]
-                log["suspension_travel"][:, i] = data.qpos[qs]
-                log["tyre_load"][:, i] = tyre
-                log["eha_power"][:, i] = eha.electrical_power
-                log["eha_torque"][:, i] = eha.motor_torque
-                log["eha_current"][:, i] = eha.current
-                log["eha_at_current_limit"][:, i] = eha.drive.saturated_current
-                log["eha_at_speed_limit"][:, i] = eha.drive.saturated_speed
-                log["eha_pressure"][:, i] = eha.pressure
-                log["eha_relief_flow"][:, i] = eha.relief_flow
-                log["eha_temperature"][:, i] = eha.winding_temperature_c
-        bad = ~np.isfinite(log["body_accel"][:, :m]).all(axis=1) | (
-            np.abs(log["suspension_travel"][:, :m]).max(axis=1) > 3 * p.stroke_half_m)
-        if bad.any():
+                velocity = data.qvel[vz]
+                body_accel[:, i] = (velocity - last_velocity) / interval
+                last_velocity = velocity.copy()
+                finite &= np.isfinite(data.qacc[vz])
+        bad = ~finite | (travel_peak > DIVERGED_TRAVEL_FACTOR * p.stroke_half_m)
+        if bad.any() or data.warning.number.any():
             k = int(np.argmax(bad))
             raise DivergenceError(f"{variants[k].name}: batched run diverged before t = {(step0 + n_block) * dt:.3f} s")
         for k in range(n):
-            accs[k].update({key: arr[k, :m] for key, arr in log.items()})
+            accs[k].update({"body_accel": body_accel[k, :m]})
         step0 += n_block
     out = []
+    duration = n_samples * n_log * dt
     for k in range(n):
-        metrics = accs[k].finish()
-        metrics["eha_energy_residual_fraction"] = eha.energy_of(k).residual_fraction
-        out.append(metrics)
+        strut = StrutTotals(steps[k], travel_sq[k], travel_peak[k], end_stop[k], tyre_sq[k], liftoff[k])
+        car = CarTotals(body_sq[k], body_peak[k], 0.0, power_peak[k])
+        motor = Motor(eha.duty_of(k), eha.energy_of(k), singles[k].params.motor.torque_constant_nm_per_a)
+        out.append(accs[k].finish([strut], [static], car, duration, [motor]))
     return out
 
 

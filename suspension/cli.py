@@ -91,7 +91,7 @@ def _run_variants(args: argparse.Namespace, names: list[str] | None) -> int:
     finally:
         if recorder is not None and len(results) < len(variants):
             recorder.close()
-    expect = sc.check_expectations(spec, metrics)
+    expect = [] if args.skip_expect else sc.check_expectations(spec, metrics)
     payload = {"scenario": spec.model_dump(by_alias=True), "variants": {n: {"metrics": m} for n, m in metrics.items()},
                "expect": expect}
     # Files first, then the terminal: a reader that goes away (`| head`) cannot cost an output file.
@@ -107,6 +107,8 @@ def _run_variants(args: argparse.Namespace, names: list[str] | None) -> int:
     _print_table(spec.name, metrics)
     for e in expect:
         print(("PASS " if e["passed"] else "FAIL ") + e["message"])
+    if args.skip_expect and spec.expect:
+        print(f"skipped {len(spec.expect)} expectation(s) of the scenario (--skip-expect)")
     _note_end_stops(spec, metrics)
     if recorder is not None:
         print(f"wrote {args.rrd}")
@@ -115,26 +117,25 @@ def _run_variants(args: argparse.Namespace, names: list[str] | None) -> int:
 
 
 END_STOP_STEP_S = 2.5e-5  # a step at which the stops' contact converges without sub-stepping
-END_STOP_LOG_HZ = 20_000.0  # a log that resolves the body's impact spikes instead of point-sampling them
+END_STOP_SUBSTEPPED_S = 2e-4  # the coarsest step at which impact sub-steps keep the unweighted RMS within 1 %
 
 
 def _note_end_stops(spec, metrics: dict[str, dict[str, float]]) -> None:
-    """One line on stderr when struts hit their end stops and the impacts are under-resolved: logged
-    below END_STOP_LOG_HZ, or stepped coarser than END_STOP_STEP_S without impact sub-steps."""
+    """One line on stderr when struts hit their end stops at a step too coarse for the impacts: over
+    END_STOP_SUBSTEPPED_S, or over END_STOP_STEP_S without impact sub-steps."""
     hits = {name: m.get("end_stop_time_fraction", 0.0) for name, m in metrics.items()}
     worst = max(hits, key=hits.get)
     if hits[worst] <= 0:
         return
-    reasons = []
-    if spec.log_hz < END_STOP_LOG_HZ:
-        reasons.append(f"log_hz = {spec.log_hz:g} point-samples the impact spikes (use {END_STOP_LOG_HZ:g})")
-    if spec.impact_substeps == 1 and spec.physics_dt_s > END_STOP_STEP_S * (1 + 1e-9):
-        reasons.append(f"impact_substeps = 1 at physics_dt_s = {spec.physics_dt_s:g} s (keep 8, or use "
-                       f"{END_STOP_STEP_S:g} s)")
-    if reasons:
-        print(f"note: the struts hit their end stops ({worst}: {hits[worst] * 100:.2g} % of the time) and impact "
-              f"figures depend on the resolution: {'; '.join(reasons)} (README: Choosing the physics step)",
-              file=sys.stderr)
+    dt, coarse = spec.physics_dt_s, None
+    if spec.impact_substeps == 1 and dt > END_STOP_STEP_S * (1 + 1e-9):
+        coarse = f"impact_substeps = 1 at physics_dt_s = {dt:g} s (keep 8, or use {END_STOP_STEP_S:g} s)"
+    elif dt > END_STOP_SUBSTEPPED_S * (1 + 1e-9):
+        coarse = f"physics_dt_s = {dt:g} s (use at most {END_STOP_SUBSTEPPED_S:g} s)"
+    if coarse:
+        print(f"note: the struts hit their end stops ({worst}: {hits[worst] * 100:.2g} % of the time); the unweighted "
+              f"acceleration RMS and peaks are then off by more than 1 % at {coarse} "
+              f"(README: Choosing the physics step)", file=sys.stderr)
 
 
 def _check_output(args: argparse.Namespace) -> None:
@@ -211,7 +212,7 @@ def cmd_road(args: argparse.Namespace) -> int:
     x = np.arange(0.0, length + 1e-9, 0.01)
     z = prof.height(x)
     _atomic_write(args.out, lambda p: np.savetxt(p, np.column_stack([x, z]), delimiter=",", header="x_m,z_m",
-                                                 comments="", fmt="%.6f"))
+                                                 comments="", fmt="%.12g"))
     print(f"wrote {x.size} points over {length:.0f} m to {args.out}")
     if args.plot:
         from .plots import plot_road_psd
@@ -472,6 +473,8 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("--seed", type=int, help="road seed (overrides road.seed)")
         sp.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario field by dotted path")
         sp.add_argument("--json", metavar="PATH", help="write metrics and expectations as JSON")
+        sp.add_argument("--skip-expect", action="store_true",
+                        help="do not check the scenario's expect: block (say so, exit 0 unless the run fails)")
         recording_args(sp)
 
     run = sub.add_parser("run", help="run one variant of a scenario")

@@ -25,12 +25,16 @@ import os
 import numba
 import numpy as np
 
+from .eha.model import DutyAccount
+from .metrics import CarTotals, StrutTotals
+
 # Rows of the log buffer: four body signals, then CORNER_SIGNALS rows per corner.
 BODY_SIGNALS = ("heave_accel", "body_height", "pitch_accel", "pitch")
 CORNER_SIGNALS = ("road_height", "suspension_travel", "suspension_velocity", "tyre_load", "wheel_height",
                   "body_accel_corner", "force_demand", "force_delivered", "eha_current", "eha_voltage", "eha_speed",
                   "eha_torque", "eha_torque_limit", "eha_pressure", "eha_pump_flow", "eha_power", "eha_temperature",
-                  "eha_relief_flow", "eha_at_current_limit", "eha_at_speed_limit")
+                  "eha_relief_flow", "eha_at_current_limit", "eha_at_speed_limit", "eha_speed_reference_clamped")
+N_CORNER_ROWS = len(CORNER_SIGNALS)
 CONTROLLER_KINDS = {"Skyhook": 0, "Groundhook": 1, "Hybrid": 2, "LQR": 3}
 VARIANT_KINDS = {"passive": 0, "ideal": 1, "eha": 2}
 
@@ -40,14 +44,26 @@ _COEF = ("a00", "a01", "a02", "a10", "a11", "a12", "a20", "a21", "a22", "bu0", "
          "th_decay", "th_rth", "th_amb",
          "t_current", "t_speed", "t_outer", "kp_i", "ki_i", "kp_w", "ki_w", "kp_p", "ki_p", "ff_inertia", "ff_load",
          "d_inertia", "d_kvm", "d_kt", "kc", "i_max", "p_max", "w_max", "u_max", "d_area", "d_disp", "leak_total",
-         "vp", "d_p_relief", "ratio_outer", "ratio_speed", "ratio_current")
+         "vp", "d_p_relief", "ratio_outer", "ratio_speed", "ratio_current", "w_at_limit")
 # EHA and drive state (per corner), in this order; the energy terms end it.
 _STATE = ("i", "w", "p", "voltage", "temperature", "relief_flow", "time",
           "int_i", "int_w", "int_outer", "w_ref", "w_ref_prev", "w_ref_rate", "i_ref", "i_limit", "pressure_ref",
           "sat_current", "sat_voltage", "sat_speed",
           "electrical_in", "copper_loss", "motor_viscous_loss", "pump_leakage_loss", "cylinder_leakage_loss",
-          "bypass_loss", "relief_loss", "piston_damping_loss", "mechanical_work_out", "stored_final")
-_ENERGY = _STATE[_STATE.index("electrical_in"):]
+          "bypass_loss", "relief_loss", "piston_damping_loss", "mechanical_work_out", "stored_final",
+          "step_power", *DutyAccount.__dataclass_fields__)
+_ENERGY = _STATE[_STATE.index("electrical_in"):_STATE.index("step_power")]
+_DUTY = tuple(DutyAccount.__dataclass_fields__)
+# Named slots of the rows added since the numbered ones above (numba folds these into constants).
+W_AT_LIMIT = _COEF.index("w_at_limit")
+STEP_POWER = _STATE.index("step_power")
+(D_STEPS, D_CURRENT_SQ, D_CURRENT_PEAK, D_PRESSURE_PEAK, D_POWER_PEAK, D_REGENERATED, D_CURRENT_LIMIT, D_SPEED_LIMIT,
+ D_SPEED_REF_CLAMPED, D_RELIEF, D_TEMPERATURE_PEAK) = (_STATE.index(n) for n in _DUTY)
+# Per-corner totals of every physics step (metrics.StrutTotals) and the car's (metrics.CarTotals).
+STRUT_TOTALS = tuple(StrutTotals.__dataclass_fields__)
+CAR_TOTALS = tuple(CarTotals.__dataclass_fields__)
+T_STEPS, T_TRAVEL_SQ, T_TRAVEL_PEAK, T_END_STOP, T_TYRE_SQ, T_LIFTOFF = range(len(STRUT_TOTALS))
+C_BODY_SQ, C_BODY_PEAK, C_PITCH_SQ, C_POWER_PEAK = range(len(CAR_TOTALS))
 _DRIVE_FLOATS = ("int_i", "int_w", "int_outer", "w_ref", "w_ref_prev", "w_ref_rate", "i_ref", "i_limit",
                  "pressure_ref")
 
@@ -134,7 +150,8 @@ def eha_step(c, s, tick, command, v, x):
     i1, w1 = n0, n1
     h = 0.5 * c[28]
     pp = p0 * p0 + p1 * p1
-    s[19] += h * u * (i0 + i1)
+    step_energy = h * u * (i0 + i1)
+    s[19] += step_energy
     copper = h * c[15] * (i0 * i0 + i1 * i1)
     s[20] += copper
     s[21] += h * c[18] * (w0 * w0 + w1 * w1)
@@ -148,6 +165,18 @@ def eha_step(c, s, tick, command, v, x):
     s[28] = 0.5 * c[16] * i1 ** 2 + 0.5 * c[17] * w1 ** 2 + 0.5 * c[22] * p1 ** 2
     steady = c[31] + (copper / c[28]) * c[30]
     s[4] = steady + (s[4] - steady) * c[29]
+    s[STEP_POWER] = step_energy / c[28]
+    s[D_STEPS] += 1.0
+    s[D_CURRENT_SQ] += i1 * i1
+    s[D_CURRENT_PEAK] = max(s[D_CURRENT_PEAK], abs(i1))
+    s[D_PRESSURE_PEAK] = max(s[D_PRESSURE_PEAK], abs(p1))
+    s[D_POWER_PEAK] = max(s[D_POWER_PEAK], s[STEP_POWER])
+    s[D_REGENERATED] -= min(step_energy, 0.0)
+    s[D_CURRENT_LIMIT] += s[16]
+    s[D_SPEED_LIMIT] += 1.0 if abs(w1) >= c[W_AT_LIMIT] else 0.0
+    s[D_SPEED_REF_CLAMPED] += s[18]
+    s[D_RELIEF] += 1.0 if s[5] > 0.0 else 0.0
+    s[D_TEMPERATURE_PEAK] = max(s[D_TEMPERATURE_PEAK], s[4])
     s[6] += c[28]
     return c[20] * p1 - c[26] * v
 
@@ -191,11 +220,13 @@ def apply_tyres(qpos, qvel, xfrc, g, arm, deflection0, tyre_k, tyre_c, wheel_dro
 def run_block(mj_step1, mj_step2, m_ptr, fine_ptr, d_ptr, qpos, qvel, qacc, xfrc, ctrl, g, arm, deflection0,
               tyre_static, tyre_k, tyre_c, wheel_drop, road_z, road_v, step0, n_block, n_ctrl, n_log, ctrl_kind, gains,
               kind, n_sub, impact_k, reach, stroke, c_bypass, coef, state, ticks, demand, forces, tyre_load, log,
-              travel_bound):
+              travel_bound, warnings, at_stop, interval, velocity, struts, car, dt):
     """Advance ``n_block`` physics steps; returns -1, or the step index j at which it diverged.
 
     ``impact_k`` > 1: a step starting within ``reach`` (s) of travel at present speed of a strut's
-    ``stroke`` (m) is integrated on the ``fine_ptr`` model in ``impact_k`` steps."""
+    ``stroke`` (m) is integrated on the ``fine_ptr`` model in ``impact_k`` steps. ``struts`` (rows
+    of STRUT_TOTALS) and ``car`` (CAR_TOTALS) gather every step; ``velocity`` holds the heave,
+    pitch and mount velocities at the last log sample, for the interval-mean accelerations."""
     nc = demand.shape[0]
     for j in range(n_block):
         near = False
@@ -203,6 +234,8 @@ def run_block(mj_step1, mj_step2, m_ptr, fine_ptr, d_ptr, qpos, qvel, qacc, xfrc
             for k in range(nc):
                 if abs(qpos[g[4 + 2 * k]]) + reach * abs(qvel[g[5 + 2 * k]]) > stroke:
                     near = True
+        heave_v0 = qvel[g[1]]
+        pitch_v0 = qvel[g[3]] if g[3] >= 0 else 0.0
         mj_step1(m_ptr, d_ptr)
         apply_tyres(qpos, qvel, xfrc, g, arm, deflection0, tyre_k, tyre_c, wheel_drop, road_z, road_v, j, tyre_load)
         if (step0 + j) % n_ctrl == 0:
@@ -223,15 +256,21 @@ def run_block(mj_step1, mj_step2, m_ptr, fine_ptr, d_ptr, qpos, qvel, qacc, xfrc
                 forces[k] = demand[k]
         elif kind == 2:
             for k in range(nc):
-                vel, x, acc = qvel[g[5 + 2 * k]], qpos[g[4 + 2 * k]], qacc[g[5 + 2 * k]]
-                total = 0.0
-                for sub in range(n_sub):
+                forces[k] = 0.0
+            for sub in range(n_sub):
+                bus = 0.0
+                for k in range(nc):
+                    vel, x, acc = qvel[g[5 + 2 * k]], qpos[g[4 + 2 * k]], qacc[g[5 + 2 * k]]
                     ts = sub * coef[k, 28]
                     vs = vel + acc * ts
-                    total += eha_step(coef[k], state[k], ticks[k], demand[k] - c_bypass * vs, vs,
-                                      x + (vel + 0.5 * acc * ts) * ts)
+                    forces[k] += eha_step(coef[k], state[k], ticks[k], demand[k] - c_bypass * vs, vs,
+                                          x + (vel + 0.5 * acc * ts) * ts)
                     ticks[k] += 1
-                forces[k] = total / n_sub
+                    bus += state[k, STEP_POWER]
+                if bus > car[C_POWER_PEAK]:
+                    car[C_POWER_PEAK] = bus
+            for k in range(nc):
+                forces[k] = forces[k] / n_sub
         for k in range(nc):
             ctrl[g[10 + k]] = forces[k]
         if near:
@@ -243,26 +282,54 @@ def run_block(mj_step1, mj_step2, m_ptr, fine_ptr, d_ptr, qpos, qvel, qacc, xfrc
                 mj_step2(fine_ptr, d_ptr)
         else:
             mj_step2(m_ptr, d_ptr)
+        heave = (qvel[g[1]] - heave_v0) / dt  # the step's mean acceleration
+        car[C_BODY_SQ] += heave * heave
+        heave = abs(heave)
+        if heave > car[C_BODY_PEAK]:
+            car[C_BODY_PEAK] = heave
+        if g[3] >= 0:
+            pitch = (qvel[g[3]] - pitch_v0) / dt
+            car[C_PITCH_SQ] += pitch * pitch
+        for k in range(nc):
+            t = struts[k]
+            x = qpos[g[4 + 2 * k]]
+            t[T_STEPS] += 1.0
+            t[T_TRAVEL_SQ] += x * x
+            x = abs(x)
+            if x > t[T_TRAVEL_PEAK]:
+                t[T_TRAVEL_PEAK] = x
+            if x >= at_stop:
+                t[T_END_STOP] += 1.0
+            dyn = tyre_load[k] - tyre_static[k]
+            t[T_TYRE_SQ] += dyn * dyn
+            if tyre_load[k] <= 0.0:
+                t[T_LIFTOFF] += 1.0
         if (j + 1) % n_log == 0:
             i = (j + 1) // n_log - 1
-            heave = qacc[g[1]]
             th = qpos[g[2]] if g[2] >= 0 else 0.0
-            w = qvel[g[3]] if g[3] >= 0 else 0.0
-            pitch_acc = qacc[g[3]] if g[3] >= 0 else 0.0
-            log[0, i] = heave
+            heave_v = qvel[g[1]]
+            pitch_v = qvel[g[3]] if g[3] >= 0 else 0.0
+            log[0, i] = (heave_v - velocity[0]) / interval
             log[1, i] = qpos[g[0]]
-            log[2, i] = pitch_acc
+            log[2, i] = (pitch_v - velocity[1]) / interval if g[3] >= 0 else 0.0
             log[3, i] = th
-            diverged = not math.isfinite(heave)
+            velocity[0] = heave_v
+            velocity[1] = pitch_v
+            diverged = not math.isfinite(qacc[g[1]])
+            for w in range(warnings.shape[0]):  # MuJoCo's own instability warnings (it resets the state)
+                if warnings[w] > 0:
+                    diverged = True
             for k in range(nc):
-                r = 4 + 20 * k
+                r = 4 + N_CORNER_ROWS * k
                 travel = qpos[g[4 + 2 * k]]
+                mount_v = body_velocity(qpos, qvel, g, arm, k)
                 log[r, i] = road_z[k, j]
                 log[r + 1, i] = travel
                 log[r + 2, i] = qvel[g[5 + 2 * k]]
                 log[r + 3, i] = tyre_load[k]
                 log[r + 4, i] = wheel_height(qpos, g, arm, k, wheel_drop)
-                log[r + 5, i] = heave - arm[k] * (math.cos(th) * pitch_acc - math.sin(th) * w * w)
+                log[r + 5, i] = (mount_v - velocity[2 + k]) / interval
+                velocity[2 + k] = mount_v
                 log[r + 6, i] = demand[k]
                 log[r + 7, i] = forces[k]
                 if kind == 2:
@@ -278,8 +345,9 @@ def run_block(mj_step1, mj_step2, m_ptr, fine_ptr, d_ptr, qpos, qvel, qacc, xfrc
                     log[r + 16, i] = s[4]
                     log[r + 17, i] = s[5]
                     log[r + 18, i] = s[16]
-                    log[r + 19, i] = s[18]
-                if abs(travel) > travel_bound:
+                    log[r + 19, i] = 1.0 if abs(s[1]) >= c[W_AT_LIMIT] else 0.0
+                    log[r + 20, i] = s[18]
+                if struts[k, T_TRAVEL_PEAK] > travel_bound:  # the peak covers every step since the last sample
                     diverged = True
             if diverged:
                 return j
@@ -295,7 +363,7 @@ def eha_coefficients(eha) -> np.ndarray:
                      eha._th_rth, eha._th_amb, d.t_current, d.t_speed, d.t_outer, d.kp_i, d.ki_i, d.kp_w, d.ki_w,
                      d.kp_p, d.ki_p, d.ff_inertia, d.ff_load, d.inertia, d.kvm, d.kt, d.kc, d.i_max, d.p_max, d.w_max,
                      d.u_max, d.area, d.disp, d.leak_total, d.vp, d.p_relief, d.ratio_outer, d.ratio_speed,
-                     d.ratio_current], float)
+                     d.ratio_current, eha._w_at_limit], float)
 
 
 def pack_eha(eha) -> tuple[np.ndarray, int]:
@@ -304,7 +372,7 @@ def pack_eha(eha) -> tuple[np.ndarray, int]:
     state = [*eha.state, eha.voltage, eha.winding_temperature_c, eha.relief_flow, eha.time,
              *(getattr(d, n) for n in _DRIVE_FLOATS),
              float(d.saturated_current), float(d.saturated_voltage), float(d.saturated_speed),
-             *(getattr(e, n) for n in _ENERGY)]
+             *(getattr(e, n) for n in _ENERGY), eha.step_power, *(getattr(eha.duty, n) for n in _DUTY)]
     return np.array(state, float), d.tick
 
 
@@ -319,8 +387,11 @@ def unpack_eha(eha, state: np.ndarray, tick: int) -> None:
     d.saturated_current, d.saturated_voltage, d.saturated_speed = (bool(v) for v in s[16:19])
     d.voltage = eha.voltage
     d.tick = tick
-    for n, value in zip(_ENERGY, s[19:]):
+    for n, value in zip(_ENERGY, s[19:STEP_POWER]):
         setattr(e, n, value)
+    eha.step_power = s[STEP_POWER]
+    for n, value in zip(_DUTY, s[STEP_POWER + 1:]):
+        setattr(eha.duty, n, value)
 
 
 def controller_gains(controller) -> tuple[int, np.ndarray]:

@@ -12,9 +12,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import Mapping
+from typing import TYPE_CHECKING, Mapping
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from .eha.model import DutyAccount, EnergyAccount
 
 # ISO 2631-1 Table A.2: f in Hz; None = section absent.
 WEIGHTINGS: dict[str, dict[str, float | None]] = {
@@ -191,89 +194,127 @@ class _Channel:
         }
 
 
-class MetricsAccumulator:
-    """Vehicle and actuator metrics fed block by block (or once with a whole trace).
+@dataclass
+class StrutTotals:
+    """Sums over every physics step of one strut corner: its travel (m) and its tyre's load (N)."""
 
-    ``update`` takes a mapping of equally long signal arrays (names as in ``sim``);
-    ``finish`` returns the documented metric keys, SI units. Memory does not grow with duration.
+    steps: float = 0.0
+    travel_sq: float = 0.0  # Σ x², m²
+    travel_peak: float = 0.0  # max |x|, m
+    end_stop_steps: float = 0.0  # steps that end with |x| ≥ END_STOP_FRACTION · stroke
+    tyre_dynamic_sq: float = 0.0  # Σ (F − F_static)², N²
+    liftoff_steps: float = 0.0  # steps that end with the tyre off the road (F ≤ 0)
+
+
+@dataclass
+class CarTotals:
+    """Whole-car sums and extremes over every step. An acceleration here is a physics step's mean,
+    its velocity change over the step divided by the step (exact, impact sub-steps included)."""
+
+    body_accel_sq: float = 0.0  # Σ a² of the body's vertical acceleration at its CG, (m/s²)²
+    body_accel_peak: float = 0.0  # max |a|, m/s²
+    pitch_accel_sq: float = 0.0  # Σ of the squared pitch acceleration, (rad/s²)²
+    power_peak: float = -math.inf  # max over EHA steps of the motors' summed electrical power, W
+
+
+@dataclass(frozen=True)
+class Motor:
+    """One actuator's accounts at the end of a run, and its torque constant (N·m/A)."""
+
+    duty: "DutyAccount"
+    energy: "EnergyAccount"
+    torque_constant_nm_per_a: float
+
+
+END_STOP_FRACTION = 0.999  # |travel| at or beyond this share of the half-stroke counts as "at the end stop"
+
+# Per-corner metrics and how the car-level figure is formed from them on a car with several corners.
+CORNER_WORST = ("suspension_travel_rms", "suspension_travel_max", "end_stop_time_fraction", "tyre_load_rms",
+                "tyre_load_rms_ratio", "tyre_liftoff_fraction", "motor_torque_peak_nm", "motor_torque_rms_nm",
+                "motor_current_peak_a", "motor_current_rms_a", "current_limit_time_fraction",
+                "speed_limit_time_fraction", "speed_reference_clamped_fraction", "pressure_peak_pa",
+                "relief_active_fraction", "winding_temperature_peak_c")
+CORNER_SUMMED = ("energy_electrical_j", "energy_regenerated_j")
+
+
+def strut_metrics(t: StrutTotals, tyre_static_n: float) -> dict[str, float]:
+    """Travel and tyre-load figures of one corner from its per-step totals."""
+    load_rms = math.sqrt(t.tyre_dynamic_sq / t.steps)
+    return {"suspension_travel_rms": math.sqrt(t.travel_sq / t.steps), "suspension_travel_max": t.travel_peak,
+            "end_stop_time_fraction": t.end_stop_steps / t.steps, "tyre_load_rms": load_rms,
+            "tyre_load_rms_ratio": load_rms / tyre_static_n, "tyre_liftoff_fraction": t.liftoff_steps / t.steps}
+
+
+def motor_metrics(m: Motor) -> dict[str, float]:
+    """One actuator's figures from its per-EHA-step duty and energy accounts."""
+    d, kt = m.duty, m.torque_constant_nm_per_a
+    current_rms = math.sqrt(d.current_sq / d.steps)
+    return {"energy_electrical_j": m.energy.electrical_in, "energy_regenerated_j": d.regenerated,
+            "power_peak_w": d.power_peak,
+            "motor_torque_peak_nm": kt * d.current_peak, "motor_torque_rms_nm": kt * current_rms,
+            "motor_current_peak_a": d.current_peak, "motor_current_rms_a": current_rms,
+            "current_limit_time_fraction": d.current_limit_steps / d.steps,
+            "speed_limit_time_fraction": d.speed_limit_steps / d.steps,
+            "speed_reference_clamped_fraction": d.speed_reference_clamped_steps / d.steps,
+            "pressure_peak_pa": d.pressure_peak, "relief_active_fraction": d.relief_steps / d.steps,
+            "winding_temperature_peak_c": d.temperature_peak,
+            "eha_energy_residual_fraction": m.energy.residual_fraction}
+
+
+class MetricsAccumulator:
+    """Vehicle and actuator metrics of a run.
+
+    Weighted comfort figures (Wk/Wd RMS, VDV, MTVV, crest factor) are streamed from the log
+    (``update``, block by block): the body's vertical acceleration (and pitch acceleration) as the
+    mean over each log interval, through the ISO 2631-1 filters at ``log_hz``. Everything else
+    comes, in ``finish``, from totals kept at every physics step (unweighted acceleration RMS and
+    peak, travel, tyre load) or every EHA step (the motors' duty and energy accounts), so no figure
+    depends on where the log's samples fall. Memory does not grow with duration.
     """
 
-    def __init__(self, fs_hz: float, info: Mapping[str, float]) -> None:
+    def __init__(self, fs_hz: float) -> None:
         self.fs = fs_hz
-        self.dt = 1.0 / fs_hz
-        self.info = info
         self.body = _Channel(fs_hz, "Wk")
         self.pitch: _Channel | None = None
-        self.n = 0
-        self.travel_sq = self.travel_max = 0.0
-        self.end_stop = self.liftoff = 0
-        self.tyre_dyn_sq = 0.0
-        self.eha = False
-        self.e_in = self.e_regen = self.p_peak = 0.0
-        self.torque_peak = self.torque_sq = self.current_peak = self.current_sq = self.pressure_peak = 0.0
-        self.at_current = self.at_speed = self.relief = 0
-        self.temp_peak = -math.inf
 
     def update(self, s: Mapping[str, np.ndarray]) -> None:
+        """``s["body_accel"]`` (and ``s["pitch_accel"]`` on a car that pitches): interval means."""
         self.body.update(s["body_accel"])
         if "pitch_accel" in s:
             if self.pitch is None:
                 self.pitch = _Channel(self.fs, "Wd")
             self.pitch.update(s["pitch_accel"])
-        travel = s["suspension_travel"]
-        n = travel.size
-        self.n += n
-        self.travel_sq += float(np.dot(travel, travel))
-        self.travel_max = max(self.travel_max, float(np.max(np.abs(travel))))
-        self.end_stop += int(np.count_nonzero(np.abs(travel) >= 0.999 * self.info.get("stroke_half_m", math.inf)))
-        load = s["tyre_load"]
-        dyn = load - self.info["tyre_load_static_n"]
-        self.tyre_dyn_sq += float(np.dot(dyn, dyn))
-        self.liftoff += int(np.count_nonzero(load <= 0.0))
-        if "eha_power" in s:
-            self.eha = True
-            power = s["eha_power"]
-            self.e_in += float(np.sum(power)) * self.dt
-            self.e_regen += float(-np.sum(np.minimum(power, 0.0))) * self.dt
-            self.p_peak = max(self.p_peak, float(np.max(power)))
-            torque, current = s["eha_torque"], s["eha_current"]
-            self.torque_peak = max(self.torque_peak, float(np.max(np.abs(torque))))
-            self.torque_sq += float(np.dot(torque, torque))
-            self.current_peak = max(self.current_peak, float(np.max(np.abs(current))))
-            self.current_sq += float(np.dot(current, current))
-            self.at_current += int(np.count_nonzero(s["eha_at_current_limit"]))
-            self.at_speed += int(np.count_nonzero(s["eha_at_speed_limit"]))
-            self.pressure_peak = max(self.pressure_peak, float(np.max(np.abs(s["eha_pressure"]))))
-            self.relief += int(np.count_nonzero(s["eha_relief_flow"] > 0))
-            self.temp_peak = max(self.temp_peak, float(np.max(s["eha_temperature"])))
 
-    def finish(self) -> dict[str, float]:
-        n = self.n
-        static = self.info["tyre_load_static_n"]
+    def finish(self, struts: list[StrutTotals], tyre_static_n: list[float], car: CarTotals, duration_s: float,
+               motors: list[Motor] | None = None, suffixes: list[str] | tuple[str, ...] = ("",)) -> dict[str, float]:
+        """Every metric key (SI). Corners carry ``suffixes``; with more than one corner, the
+        car-level key is the worst corner (``CORNER_WORST``) or the sum (``CORNER_SUMMED``)."""
         out = self.body.finish("body_accel", "wk")
-        out["suspension_travel_rms"] = math.sqrt(self.travel_sq / n)
-        out["suspension_travel_max"] = self.travel_max
-        out["end_stop_time_fraction"] = self.end_stop / n
-        out["tyre_load_rms"] = math.sqrt(self.tyre_dyn_sq / n)
-        out["tyre_load_rms_ratio"] = out["tyre_load_rms"] / static
-        out["tyre_liftoff_fraction"] = self.liftoff / n
+        steps = struts[0].steps
+        out["body_accel_rms"] = math.sqrt(car.body_accel_sq / steps)
+        out["body_accel_peak"] = car.body_accel_peak
+        corners = [strut_metrics(t, f) for t, f in zip(struts, tyre_static_n)]
+        if motors:
+            for c, m in zip(corners, motors):
+                c.update(motor_metrics(m))
+        out.update({k: max(c[k] for c in corners) for k in CORNER_WORST if k in corners[0]})
         if self.pitch is not None:
             p = self.pitch.finish("pitch_accel", "wd")
-            out["pitch_accel_rms"], out["pitch_accel_wd_rms"] = p["pitch_accel_rms"], p["pitch_accel_wd_rms"]
+            out["pitch_accel_rms"] = math.sqrt(car.pitch_accel_sq / steps)
+            out["pitch_accel_wd_rms"] = p["pitch_accel_wd_rms"]
         out["comfort_label"] = comfort_label(out["body_accel_wk_rms"])  # type: ignore[assignment]
-        duration = n * self.dt
-        out["energy_electrical_j"] = self.e_in
-        out["power_mean_w"] = self.e_in / duration
-        out["power_peak_w"] = self.p_peak
-        out["energy_regenerated_j"] = self.e_regen
-        if self.eha:
-            out.update({
-                "motor_torque_peak_nm": self.torque_peak, "motor_torque_rms_nm": math.sqrt(self.torque_sq / n),
-                "motor_current_peak_a": self.current_peak, "motor_current_rms_a": math.sqrt(self.current_sq / n),
-                "current_limit_time_fraction": self.at_current / n, "speed_limit_time_fraction": self.at_speed / n,
-                "pressure_peak_pa": self.pressure_peak, "relief_active_fraction": self.relief / n,
-                "winding_temperature_peak_c": self.temp_peak,
-            })
+        energy = sum(c["energy_electrical_j"] for c in corners) if motors else 0.0
+        out["energy_electrical_j"] = energy
+        out["power_mean_w"] = energy / duration_s
+        out["power_peak_w"] = car.power_peak if motors else 0.0
+        out["energy_regenerated_j"] = sum(c["energy_regenerated_j"] for c in corners) if motors else 0.0
+        if motors:
+            out["eha_energy_residual_fraction"] = max(c["eha_energy_residual_fraction"] for c in corners)
+        if len(corners) > 1:
+            for suffix, c in zip(suffixes, corners):
+                for key, value in c.items():
+                    if key != "eha_energy_residual_fraction":
+                        out[key + suffix] = value
         return out
 
 
@@ -283,10 +324,3 @@ def comfort_metrics(result: Result, accel: str = "body_accel", prefix: str = "bo
     channel = _Channel(1.0 / result.dt, weighting)
     channel.update(result[accel])
     return channel.finish(prefix, weighting.lower())
-
-
-def run_metrics(result: Result) -> dict[str, float]:
-    """Every vehicle and actuator metric of a run's full traces (see ``MetricsAccumulator``)."""
-    acc = MetricsAccumulator(1.0 / result.dt, result.info)
-    acc.update(result.signals)
-    return acc.finish()

@@ -10,13 +10,13 @@ constant or time-varying speed.
 from __future__ import annotations
 
 import csv
+import functools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Sequence
 
 import numpy as np
-from scipy.fft import next_fast_len
 
 N0_CYCLES_PER_M = 0.1
 # ISO 8608 Table 1: geometric-mean Gd(n0) per class, m³ (= m²/(cycle/m)); each class is 4× the previous.
@@ -28,9 +28,21 @@ class RoadError(ValueError):
 
 
 # -- components ---------------------------------------------------------------------------------
+TILE_POINTS = 2 ** 16  # grid points of one random tile (3.3 km at the 5 cm grid)
+AMPLITUDES = ("fixed", "rayleigh")
+
+
 @dataclass(frozen=True)
 class ISO8608:
-    """Random profile of ISO 8608 class ``road_class``: Gd(n) = Gd(n0)·(n/n0)^−w on [n_min, n_max]."""
+    """Random profile of ISO 8608 class ``road_class``: Gd(n) = Gd(n0)·(n/n0)^−w on [n_min, n_max].
+
+    Harmonic superposition: each harmonic of spacing Δn has a uniform random phase and a cosine
+    amplitude of sqrt(2·Gd(n)·Δn) (``amplitudes="fixed"``), or that amplitude times a Rayleigh
+    factor (``"rayleigh"``: a Gaussian road, whose statistics over a finite length vary from seed
+    to seed as a real road's do). The profile is a function of absolute position x alone: periodic
+    tiles of ``TILE_POINTS`` grid points, each from its own seed, anchored at x = 0 and overlapped
+    by half with power-complementary sine/cosine windows. So a longer road extends a shorter one
+    with the same seed, point for point, and its PSD is that of one tile."""
 
     road_class: str = "C"
     waviness: float = 2.0
@@ -38,6 +50,7 @@ class ISO8608:
     n_max: float = 2.83
     seed: int = 1
     gd_n0: float | None = None  # overrides the class level, m³
+    amplitudes: str = "fixed"
 
     def __post_init__(self) -> None:
         if self.gd_n0 is None and self.road_class not in ISO8608_GD_N0:
@@ -47,6 +60,8 @@ class ISO8608:
         if not 0 < self.n_min < self.n_max:
             raise RoadError(f"road band must satisfy 0 < n_min < n_max (cycle/m), got n_min={self.n_min}, "
                             f"n_max={self.n_max}")
+        if self.amplitudes not in AMPLITUDES:
+            raise RoadError(f"road.amplitudes must be one of {', '.join(AMPLITUDES)}, got {self.amplitudes!r}")
 
     @property
     def level(self) -> float:
@@ -60,23 +75,49 @@ class ISO8608:
         out[band] = self.level * (n[band] / N0_CYCLES_PER_M) ** (-self.waviness)
         return out
 
-    def generate(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Height and slope on the uniform grid ``x`` by harmonic superposition via inverse FFT."""
-        n_pts = x.size
-        dx = float(x[1] - x[0])
-        spectrum = self._spectrum(n_pts, dx, np.random.default_rng(self.seed))
-        n = np.fft.rfftfreq(n_pts, dx)
-        z = np.fft.irfft(spectrum, n_pts)
-        spectrum *= 2j * np.pi * n  # in place: a long road's spectrum is the largest array here
-        del n
-        return z, np.fft.irfft(spectrum, n_pts)
+    def generate(self, x: np.ndarray, dx: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Height and slope on the uniform grid ``x`` of spacing ``dx`` (m; default from ``x``), whose
+        nodes must be integer multiples of it (``RoadProfile`` anchors its grid so)."""
+        dx = float(x[1] - x[0]) if dx is None else dx
+        index = np.rint(x / dx).astype(np.int64)
+        first, last = int(index[0]), int(index[-1])
+        half = TILE_POINTS // 2
+        z, s = np.zeros(x.size), np.zeros(x.size)
+        for k in range(first // half - 1, last // half + 1):  # tile k spans indices [k·half, k·half + 2·half)
+            lo, hi = max(k * half, first), min((k + 2) * half, last + 1)
+            if lo >= hi:
+                continue
+            zt, st = self._tile(k, dx)
+            u = slice(lo - k * half, hi - k * half)
+            w, dw = _tile_window()
+            z[lo - first:hi - first] += w[u] * zt[u]
+            s[lo - first:hi - first] += w[u] * st[u] + dw[u] / dx * zt[u]
+        return z, s
+
+    def _tile(self, k: int, dx: float) -> tuple[np.ndarray, np.ndarray]:
+        """Height and slope of random tile k (periodic, ``TILE_POINTS`` points of ``dx``)."""
+        rng = np.random.default_rng([self.seed, k + 2 ** 31])  # entropy must be >= 0; k starts at -1
+        spectrum = self._spectrum(TILE_POINTS, dx, rng)
+        n = np.fft.rfftfreq(TILE_POINTS, dx)
+        return np.fft.irfft(spectrum, TILE_POINTS), np.fft.irfft(spectrum * (2j * np.pi * n), TILE_POINTS)
 
     def _spectrum(self, n_pts: int, dx: float, rng: np.random.Generator) -> np.ndarray:
         n = np.fft.rfftfreq(n_pts, dx)
         dn = 1.0 / (n_pts * dx)
         amplitude = np.sqrt(2.0 * self.psd(n) * dn)  # cosine amplitude of each harmonic
         phase = rng.uniform(0.0, 2 * np.pi, n.size)
+        if self.amplitudes == "rayleigh":  # |A|² exponential with the same mean: a Gaussian process
+            amplitude = amplitude * np.sqrt(rng.exponential(1.0, n.size))
         return 0.5 * n_pts * amplitude * np.exp(1j * phase)
+
+
+@functools.lru_cache(maxsize=1)
+def _tile_window() -> tuple[np.ndarray, np.ndarray]:
+    """A tile's window sin(π·u/P) over its P = TILE_POINTS points and its derivative per grid step.
+    Computed once for the whole tile, so a point's weight does not depend on which part of the tile
+    a road covers (vectorised sin/cos may round differently in an array's tail)."""
+    angle = np.pi * np.arange(TILE_POINTS) / TILE_POINTS
+    return np.sin(angle), np.cos(angle) * np.pi / TILE_POINTS
 
 
 @dataclass(frozen=True)
@@ -191,7 +232,7 @@ class Measured:
 
     path: str
 
-    def generate(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def generate(self, x: np.ndarray, dx: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         xs, zs = read_profile_csv(self.path)
         z = np.interp(x, xs, zs, left=zs[0], right=zs[-1])
         return z, np.gradient(z, x)
@@ -248,6 +289,7 @@ class RoadProfile:
     dx: float = 0.05
     fade_in_m: float = 10.0  # raised-cosine fade of the random part, so a run does not start with a jolt
     envelope_m: float = 0.0  # tyre contact-patch moving-average length (0 = point contact)
+    first: int = field(init=False, repr=False)  # index of the first grid node: x[0] = first·dx
     x: np.ndarray = field(init=False, repr=False)
     z: np.ndarray = field(init=False, repr=False)
     slope: np.ndarray = field(init=False, repr=False)
@@ -259,15 +301,17 @@ class RoadProfile:
             raise RoadError(f"road grid dx must be > 0, got {self.dx}")
         if self.envelope_m < 0:
             raise RoadError(f"road.envelope_m must be >= 0, got {self.envelope_m}")
-        n = int(math.ceil((self.x_end - self.x_start) / self.dx)) + 1
-        n = next_fast_len(n + n % 2, real=True)  # a 5-smooth even count: fast FFTs, no large work buffers
-        self.x = self.x_start + self.dx * np.arange(n)
+        # The grid's nodes are integer multiples of dx, so a road is the same function of x whatever
+        # its extent (the random part is anchored at x = 0).
+        first = self.first = math.floor(self.x_start / self.dx)
+        n = int(math.ceil(self.x_end / self.dx)) - first + 1
+        self.x = self.dx * (first + np.arange(n))
         z, s = np.zeros(n), np.zeros(n)
         for comp in self.components:
             if isinstance(comp, GRIDDED):
-                zc, sc = comp.generate(self.x)
+                zc, sc = comp.generate(self.x, self.dx)
                 if isinstance(comp, ISO8608) and self.fade_in_m > 0:
-                    head = slice(0, min(n, int(math.ceil(self.fade_in_m / self.dx)) + 1))
+                    head = slice(0, min(n, int(math.ceil((self.x_start + self.fade_in_m - self.x[0]) / self.dx)) + 1))
                     zc[head], sc[head] = _fade_in(self.x[head] - self.x_start, zc[head], sc[head], self.fade_in_m)
                 z += zc
                 s += sc
@@ -280,11 +324,16 @@ class RoadProfile:
 
     def _point(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Height and slope of the point-contact road at ``x`` (array, m)."""
-        u = np.clip((x - self.x_start) / self.dx, 0.0, self.x.size - 1.000001)
-        i = u.astype(np.int64)
-        t = u - i
+        # Cell and fraction from the absolute position alone, so they do not depend on the grid's extent.
+        u = x / self.dx
+        cell = np.floor(u)
+        t = u - cell
+        i = cell.astype(np.int64) - self.first
+        below, above = i < 0, i > self.x.size - 2
+        i = np.clip(i, 0, self.x.size - 2)
+        t = np.where(below, 0.0, np.where(above, 1.0, t))
         z, slope = _hermite(t, self.z[i], self.z[i + 1], self.slope[i] * self.dx, self.slope[i + 1] * self.dx, self.dx)
-        outside = (x < self.x_start) | (x > self.x[-1])
+        outside = (x < self.x[0]) | (x > self.x[-1])
         slope = np.where(outside, 0.0, slope)
         for event in self._events:
             ze, se = event.generate(x)
@@ -294,13 +343,17 @@ class RoadProfile:
 
     def _point_scalar(self, x: float) -> tuple[float, float]:
         """`_point` for one Python float, without numpy's per-call overhead (ODE right-hand sides)."""
-        last = self.x.size - 1
-        u = min(max((x - self.x_start) / self.dx, 0.0), last - 0.000001)
-        i = int(u)
-        t = u - i
+        u = x / self.dx
+        cell = math.floor(u)
+        t = u - cell
+        i = cell - self.first
+        if i < 0:
+            i, t = 0, 0.0
+        elif i > self.x.size - 2:
+            i, t = self.x.size - 2, 1.0
         z, slope = _hermite(t, float(self.z[i]), float(self.z[i + 1]), float(self.slope[i]) * self.dx,
                             float(self.slope[i + 1]) * self.dx, self.dx)
-        inside = self.x_start <= x <= self.x_start + last * self.dx
+        inside = float(self.x[0]) <= x <= float(self.x[-1])
         return z, slope if inside else 0.0
 
     def height_slope(self, x: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:

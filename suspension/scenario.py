@@ -21,6 +21,7 @@ from .eha.params import PRESETS, ParameterError, override_names, preset
 from .road import ISO8608, Bump, Measured, Pothole, RoadError, RoadProfile, Step, Sweep
 from .sim import SimConfig, Variant
 from .sim import check_rates as sim_rates
+from .sim import check_tyre_step
 from .vehicle import VehicleError, VehicleParams
 
 KMH = 1 / 3.6
@@ -75,6 +76,7 @@ class RoadSpec(_EventFields):
     n_max_cycles_per_m: float = Field(2.83, gt=0)
     speed_kmh: float = Field(72.0, gt=0, le=300)
     seed: int = Field(1, ge=0)
+    amplitudes: Literal["fixed", "rayleigh"] = Field("fixed", description="harmonic amplitudes of the ISO road")
     fade_in_m: float = Field(10.0, ge=0)
     envelope_m: float = Field(0.0, ge=0)
     csv: str | None = None
@@ -273,6 +275,10 @@ def check_rates(spec: ScenarioSpec, source: str = "scenario") -> None:
             sim_rates(spec.physics_dt_s, spec.controller_hz, spec.log_hz, eha)
         except ValueError as exc:
             raise ScenarioError(f"{source}: {exc}") from None
+    try:
+        check_tyre_step(build_vehicle(spec), spec.physics_dt_s)
+    except ValueError as exc:
+        raise ScenarioError(f"{source}: {exc}") from None
 
 
 # -- building ---------------------------------------------------------------------------------------
@@ -303,7 +309,8 @@ def build_road(spec: ScenarioSpec, length_m: float | None = None) -> RoadProfile
     comps: list = []
     try:
         if r.type == "iso8608":
-            comps.append(ISO8608(r.road_class, r.waviness, r.n_min_cycles_per_m, r.n_max_cycles_per_m, r.seed))
+            comps.append(ISO8608(r.road_class, r.waviness, r.n_min_cycles_per_m, r.n_max_cycles_per_m, r.seed,
+                                 amplitudes=r.amplitudes))
         elif r.type == "csv":
             comps.append(Measured(r.csv))
         elif r.type != "flat":
@@ -369,6 +376,10 @@ def check_expectations(spec: ScenarioSpec, metrics: dict[str, dict[str, float]])
                                f"(bound {bound:.4g})")
         entry["value"] = value
         entry["passed"] = ok
-        entry["message"] = f"{e.variant} {e.metric}: " + ("; ".join(reasons) if reasons else "ok")
+        bounds = [f"max {e.max:.4g}" if e.max is not None else "", f"min {e.min:.4g}" if e.min is not None else "",
+                  f"below {e.below_variant}'s {other:.4g} by {e.by_pct:g} % (bound {bound:.4g})"
+                  if e.below_variant is not None else ""]
+        shown = f"{value:.4g} within " + ", ".join(b for b in bounds if b)
+        entry["message"] = f"{e.variant} {e.metric}: " + ("; ".join(reasons) if reasons else shown)
         out.append(entry)
     return out

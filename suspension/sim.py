@@ -27,13 +27,24 @@ import numpy as np
 from .control import LQR, Controller, CornerState, design_lqr
 from .eha import EHA, EHAParams
 from .eha.drive import CascadeDrive
-from .metrics import MetricsAccumulator, Result
+from .metrics import END_STOP_FRACTION, CarTotals, MetricsAccumulator, Motor, Result, StrutTotals
 from .road import RoadProfile
 from .vehicle import WHEEL_DROP_M, Vehicle, VehicleParams
 
 
 class DivergenceError(RuntimeError):
     """The simulation left the physical range (NaN or runaway); the message says when and where."""
+
+
+# A strut this far past its half-stroke has gone through its end stop: the integration has failed.
+DIVERGED_TRAVEL_FACTOR = 1.5
+
+
+def divergence_message(name: str, time_s: float, veh: Vehicle) -> str:
+    """One line: the variant, the time of the log sample that caught it, MuJoCo's warnings, the state."""
+    warned = veh.mujoco_warnings()
+    mujoco_part = f"MuJoCo: {'; '.join(warned)}; " if warned else ""
+    return f"{name}: simulation diverged at t = {time_s:.4f} s ({mujoco_part}{veh.state_summary()})"
 
 
 @dataclass(frozen=True)
@@ -99,6 +110,29 @@ def check_rates(physics_dt: float, controller_hz: float, log_hz: float, eha: EHA
         CascadeDrive(eha, physics_dt / eha_substeps(eha, physics_dt), "force")
 
 
+# The tyre force is explicit in the state (computed from it at each step's start): its wheel-hop
+# mode is integrated stably for ω·dt < 2 and accurately (phase error below 1 %) up to about 0.5.
+TYRE_STEP_LIMIT = 0.5
+
+
+def check_tyre_step(vehicle: VehicleParams, physics_dt: float) -> None:
+    """Raise ValueError (one line) when the tyre is too stiff or too damped for the physics step (s)."""
+    m = vehicle.unsprung_mass_kg
+    omega_dt = math.sqrt(vehicle.tyre_stiffness_n_per_m / m) * physics_dt
+    if omega_dt > TYRE_STEP_LIMIT:
+        k_max = m * (TYRE_STEP_LIMIT / physics_dt) ** 2
+        raise ValueError(f"vehicle.tyre_stiffness_n_per_m = {vehicle.tyre_stiffness_n_per_m:g} N/m on a {m:g} kg "
+                         f"wheel is too stiff for physics_dt_s = {physics_dt:g} s: the explicit tyre needs "
+                         f"sqrt(k/m)·dt <= {TYRE_STEP_LIMIT:g} (got {omega_dt:.3g}); allowed: k <= {k_max:.3g} N/m, "
+                         f"or a smaller step")
+    damping_dt = vehicle.tyre_damping_n_s_per_m / m * physics_dt
+    if damping_dt > TYRE_STEP_LIMIT:
+        raise ValueError(f"vehicle.tyre_damping_n_s_per_m = {vehicle.tyre_damping_n_s_per_m:g} N·s/m on a {m:g} kg "
+                         f"wheel is too high for physics_dt_s = {physics_dt:g} s: the explicit tyre needs c·dt/m <= "
+                         f"{TYRE_STEP_LIMIT:g} (got {damping_dt:.3g}); allowed: c <= "
+                         f"{TYRE_STEP_LIMIT * m / physics_dt:.3g} N·s/m, or a smaller step")
+
+
 def eha_for_vehicle(params: EHAParams, vehicle: VehicleParams, size_bypass: bool) -> EHAParams:
     """The strut's EHA: its stroke is the vehicle's; its bypass is sized to the passive damper."""
     over: dict[str, float] = {"stroke_half_m": vehicle.stroke_half_m}
@@ -152,10 +186,12 @@ def simulate(cfg: SimConfig, variant: Variant, *, keep_traces: bool = True, engi
     # The compiled loop hands back to the interpreter every COMPILED_CHUNK_BLOCKS seconds rather than
     # every second: fewer waits for the GIL while a recording's Rerun import runs. Memory stays flat.
     chunk = block * (COMPILED_CHUNK_BLOCKS if kernel is not None else 1)
-    log = _Log(chunk, nc, variant.kind == "eha", half=nc == 2)
+    log = _Log(chunk, nc, variant.kind == "eha", half=nc == 2, interval_s=n_log * dt)
     for suffix, load in zip(log.suffix, veh.tyre_static):
         info["tyre_load_static_corner_n" + suffix] = float(load)
-    accumulator = MetricsAccumulator(cfg.log_hz, info)
+    accumulator = MetricsAccumulator(cfg.log_hz)
+    struts = [StrutTotals() for _ in range(nc)]
+    car = CarTotals()
     kept: list[dict[str, np.ndarray]] = []
     demand = [0.0] * nc
     forces = [0.0] * nc
@@ -172,10 +208,10 @@ def simulate(cfg: SimConfig, variant: Variant, *, keep_traces: bool = True, engi
         t_chunk = (step0 + np.arange(n_chunk)) * dt
         road = [cfg.road.sample(t_chunk, cfg.speed_m_s, offset_m=o) for o in offsets]
         if fast is not None:
-            fast.run(road, step0, n_chunk, m_chunk, log, variant.name)
+            fast.run(road, step0, n_chunk, m_chunk, log, variant.name, struts, car)
         else:
             _python_block(veh, road, step0, n_chunk, n_ctrl, n_log, controller, variant, ehas, n_sub, c_bypass,
-                          demand, forces, log, stroke)
+                          demand, forces, log, stroke, struts, car)
         for sub0 in range(0, m_chunk, block):
             signals = log.signals(sub0, min(block, m_chunk - sub0))
             accumulator.update(signals)
@@ -193,9 +229,8 @@ def simulate(cfg: SimConfig, variant: Variant, *, keep_traces: bool = True, engi
         for key in ehas[0].energy.as_dict():
             if key != "residual_fraction":
                 info[f"eha_energy_{key}"] = float(sum(e.energy.as_dict()[key] for e in ehas))
-    metrics = accumulator.finish()
-    if ehas:
-        metrics["eha_energy_residual_fraction"] = info["eha_energy_residual_fraction"]
+    motors = [Motor(e.duty, e.energy, e.params.motor.torque_constant_nm_per_a) for e in ehas]
+    metrics = accumulator.finish(struts, veh.tyre_static, car, info["duration_s"], motors, log.suffix)
     time = (np.arange(n_log_samples) + 1) * n_log * dt if keep_traces else np.zeros(0)
     traces = {k: np.concatenate([b[k] for b in kept]) for k in kept[0]} if kept else {}
     return Result(time=time, signals=traces, info=info, metrics=metrics)
@@ -203,15 +238,20 @@ def simulate(cfg: SimConfig, variant: Variant, *, keep_traces: bool = True, engi
 
 def _python_block(veh: Vehicle, road, step0: int, n_block: int, n_ctrl: int, n_log: int, controller, variant: Variant,
                   ehas: list[EHA], n_sub: int, c_bypass: float, demand: list[float], forces: list[float], log: "_Log",
-                  stroke: float) -> None:
-    """``n_block`` physics steps of the coupled loop; ``demand`` and ``forces`` carry over (updated in place)."""
+                  stroke: float, struts: list[StrutTotals], car: CarTotals) -> None:
+    """``n_block`` physics steps of the coupled loop; ``demand``, ``forces`` and the totals carry over
+    (updated in place)."""
     nc = len(veh.corners)
     kt = veh.params.tyre_stiffness_n_per_m
     road_z = [z.tolist() for z, _ in road]
     road_v = [v.tolist() for _, v in road]
     h = ehas[0].dt if ehas else 0.0  # the EHA step: physics_dt / n_sub
+    at_stop = END_STOP_FRACTION * stroke
+    diverged_travel = DIVERGED_TRAVEL_FACTOR * stroke
+    dt = veh.timestep
     for j in range(n_block):
         near = veh.near_end_stop()  # decided on the state at the step's start, as in the kernel
+        heave_v, pitch_v = veh.body_velocity_at_cg(), veh.pitch_rate()
         veh.begin_step()
         zr = [road_z[k][j] for k in range(nc)]
         vr = [road_v[k][j] for k in range(nc)]
@@ -224,27 +264,58 @@ def _python_block(veh: Vehicle, road, step0: int, n_block: int, n_ctrl: int, n_l
         if variant.kind == "ideal":
             forces[:] = demand
         elif variant.kind == "eha":
-            for k in range(nc):
-                v, x, a = veh.suspension_velocity(k), veh.suspension_travel(k), veh.suspension_acceleration(k)
-                total = 0.0
-                for sub in range(n_sub):  # one pass unless multirate; then the rod force is the step's mean
-                    ts = sub * h
+            motion = [(veh.suspension_velocity(k), veh.suspension_travel(k), veh.suspension_acceleration(k))
+                      for k in range(nc)]
+            totals = [0.0] * nc
+            for sub in range(n_sub):  # one pass unless multirate; then the rod force is the step's mean
+                ts = sub * h
+                bus = 0.0
+                for k in range(nc):
+                    v, x, a = motion[k]
                     vs = v + a * ts
                     # The drive tracks the damper's law plus the demand; the bypass supplies −c_b·v itself.
-                    total += ehas[k].step(demand[k] - c_bypass * vs, piston_velocity=vs,
-                                          piston_position=x + (v + 0.5 * a * ts) * ts)
-                forces[k] = total / n_sub
+                    totals[k] += ehas[k].step(demand[k] - c_bypass * vs, piston_velocity=vs,
+                                              piston_position=x + (v + 0.5 * a * ts) * ts)
+                    bus += ehas[k].step_power
+                if bus > car.power_peak:
+                    car.power_peak = bus
+            for k in range(nc):
+                forces[k] = totals[k] / n_sub
         veh.set_strut_forces(forces)
         veh.end_step(fine=near)
         if near:
             for _ in range(veh.impact_substeps - 1):
                 veh.impact_substep(zr, vr)
+        heave = (veh.body_velocity_at_cg() - heave_v) / dt  # the step's mean acceleration
+        car.body_accel_sq += heave * heave
+        heave = abs(heave)
+        if heave > car.body_accel_peak:
+            car.body_accel_peak = heave
+        if nc > 1:
+            pitch = (veh.pitch_rate() - pitch_v) / dt
+            car.pitch_accel_sq += pitch * pitch
+        for k in range(nc):
+            t = struts[k]
+            x = veh.suspension_travel(k)
+            t.steps += 1.0
+            t.travel_sq += x * x
+            x = abs(x)
+            if x > t.travel_peak:
+                t.travel_peak = x
+            if x >= at_stop:
+                t.end_stop_steps += 1.0
+            load = veh.tyre_load[k]
+            dyn = load - veh.tyre_static[k]
+            t.tyre_dynamic_sq += dyn * dyn
+            if load <= 0.0:
+                t.liftoff_steps += 1.0
         if (j + 1) % n_log == 0:
             log.record((j + 1) // n_log - 1, veh, zr, demand, forces, ehas)
-            if not math.isfinite(veh.heave_acceleration()) or any(
-                    abs(veh.suspension_travel(k)) > 3 * stroke for k in range(nc)):
-                raise DivergenceError(f"{variant.name}: simulation diverged at "
-                                      f"t = {(step0 + j + 1) * veh.timestep:.4f} s ({veh.state_summary()})")
+            # The peaks cover every step since the last sample; MuJoCo's warnings (and its reset of
+            # an unstable state) are counted in data.warning.
+            if not math.isfinite(veh.heave_acceleration()) or veh.mujoco_warnings() or any(
+                    t.travel_peak > diverged_travel for t in struts):
+                raise DivergenceError(divergence_message(variant.name, (step0 + j + 1) * dt, veh))
 
 
 COMPILED_MIN_STEPS = 50_000  # 10 s at the default step: below this numba's import costs more than it saves
@@ -287,11 +358,12 @@ class _CompiledLoop:
         self.n_ctrl, self.n_log, self.stroke = n_ctrl, n_log, stroke
         self.demand, self.forces = np.zeros(nc), np.zeros(nc)
         self.tyre_load = np.array(veh.tyre_load, float)
-        self.buffer = np.zeros((4 + 20 * nc, block))
+        self.buffer = np.zeros((4 + kernel.N_CORNER_ROWS * nc, block))
         self.coef = (np.array([kernel.eha_coefficients(e) for e in ehas]) if ehas
                      else np.zeros((nc, len(kernel._COEF))))
 
-    def run(self, road, step0: int, n_block: int, m: int, log: "_Log", name: str) -> None:
+    def run(self, road, step0: int, n_block: int, m: int, log: "_Log", name: str, struts: list[StrutTotals],
+            car: CarTotals) -> None:
         k, veh, d = self.kernel, self.veh, self.veh.data
         if self.ehas:
             packed = [k.pack_eha(e) for e in self.ehas]
@@ -302,12 +374,24 @@ class _CompiledLoop:
         road_z = np.array([z for z, _ in road])
         road_v = np.array([v for _, v in road])
         p = veh.params
+        strut_rows = np.array([[getattr(t, f) for f in k.STRUT_TOTALS] for t in struts])
+        car_row = np.array([getattr(car, f) for f in k.CAR_TOTALS])
+        velocity = np.array(log.velocity)
         stop = k.run_block(*self.steps, veh.model._address, veh.fine_model._address, d._address, d.qpos, d.qvel,
                            d.qacc, d.xfrc_applied, d.ctrl, self.geometry, self.arm, self.deflection0, self.tyre_static,
                            p.tyre_stiffness_n_per_m, p.tyre_damping_n_s_per_m, WHEEL_DROP_M, road_z, road_v, step0,
                            n_block, self.n_ctrl, self.n_log, self.ctrl_kind, self.gains, self.kind, self.n_sub,
                            veh.impact_substeps, 2.0 * veh.timestep, p.stroke_half_m, self.c_bypass, self.coef, state,
-                           ticks, self.demand, self.forces, self.tyre_load, self.buffer, 3 * self.stroke)
+                           ticks, self.demand, self.forces, self.tyre_load, self.buffer,
+                           DIVERGED_TRAVEL_FACTOR * self.stroke, d.warning.number,
+                           END_STOP_FRACTION * self.stroke, log.interval_s, velocity, strut_rows, car_row,
+                           veh.timestep)
+        for t, row in zip(struts, strut_rows.tolist()):
+            for f, value in zip(k.STRUT_TOTALS, row):
+                setattr(t, f, value)
+        for f, value in zip(k.CAR_TOTALS, car_row.tolist()):
+            setattr(car, f, value)
+        log.velocity = velocity.tolist()
         for e, s, t in zip(self.ehas, state, ticks):
             k.unpack_eha(e, s, int(t))
         veh.tyre_load = self.tyre_load.tolist()
@@ -319,17 +403,23 @@ class _CompiledLoop:
         for corner, suffix in enumerate(log.suffix):
             for row, name_ in enumerate(k.CORNER_SIGNALS):
                 if name_ + suffix in a:
-                    a[name_ + suffix][:m] = buf[4 + 20 * corner + row, :m]
+                    a[name_ + suffix][:m] = buf[4 + k.N_CORNER_ROWS * corner + row, :m]
         if stop >= 0:
-            raise DivergenceError(f"{name}: simulation diverged at t = {(step0 + stop + 1) * veh.timestep:.4f} s "
-                                  f"({veh.state_summary()})")
+            raise DivergenceError(divergence_message(name, (step0 + stop + 1) * veh.timestep, veh))
 
 
 class _Log:
-    """Preallocated traces; corner signals carry a ``_front``/``_rear`` suffix on the half car."""
+    """Preallocated traces; corner signals carry a ``_front``/``_rear`` suffix on the half car.
 
-    def __init__(self, n: int, nc: int, eha: bool, half: bool) -> None:
+    Accelerations are the mean over each log interval (velocity change over the interval divided by
+    its length ``interval_s``): anti-aliased and exact, so comfort figures do not depend on where
+    the samples fall. The other traces are point samples at the end of each interval."""
+
+    def __init__(self, n: int, nc: int, eha: bool, half: bool, interval_s: float) -> None:
         self.n, self.nc, self.eha, self.half = n, nc, eha, half
+        self.interval_s = interval_s
+        # Heave velocity, pitch rate and each mount's vertical velocity at the last sample (at rest at t = 0).
+        self.velocity = [0.0] * (2 + nc)
         self.suffix = ["_front", "_rear"] if half else [""]
         names = ["body_accel", "heave_accel", "body_height"]
         corner = ["road_height", "suspension_travel", "suspension_velocity", "tyre_load", "wheel_height",
@@ -339,7 +429,7 @@ class _Log:
         if eha:
             corner += ["eha_current", "eha_voltage", "eha_speed", "eha_torque", "eha_torque_limit", "eha_pressure",
                        "eha_pump_flow", "eha_power", "eha_temperature", "eha_relief_flow", "eha_at_current_limit",
-                       "eha_at_speed_limit"]
+                       "eha_at_speed_limit", "eha_speed_reference_clamped"]
         self.arrays = {k: np.zeros(n) for k in names}
         for c in corner:
             for s in self.suffix:
@@ -348,19 +438,24 @@ class _Log:
 
     def record(self, i: int, veh: Vehicle, zr: list[float], demand: list[float], forces: list[float],
                ehas: list[EHA]) -> None:
-        a = self.arrays
-        a["heave_accel"][i] = veh.heave_acceleration()
+        a, last, span = self.arrays, self.velocity, self.interval_s
+        heave_v, pitch_v = veh.body_velocity_at_cg(), veh.pitch_rate()
+        a["heave_accel"][i] = (heave_v - last[0]) / span
         a["body_height"][i] = veh.body_height()
+        last[0] = heave_v
         if self.half:
-            a["pitch_accel"][i] = veh.pitch_acceleration()
+            a["pitch_accel"][i] = (pitch_v - last[1]) / span
             a["pitch"][i] = veh.pitch()
+            last[1] = pitch_v
         for k, s in enumerate(self.suffix):
+            mount_v = veh.body_velocity(k)
             a["road_height" + s][i] = zr[k]
             a["suspension_travel" + s][i] = veh.suspension_travel(k)
             a["suspension_velocity" + s][i] = veh.suspension_velocity(k)
             a["tyre_load" + s][i] = veh.tyre_load[k]
             a["wheel_height" + s][i] = veh.wheel_height(k)
-            a["body_accel_corner" + s][i] = veh.body_acceleration(k)
+            a["body_accel_corner" + s][i] = (mount_v - last[2 + k]) / span
+            last[2 + k] = mount_v
             a["force_demand" + s][i] = demand[k]
             a["force_delivered" + s][i] = forces[k]
             if self.eha:
@@ -376,7 +471,8 @@ class _Log:
                 a["eha_temperature" + s][i] = e.winding_temperature_c
                 a["eha_relief_flow" + s][i] = e.relief_flow
                 a["eha_at_current_limit" + s][i] = e.drive.saturated_current
-                a["eha_at_speed_limit" + s][i] = e.drive.saturated_speed
+                a["eha_at_speed_limit" + s][i] = e.at_speed_limit
+                a["eha_speed_reference_clamped" + s][i] = e.drive.saturated_speed
 
     def signals(self, start: int, m: int) -> dict[str, np.ndarray]:
         """Samples ``start`` to ``start + m`` of every trace (views), plus the whole-vehicle signals."""
@@ -391,7 +487,7 @@ class _Log:
             a["suspension_travel"] = np.where(np.abs(a["suspension_travel_front"]) >= np.abs(a["suspension_travel_rear"]),
                                               a["suspension_travel_front"], a["suspension_travel_rear"])
             for name in ("eha_torque", "eha_current", "eha_pressure", "eha_temperature", "eha_relief_flow",
-                         "eha_at_current_limit", "eha_at_speed_limit"):
+                         "eha_at_current_limit", "eha_at_speed_limit", "eha_speed_reference_clamped"):
                 if name + "_front" in a:
                     pick = np.maximum if name.startswith("eha_at") or name == "eha_temperature" else _absmax
                     a[name] = pick(a[name + "_front"], a[name + "_rear"])

@@ -143,6 +143,13 @@ def _find(getter, kind: str, name: str):
     return element
 
 
+@functools.lru_cache(maxsize=1)
+def silence_mujoco_warnings() -> None:
+    """Keep MuJoCo's warnings off stderr and out of a ``MUJOCO_LOG.TXT`` in the working folder: a run
+    reads them from ``MjData.warning`` and stops as diverged (``Vehicle.mujoco_warnings``)."""
+    mujoco.set_mju_user_warning(lambda message: None)
+
+
 class Vehicle:
     """A compiled vehicle with named readouts and the tyre model.
 
@@ -159,6 +166,7 @@ class Vehicle:
                  impact_substeps: int = 1) -> None:
         if not (isinstance(impact_substeps, int) and impact_substeps >= 1):
             raise VehicleError(f"impact_substeps must be an integer >= 1, got {impact_substeps!r}")
+        silence_mujoco_warnings()
         self.name = model
         self.params = params
         self.corners = MODELS[model]
@@ -272,6 +280,10 @@ class Vehicle:
         """Vertical acceleration of the body's centre of mass (m/s²), valid after ``end_step``."""
         return float(self.data.qacc[self._vz])
 
+    def body_velocity_at_cg(self) -> float:
+        """Vertical velocity of the body's centre of mass (m/s)."""
+        return self._v[self._vz]
+
     def body_velocity(self, k: int) -> float:
         """Absolute vertical velocity of the body above strut k (m/s)."""
         if self._qp < 0:
@@ -308,6 +320,13 @@ class Vehicle:
         th, w = q[self._qp], v[self._vp]
         s, sd = q[self._qs[k]], v[self._vs[k]]
         return v[self._vz] - self.arm[k] * math.cos(th) * w + (WHEEL_DROP_M + s) * math.sin(th) * w - sd * math.cos(th)
+
+    def mujoco_warnings(self) -> list[str]:
+        """MuJoCo's warnings raised so far in this run (each names what went wrong), or []."""
+        counts = self.data.warning.number
+        if not counts.any():
+            return []
+        return [f"{mujoco.mjtWarning(w).name} ×{int(n)}" for w, n in enumerate(counts) if n > 0]
 
     def state_summary(self) -> str:
         return (f"body_z={self.data.qpos[self._qz]:.4g} m, pitch={self.pitch():.4g} rad, "

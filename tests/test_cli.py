@@ -80,6 +80,23 @@ def test_road_export_and_plot(tmp_path):
     assert png.read_bytes()[:4] == b"\x89PNG"
 
 
+def test_road_export_is_the_driven_road_whatever_its_length(tmp_path):
+    import numpy as np
+
+    from suspension import scenario as sc
+
+    exports = []
+    for length in (500, 1900):  # shorter and longer than the 60 s run's 1200 m
+        out = tmp_path / f"p{length}.csv"
+        assert main(["road", "iso8608_c_72kmh", "--length-m", str(length), "--out", str(out)]) == 0
+        exports.append(np.loadtxt(out, delimiter=",", skiprows=1))
+    short, long_ = exports
+    np.testing.assert_allclose(long_[:len(short)], short, rtol=0, atol=1e-9)
+    spec, _ = sc.load("iso8608_c_72kmh")
+    driven = sc.build_config(spec).road  # the profile the run's wheels read
+    np.testing.assert_allclose(driven.height(short[:, 0]), short[:, 1], rtol=0, atol=1e-9)
+
+
 def test_eha_analyze_json_keys(tmp_path):
     out = tmp_path / "a.json"
     assert main(["eha", "analyze", "--json", str(out)]) == 0
@@ -124,11 +141,14 @@ def test_output_into_a_closed_pipe_stops_quietly_after_writing_its_files(tmp_pat
 
 def test_end_stop_hits_that_are_under_resolved_get_a_note(capsys):
     run = ["run", "speed_bump_20kmh", "--variant", "passive", "--duration", "4"]
-    assert main(run + ["--set", "physics_dt_s=2e-4", "--set", "impact_substeps=1", "--set", "log_hz=1000"]) == 0
+    assert main(run + ["--set", "physics_dt_s=2e-4", "--set", "impact_substeps=1"]) == 0
     err = capsys.readouterr().err
     assert "note: the struts hit their end stops (passive:" in err and "\n" not in err.strip()
-    assert "log_hz = 1000" in err and "impact_substeps = 1" in err
-    assert main(run) == 0  # the shipped 25 µs step and 20 kHz log
-    assert "end stops" not in capsys.readouterr().err
+    assert "impact_substeps = 1 at physics_dt_s = 0.0002 s" in err
+    assert main(run + ["--set", "physics_dt_s=1e-3"]) == 0  # sub-stepped, but coarser than 0.2 ms
+    assert "physics_dt_s = 0.001 s (use at most 0.0002 s)" in capsys.readouterr().err
+    for fine_enough in ([], ["--set", "physics_dt_s=2e-4"]):  # the shipped 25 µs; 0.2 ms with impact sub-steps
+        assert main(run + fine_enough) == 0
+        assert "end stops" not in capsys.readouterr().err
     assert main(["run", "iso8608_c_72kmh", "--variant", "passive", "--duration", "2"]) == 0  # no hits
     assert "end stops" not in capsys.readouterr().err

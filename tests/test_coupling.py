@@ -1,5 +1,7 @@
 """The MuJoCo coupling against an independent SciPy ODE; LQR against its Riccati cost; divergence."""
 
+import math
+
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -91,3 +93,24 @@ def test_divergence_stops_with_time_and_state(engine):
     with pytest.raises(DivergenceError, match=r"diverged at t = .* s \(body_z=") as caught:
         simulate(cfg, Variant("passive", "passive"), engine=engine)
     assert caught.value.args[0].startswith("passive: simulation diverged at t = 0.0")
+
+
+@pytest.mark.parametrize("engine", ["python", "compiled"])
+def test_a_mujoco_warning_is_a_divergence_and_leaves_no_log_file(engine, tmp_path, monkeypatch):
+    """MuJoCo resets an unstable state by itself (and warns): that must stop the run, not pass as data."""
+    monkeypatch.chdir(tmp_path)
+
+    # A force law that returns NaN: MuJoCo meets a bad control and resets the state on its own.
+    cfg = SimConfig(model="quarter_car", vehicle=VehicleParams(), controller=Skyhook(sky_damping_n_s_per_m=math.nan),
+                    road=RoadProfile([ISO8608(seed=1)], -10, 100), speed_m_s=20.0, duration_s=1.0)
+    with pytest.raises(DivergenceError, match=r"diverged at t = 0\.0010 s \(MuJoCo: mjWARN_BAD"):
+        simulate(cfg, Variant("ideal", "ideal"), engine=engine)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_the_explicit_tyre_must_fit_the_physics_step():
+    from suspension import scenario as sc
+
+    with pytest.raises(sc.ScenarioError, match=r"tyre_stiffness_n_per_m = 1e\+10 .* allowed: k <= 7\.5e\+07"):
+        sc.load("iso8608_c_72kmh", ["vehicle.tyre_stiffness_n_per_m=1e10", "physics_dt_s=1e-3"])
+    sc.load("iso8608_c_72kmh", ["vehicle.tyre_stiffness_n_per_m=1e8"])  # fine at 0.2 ms

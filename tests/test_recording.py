@@ -103,10 +103,19 @@ def test_failed_run_leaves_no_recording(tmp_path):
     assert not path.exists() and not list(tmp_path.iterdir())
 
 
-def test_diverged_run_leaves_no_recording(tmp_path, capsys):
+def test_diverged_run_leaves_no_recording(tmp_path, capsys, monkeypatch):
+    # Validation refuses what would diverge (an explicit tyre too stiff for the step); the sim level does not.
+    from suspension import sim
+
+    plain = sim.simulate
+
+    def stiff_tyre(cfg, variant, **kw):
+        vehicle = type(cfg.vehicle)(**{**cfg.vehicle.__dict__, "tyre_stiffness_n_per_m": 1e10})
+        return plain(type(cfg)(**{**cfg.__dict__, "vehicle": vehicle, "physics_dt": 1e-3}), variant, **kw)
+
+    monkeypatch.setattr(sim, "simulate", stiff_tyre)
     path = tmp_path / "diverged.rrd"
-    code = main(["run", "iso8608_c_72kmh", "--variant", "passive", "--duration", "1", "--rrd", str(path),
-                 "--set", "vehicle.tyre_stiffness_n_per_m=1e10", "--set", "physics_dt_s=1e-3"])
+    code = main(["run", "iso8608_c_72kmh", "--variant", "passive", "--duration", "1", "--rrd", str(path)])
     assert code == 1 and "diverged at t =" in capsys.readouterr().err
     assert not list(tmp_path.iterdir())
 

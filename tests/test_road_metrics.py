@@ -36,11 +36,42 @@ def test_psd_slope_for_other_waviness(w):
 
 
 def test_same_seed_same_road_different_seed_uncorrelated():
-    a = RoadProfile([ISO8608(seed=1)], 0, 2000).z
-    b = RoadProfile([ISO8608(seed=1)], 0, 2000).z
-    c = RoadProfile([ISO8608(seed=2)], 0, 2000).z
+    # 20 km: about 200 of the longest (91 m) wavelengths, so chance correlation has a spread of ~0.05.
+    a = RoadProfile([ISO8608(seed=1)], 0, 20000).z
+    b = RoadProfile([ISO8608(seed=1)], 0, 20000).z
+    c = RoadProfile([ISO8608(seed=2)], 0, 20000).z
     assert np.array_equal(a, b)
     assert abs(np.corrcoef(a, c)[0, 1]) < 0.15
+
+
+def test_a_longer_road_extends_a_shorter_one_point_for_point():
+    """The random profile is a function of absolute x: extent and start do not change it."""
+    x = np.arange(-4.0, 900.0, 0.013)
+    for amplitudes in ("fixed", "rayleigh"):
+        road = ISO8608(seed=5, amplitudes=amplitudes)
+        short = RoadProfile([road], -5.0, 1000.0, fade_in_m=0.0).height_slope(x)
+        long_ = RoadProfile([road], -8.8, 9000.0, fade_in_m=0.0).height_slope(x)  # crosses tile joins
+        np.testing.assert_array_equal(short[0], long_[0])
+        np.testing.assert_array_equal(short[1], long_[1])
+
+
+def test_rayleigh_amplitudes_give_the_gaussian_seed_to_seed_spread():
+    """Over a length L a Gaussian road's mean square m has var(m) = (1/L)·∫Gd(n)² dn. Fixed
+    amplitudes spread less (measured 85 % of it at 2 km), as they leave out the amplitudes' own scatter."""
+    length, dx = 2000.0, 0.05
+    road = ISO8608(road_class="C")
+    n = np.linspace(road.n_min, road.n_max, 200_001)
+    gd = road.psd(n)
+    mean_sq = np.trapezoid(gd, n)
+    expected = math.sqrt(np.trapezoid(gd ** 2, n) / length) / (2 * math.sqrt(mean_sq))  # std of the RMS
+    spread = {}
+    for amplitudes in ("fixed", "rayleigh"):
+        rms_ = [rms(RoadProfile([ISO8608(road_class="C", seed=s, amplitudes=amplitudes)], 0.0, length, dx=dx,
+                                fade_in_m=0.0).z) for s in range(50)]
+        spread[amplitudes] = np.std(rms_, ddof=1)
+        assert np.mean(rms_) == pytest.approx(math.sqrt(mean_sq), rel=0.1)
+    assert spread["rayleigh"] == pytest.approx(expected, rel=0.2)
+    assert spread["fixed"] < spread["rayleigh"]
 
 
 def test_slope_is_the_derivative_of_height():
@@ -188,13 +219,22 @@ def test_comfort_labels_follow_annex_c():
     assert comfort_label(3.0) == "extremely uncomfortable"
 
 
-def test_run_metrics_keys_and_values():
+def test_metrics_from_per_step_totals():
+    from suspension.metrics import CarTotals, MetricsAccumulator, StrutTotals
+
     dt = 1e-3
     t = np.arange(0, 5, dt)
-    res = Result(time=t, signals={"body_accel": np.sin(2 * np.pi * 2 * t), "suspension_travel": 0.01 * np.cos(t),
-                                  "tyre_load": 1000 + 100 * np.sin(t)},
-                 info={"tyre_load_static_n": 1000.0, "stroke_half_m": 0.05})
-    m = metrics.run_metrics(res)
+    travel, load = 0.01 * np.cos(t), 1000 + 100 * np.sin(t)
+    totals = StrutTotals(steps=t.size, travel_sq=float(np.sum(travel ** 2)), travel_peak=float(np.max(np.abs(travel))),
+                         tyre_dynamic_sq=float(np.sum((load - 1000) ** 2)))
+    acc = MetricsAccumulator(1000.0)
+    acc.update({"body_accel": np.sin(2 * np.pi * 2 * t)})
+    accel = np.sin(2 * np.pi * 2 * t)
+    car = CarTotals(body_accel_sq=float(np.sum(accel ** 2)), body_accel_peak=1.0)
+    m = acc.finish([totals], [1000.0], car, duration_s=5.0)
+    assert m["body_accel_rms"] == pytest.approx(1 / math.sqrt(2), rel=1e-9)
+    assert m["body_accel_wk_rms"] < m["body_accel_rms"]  # Wk at 2 Hz is about 0.5
     assert m["suspension_travel_max"] == pytest.approx(0.01, rel=1e-6)
     assert m["tyre_load_rms_ratio"] == pytest.approx(rms(100 * np.sin(t)) / 1000)
     assert m["tyre_liftoff_fraction"] == 0.0 and m["end_stop_time_fraction"] == 0.0
+    assert m["power_mean_w"] == 0.0 and "motor_torque_rms_nm" not in m

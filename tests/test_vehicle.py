@@ -8,7 +8,7 @@ import pytest
 from suspension import scenario as sc
 from suspension.control import Skyhook, quarter_car_matrices
 from suspension.eha import preset
-from suspension.metrics import rms, run_metrics
+from suspension.metrics import rms
 from suspension.road import ISO8608, RoadProfile
 from suspension.sim import SimConfig, Variant, simulate
 from suspension.vehicle import VehicleParams, corner_static_loads
@@ -80,20 +80,28 @@ def test_multirate_physics_step_of_five_eha_steps_stays_within_0p2_percent(name)
 
 
 @pytest.mark.parametrize("name", ["passive", "baseline"])
-def test_end_stop_impacts_substepped_at_the_default_step_match_a_25us_run(name):
-    """Striking the end stops (1 kHz log): at 0.2 ms MuJoCo's stop contact (5 ms time constant) is
-    5-6 % off in body-acceleration RMS; with the impact steps taken in 8 fine steps, within 1.5 %
-    (measured 1.0 % passive, 0.1 % baseline) of a 25 µs run."""
-    def rms_at(dt, k):
+def test_end_stop_impacts_substepped_match_a_25us_run(name):
+    """Striking the end stops: MuJoCo's stop contact (5 ms time constant) converges at first order in
+    the step. The unweighted body-acceleration RMS (per-step means) is 5-7 % off at 1 ms and 1 % at
+    0.2 ms; with the impact steps taken in 8 fine steps, 2-3 % and 0.5 %. The Wk-weighted RMS is
+    within 0.5 % at either step (measured 0.1 %)."""
+    def metrics_at(dt, k):
         spec, _ = sc.load("speed_bump_20kmh", ["road.x_m=5", "duration_s=3", f"physics_dt_s={dt}",
-                                               f"impact_substeps={k}", "log_hz=1000"])
+                                               f"impact_substeps={k}"])
         r = simulate(sc.build_config(spec), sc.build_variant(spec, name), keep_traces=False)
         assert r.metrics["end_stop_time_fraction"] > 0.005
-        return r.metrics["body_accel_rms"]
+        return r.metrics
 
-    fine = rms_at(2.5e-5, 1)
-    plain, substepped = abs(rms_at(2e-4, 1) / fine - 1), abs(rms_at(2e-4, 8) / fine - 1)
-    assert plain > 0.04 and substepped < 0.015 and substepped < plain / 4
+    fine = metrics_at(2.5e-5, 1)
+
+    def error(m, key="body_accel_rms"):
+        return abs(m[key] / fine[key] - 1)
+
+    coarse_plain, coarse, default = metrics_at(1e-3, 1), metrics_at(1e-3, 8), metrics_at(2e-4, 8)
+    assert error(coarse_plain) > 0.04 and error(coarse) < 0.035 and error(coarse) < 0.6 * error(coarse_plain)
+    assert error(default) < 0.01
+    for m in (coarse, default):
+        assert error(m, "body_accel_wk_rms") < 0.005
 
 
 def test_rates_must_divide_the_physics_step():
@@ -116,7 +124,7 @@ def test_half_car_rear_wheel_sees_front_road_delayed():
     r = simulate(cfg, Variant("passive", "passive"))
     lag = int(round(3.8 / speed / r.dt))
     np.testing.assert_allclose(r["road_height_rear"][lag:], r["road_height_front"][:-lag], atol=1e-9)
-    m = run_metrics(r)
+    m = r.metrics
     assert math.isfinite(m["pitch_accel_rms"]) and m["pitch_accel_rms"] > 0
     r2 = simulate(cfg, Variant("passive", "passive"))
     assert np.array_equal(r["pitch_accel"], r2["pitch_accel"])
@@ -130,7 +138,7 @@ def default_scenario_metrics():
     out = {}
     for name in spec.variants:
         r = simulate(cfg, sc.build_variant(spec, name))
-        out[name] = run_metrics(r)
+        out[name] = r.metrics
     return spec, out
 
 
@@ -157,26 +165,42 @@ def test_every_scenario_runs_finite_and_deterministic(name):
     cfg = sc.build_config(spec)
     for v in spec.variants:
         r = simulate(cfg, sc.build_variant(spec, v))
-        m = run_metrics(r)
+        m = r.metrics
         assert all(math.isfinite(x) for x in m.values() if isinstance(x, float)), (v, m)
     again = simulate(cfg, sc.build_variant(spec, spec.variants[-1]))
     assert np.array_equal(again["body_accel"], r["body_accel"])
 
 
-def test_streamed_metrics_equal_metrics_of_the_full_traces():
+def test_metrics_equal_the_statistics_of_per_step_traces():
+    """Logged at the physics rate, every trace is a per-step value: each metric is its statistic."""
     for model in ("quarter_car", "half_car"):
-        cfg = _config(model, duration=3.5)
+        cfg = _config(model, duration=3.5, log_hz=5000.0)
         r = simulate(cfg, Variant("improved", "eha", preset("improved")))
-        batch = run_metrics(r)
-        assert set(batch) | {"eha_energy_residual_fraction"} == set(r.metrics)
-        for key, value in batch.items():
-            if isinstance(value, float):
-                assert r.metrics[key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
+        m = r.metrics
+        assert m["body_accel_rms"] == pytest.approx(rms(r["body_accel"]), rel=1e-12)
+        suffixes = ["_front", "_rear"] if model == "half_car" else [""]
+        w_max = preset("improved").motor.max_speed_rad_s
+        for s in suffixes:
+            assert m["suspension_travel_rms" + s] == pytest.approx(rms(r["suspension_travel" + s]), rel=1e-12)
+            assert m["motor_current_rms_a" + s] == pytest.approx(rms(r["eha_current" + s]), rel=1e-12)
+            assert m["motor_torque_peak_nm" + s] == pytest.approx(np.max(np.abs(r["eha_torque" + s])), rel=1e-12)
+            assert m["speed_limit_time_fraction" + s] == pytest.approx(
+                np.mean(np.abs(r["eha_speed" + s]) >= 0.99 * w_max), abs=1e-12)
+            assert m["current_limit_time_fraction" + s] == pytest.approx(
+                np.mean(r["eha_at_current_limit" + s]), abs=1e-12)
+        if model == "half_car":  # the car-level figure is the worse corner's; energies add up
+            for key in ("suspension_travel_rms", "motor_torque_rms_nm", "current_limit_time_fraction"):
+                assert m[key] == max(m[key + "_front"], m[key + "_rear"])
+            assert m["energy_electrical_j"] == m["energy_electrical_j_front"] + m["energy_electrical_j_rear"]
 
 
 @pytest.mark.parametrize("engine", ["python", "compiled"])
 def test_default_scenario_metrics_are_pinned(engine):
-    """Optimisations must not change results: 5 s of the default scenario against stored numbers."""
+    """Optimisations must not change results: 5 s of the default scenario against stored numbers.
+
+    Re-pinned once on 2026-12-13, when metrics moved to every physics/EHA step and interval-mean
+    accelerations (no longer log samples), and the ISO road became independent of the run's length
+    (a new realisation of each seed). Nothing else may move them."""
     import json
     from pathlib import Path
 

@@ -1,6 +1,6 @@
 """Electro-hydrostatic actuator: parameters, drive, stepped model, the paper's analysis and benches."""
 
 from .params import EHAParams, ParameterError, PRESETS, preset
-from .model import EHA, EnergyAccount
+from .model import EHA, DutyAccount, EnergyAccount
 
-__all__ = ["EHA", "EHAParams", "EnergyAccount", "ParameterError", "PRESETS", "preset"]
+__all__ = ["EHA", "DutyAccount", "EHAParams", "EnergyAccount", "ParameterError", "PRESETS", "preset"]

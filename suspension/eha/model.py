@@ -31,6 +31,7 @@ from scipy.linalg import expm
 from .drive import ArrayOps, CascadeDrive, ScalarOps
 from .params import EHAParams
 
+SPEED_LIMIT_FRACTION = 0.99  # |ω| at or above this share of the speed limit counts as "at the speed limit"
 END_STOP_STIFFNESS_N_PER_M = 5.0e7  # bench rig end stops: steel-on-steel with an elastomer pad
 END_STOP_DAMPING_N_S_PER_M = 2.0e5
 
@@ -112,6 +113,34 @@ class EnergyAccount:
         return out
 
 
+@dataclass
+class DutyAccount:
+    """What one actuator did, counted at every EHA step (not at the log's samples): sums and peaks
+    for its RMS figures, peaks and the time it spent at each limit. Counts are floats (stackable)."""
+
+    steps: float = 0.0
+    current_sq: float = 0.0  # Σ i² at the end of each step, A²
+    current_peak: float = 0.0  # max |i|, A
+    pressure_peak: float = 0.0  # max |p|, Pa
+    power_peak: float = 0.0  # max of the step's mean electrical power, W
+    regenerated: float = 0.0  # Σ of the steps' electrical energy where it is negative (into the bus), J
+    current_limit_steps: float = 0.0  # the drive's current reference is clamped (peak torque or power limit)
+    speed_limit_steps: float = 0.0  # |ω| ≥ SPEED_LIMIT_FRACTION · ω_max at the end of the step
+    speed_reference_clamped_steps: float = 0.0  # the drive's speed reference is clamped
+    relief_steps: float = 0.0  # the relief valve vents oil
+    temperature_peak: float = -math.inf  # °C
+
+
+def _stack_accounts(cls, accounts: list):
+    """One account whose every field is an array (N,) of ``accounts``' values."""
+    return cls(**{f: np.array([getattr(a, f) for a in accounts]) for f in cls.__dataclass_fields__})
+
+
+def _pick_account(cls, stacked, k: int):
+    """Vehicle k's account of a stacked one."""
+    return cls(**{f: float(getattr(stacked, f)[k]) for f in cls.__dataclass_fields__})
+
+
 class EHA:
     """One electro-hydrostatic actuator with its drive, stepped at a fixed ``dt`` (s).
 
@@ -145,6 +174,7 @@ class EHA:
         self._stroke = hyd.stroke_half_m
         self._th_decay = math.exp(-dt / (th.resistance_k_per_w * th.capacitance_j_per_k))
         self._th_rth, self._th_amb = th.resistance_k_per_w, th.ambient_c
+        self._w_at_limit = SPEED_LIMIT_FRACTION * mot.max_speed_rad_s
         self._ops = ScalarOps
         self.reset()
 
@@ -166,15 +196,20 @@ class EHA:
         out._bd_exo = [np.array([e._bd_exo[r] for e in ehas]) for r in range(3)]
         out.state = [np.array([e.state[r] for e in ehas]) for r in range(3)]
         out.drive = CascadeDrive.stacked([e.drive for e in ehas])
-        out.energy = EnergyAccount(**{f: np.array([getattr(e.energy, f) for e in ehas])
-                                      for f in EnergyAccount.__dataclass_fields__})
+        out.energy = _stack_accounts(EnergyAccount, [e.energy for e in ehas])
+        out.duty = _stack_accounts(DutyAccount, [e.duty for e in ehas])
+        out.step_power = np.zeros(len(ehas))
         out._ops = ArrayOps
         out.size = len(ehas)
         return out
 
     def energy_of(self, k: int) -> EnergyAccount:
         """Vehicle k's energy account of a stacked EHA."""
-        return EnergyAccount(**{f: float(getattr(self.energy, f)[k]) for f in EnergyAccount.__dataclass_fields__})
+        return _pick_account(EnergyAccount, self.energy, k)
+
+    def duty_of(self, k: int) -> DutyAccount:
+        """Vehicle k's duty account of a stacked EHA."""
+        return _pick_account(DutyAccount, self.duty, k)
 
     # -- state ---------------------------------------------------------------------------------
     def reset(self, position: float = 0.0) -> None:
@@ -192,6 +227,8 @@ class EHA:
         self.relief_flow = 0.0  # m³/s, mean over the last step
         self.energy = EnergyAccount()
         self.energy.stored_initial = self.energy.stored_final = self._stored(self.state)
+        self.duty = DutyAccount(temperature_peak=self.winding_temperature_c)
+        self.step_power = 0.0  # W, mean electrical power over the last step
         self.voltage = 0.0
 
     @property
@@ -215,6 +252,11 @@ class EHA:
     def torque_limit(self) -> float:
         """Torque the drive may command now (peak torque, or less under the power limit), N·m."""
         return self._kt * self.drive.i_limit
+
+    @property
+    def at_speed_limit(self) -> bool:
+        """|ω| ≥ SPEED_LIMIT_FRACTION · ω_max (the rotor's own state, not its reference)."""
+        return abs(self.state[1]) >= self._w_at_limit
 
     @property
     def pump_flow(self) -> float:
@@ -281,7 +323,8 @@ class EHA:
         h = 0.5 * self.dt
         pp = p0 * p0 + p1 * p1
         e = self.energy
-        e.electrical_in += h * u * (i0 + i1)
+        step_energy = h * u * (i0 + i1)
+        e.electrical_in += step_energy
         copper = h * self._R * (i0 * i0 + i1 * i1)
         e.copper_loss += copper
         e.motor_viscous_loss += h * self._kvm * (w0 * w0 + w1 * w1)
@@ -298,5 +341,18 @@ class EHA:
         e.stored_final = self._stored(new)
         steady = self._th_amb + (copper / self.dt) * self._th_rth
         self.winding_temperature_c = steady + (self.winding_temperature_c - steady) * self._th_decay
+        self.step_power = step_energy / self.dt
+        ops, d, drive = self._ops, self.duty, self.drive
+        d.steps += 1.0
+        d.current_sq += i1 * i1
+        d.current_peak = ops.maximum(d.current_peak, abs(i1))
+        d.pressure_peak = ops.maximum(d.pressure_peak, abs(p1))
+        d.power_peak = ops.maximum(d.power_peak, self.step_power)
+        d.regenerated -= ops.minimum(step_energy, 0.0)
+        d.current_limit_steps += drive.saturated_current
+        d.speed_limit_steps += self.at_speed_limit
+        d.speed_reference_clamped_steps += drive.saturated_speed
+        d.relief_steps += self.relief_flow > 0.0
+        d.temperature_peak = ops.maximum(d.temperature_peak, self.winding_temperature_c)
         self.time += self.dt
         return self._A * p1 - self._kvp * v1
