@@ -22,10 +22,35 @@ class UsageError(Exception):
     """Bad input at the CLI edge: printed as one line, exit code 2."""
 
 
+def check_output_path(path: str | Path, flag: str, *, folder: bool = False) -> None:
+    """Refuse, before any work, an output path that cannot be written: a directory where a file is
+    wanted (or the reverse), a parent that is a file, a folder we may not create files in."""
+    p = Path(path)
+    if folder:
+        if p.exists() and not p.is_dir():
+            raise UsageError(f"{flag} {path}: exists and is not a folder")
+    elif p.is_dir():
+        raise UsageError(f"{flag} {path}: is a folder; give a file path")
+    ancestor = p if folder and p.is_dir() else p.parent
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise UsageError(f"{flag} {path}: {ancestor} is not a folder")
+    try:  # the only sure test: create (and remove) a file there, as the atomic write will
+        fd, probe = tempfile.mkstemp(dir=ancestor, prefix=".suspension-probe-")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise UsageError(f"{flag} {path}: cannot write in {ancestor}: {exc.strerror or exc}") from None
+
+
 def _atomic_write(path: str | Path, writer: Callable[[Path], None]) -> None:
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    except OSError as exc:
+        raise UsageError(f"cannot write {path}: {exc.strerror or exc}") from None
     os.close(fd)
     umask = os.umask(0)
     os.umask(umask)
@@ -33,6 +58,9 @@ def _atomic_write(path: str | Path, writer: Callable[[Path], None]) -> None:
     try:
         writer(Path(tmp))
         os.replace(tmp, path)
+    except OSError as exc:  # a full disk, a vanished folder: one line, and no half-written file
+        Path(tmp).unlink(missing_ok=True)
+        raise UsageError(f"cannot write {path}: {exc.strerror or exc}") from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
@@ -57,7 +85,7 @@ def _jsonable(x: Any) -> Any:
 # -- vehicle runs ------------------------------------------------------------------------------------
 def _run_variants(args: argparse.Namespace, names: list[str] | None) -> int:
     from . import scenario as sc
-    from .sim import DivergenceError, simulate
+    from .sim import DivergenceError, check_memory, simulate
 
     sets = list(args.set or [])
     if args.duration is not None:
@@ -73,8 +101,11 @@ def _run_variants(args: argparse.Namespace, names: list[str] | None) -> int:
         spec = spec.model_copy(update={"variants": names,
                                        "expect": [e for e in spec.expect if e.variant in names
                                                   and (e.below_variant is None or e.below_variant in names)]})
+        sc.check_rates(spec, args.scenario)  # the variants asked for here, before any of them runs
     cfg = sc.build_config(spec, progress=True)
     variants = [sc.build_variant(spec, n) for n in spec.variants]
+    for v in variants:  # every variant's memory before the first step
+        check_memory(cfg, v, keep_traces=bool(args.rrd))
     recorder = None
     if args.rrd:
         from .recording import RecordingWriter
@@ -100,10 +131,13 @@ def _run_variants(args: argparse.Namespace, names: list[str] | None) -> int:
     if recorder is not None:
         eha_names = [v.name for v in variants if v.kind == "eha"]
         relief = variants[[v.name for v in variants].index(eha_names[0])].eha.hydraulic.relief_pressure if eha_names else None
-        _atomic_write(args.rrd, lambda p: recorder.write(
-            p, scenario_name=spec.name, scenario_text=text, model=spec.model, results=results, metrics=metrics,
-            eha_variants=eha_names, stroke_half_m=cfg.vehicle.stroke_half_m, relief_pa=relief,
-            speed_m_s=cfg.speed_m_s, wheelbase_m=cfg.vehicle.wheelbase_m, scalar_hz=args.rrd_hz))
+        try:
+            _atomic_write(args.rrd, lambda p: recorder.write(
+                p, scenario_name=spec.name, scenario_text=text, model=spec.model, results=results, metrics=metrics,
+                eha_variants=eha_names, stroke_half_m=cfg.vehicle.stroke_half_m, relief_pa=relief,
+                speed_m_s=cfg.speed_m_s, wheelbase_m=cfg.vehicle.wheelbase_m, scalar_hz=args.rrd_hz))
+        except RuntimeError as exc:  # the recording process failed (full disk, …): one line, no file
+            raise UsageError(f"--rrd {args.rrd}: {exc}") from None
     _print_table(spec.name, metrics)
     for e in expect:
         print(("PASS " if e["passed"] else "FAIL ") + e["message"])
@@ -136,6 +170,37 @@ def _note_end_stops(spec, metrics: dict[str, dict[str, float]]) -> None:
         print(f"note: the struts hit their end stops ({worst}: {hits[worst] * 100:.2g} % of the time); the unweighted "
               f"acceleration RMS and peaks are then off by more than 1 % at {coarse} "
               f"(README: Choosing the physics step)", file=sys.stderr)
+
+
+def _check_outputs(args: argparse.Namespace) -> None:
+    """Every output path of the command, checked before any work: writable, of the right kind,
+    distinct from each other and from the input file."""
+    command = getattr(args, "command", None)
+    files = [(flag, getattr(args, attr, None)) for flag, attr in (("--json", "json"), ("--rrd", "rrd"),
+                                                                     ("--traces", "traces"))]
+    if command in ("road", "sweep"):
+        files.append(("--out", getattr(args, "out", None)))
+    plot = getattr(args, "plot", None)
+    if plot and command == "road":
+        files.append(("--plot", plot))
+    elif plot:
+        check_output_path(plot, "--plot", folder=True)
+    files = [(flag, path) for flag, path in files if path]
+    for flag, path in files:
+        check_output_path(path, flag)
+    resolved = {}
+    for flag, path in files:
+        key = Path(path).resolve()
+        if key in resolved:
+            raise UsageError(f"{flag} and {resolved[key]} name the same file {path}; give each its own")
+        resolved[key] = flag
+    inputs = [getattr(args, "scenario", None)]
+    target = getattr(args, "target", None)
+    if target:
+        inputs += list(target)
+    for name in filter(None, inputs):
+        if Path(name).resolve() in resolved:
+            raise UsageError(f"{resolved[Path(name).resolve()]} {name} is the input file; give another output path")
 
 
 def _check_output(args: argparse.Namespace) -> None:
@@ -202,12 +267,18 @@ def cmd_compare(args: argparse.Namespace) -> int:
 def cmd_road(args: argparse.Namespace) -> int:
     import numpy as np
 
+    from .limits import check_bytes
+
     from . import scenario as sc
 
     spec, _ = sc.load(args.scenario, args.set)
     if args.length_m is not None and not args.length_m > 0:
         raise UsageError(f"--length-m must be > 0, got {args.length_m}")
     length = args.length_m if args.length_m is not None else spec.road.speed_kmh / 3.6 * spec.duration_s
+    if not math.isfinite(length):
+        raise UsageError(f"--length-m must be a finite number, got {length}")
+    # The export's 1 cm points, and a dozen arrays like them while the road is read there.
+    check_bytes(12 * 8 * length / 0.01, f"--length-m {length:g}", "export a shorter length")
     prof = sc.build_road(spec, length_m=length)
     x = np.arange(0.0, length + 1e-9, 0.01)
     z = prof.height(x)
@@ -413,7 +484,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         sweep_file = candidate if candidate.is_file() else sweep_file
     out = Path(args.out) if args.out else Path(sweep_file.stem + ".parquet")
     try:
-        rows = run_sweep(sweep_file, out, workers=args.workers, dask_address=args.dask)
+        rows = run_sweep(sweep_file, out, workers=args.workers, dask_address=args.dask, fresh=args.fresh)
     except SweepError as exc:
         raise UsageError(str(exc)) from None
     except KeyboardInterrupt:
@@ -498,7 +569,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("target", nargs="+", metavar="SWEEP.yaml | report RESULTS.parquet")
     sw.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
     sw.add_argument("--dask", metavar="ADDRESS", help="a dask.distributed scheduler, e.g. tcp://host:8786")
-    sw.add_argument("--out", metavar="RESULTS.parquet")
+    sw.add_argument("--out", metavar="RESULTS.parquet", help="results file (its rows also go to RESULTS.parquet.parts/)")
+    sw.add_argument("--fresh", action="store_true",
+                    help="delete the results of another sweep found at --out and start again")
     sw.add_argument("--plot", metavar="DIR", help="report: write PNG plots here")
     sw.add_argument("--metric", default="body_accel_wk_rms", help="report: the comfort metric")
     sw.set_defaults(func=cmd_sweep)
@@ -553,6 +626,7 @@ def _first_variant(args: argparse.Namespace) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> int:
     from .eha.params import ParameterError
+    from .limits import MemoryBudgetError
     from .road import RoadError
     from .scenario import ScenarioError
     from .vehicle import VehicleError
@@ -562,13 +636,14 @@ def main(argv: list[str] | None = None) -> int:
         if argv[:1] == ["bench"]:  # every argument, options too, belongs to python -m benchmarks
             return cmd_bench(argparse.Namespace(bench_args=argv[1:]))
         args = build_parser().parse_args(argv)
+        _check_outputs(args)
         code = args.func(args)
         sys.stdout.flush()  # a closed pipe shows here, not in the interpreter's exit
         return code
     except BrokenPipeError:  # the reader (e.g. `| head`) has gone: stop quietly, as Unix tools do
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 128 + 13  # SIGPIPE
-    except (UsageError, ScenarioError, ParameterError, RoadError, VehicleError) as exc:
+    except (UsageError, ScenarioError, ParameterError, RoadError, VehicleError, MemoryBudgetError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:

@@ -324,3 +324,23 @@ def comfort_metrics(result: Result, accel: str = "body_accel", prefix: str = "bo
     channel = _Channel(1.0 / result.dt, weighting)
     channel.update(result[accel])
     return channel.finish(prefix, weighting.lower())
+
+
+@lru_cache(maxsize=8)
+def _metric_names(n_corners: int, motors: bool, pitch: bool) -> tuple[str, ...]:
+    from .eha.model import DutyAccount, EnergyAccount  # the accounts a run hands to finish()
+
+    acc = MetricsAccumulator(1000.0)
+    acc.update({"body_accel": np.zeros(1), **({"pitch_accel": np.zeros(1)} if pitch else {})})
+    struts = [StrutTotals(steps=1.0) for _ in range(n_corners)]
+    motor = [Motor(DutyAccount(steps=1.0), EnergyAccount(), 1.0) for _ in range(n_corners)] if motors else None
+    suffixes = ["_front", "_rear"] if n_corners == 2 else [""]
+    out = acc.finish(struts, [1.0] * n_corners, CarTotals(), 1.0, motor, suffixes)
+    return tuple(k for k, v in out.items() if isinstance(v, float))
+
+
+def metric_names(model: str, eha: bool) -> list[str]:
+    """The numeric metric keys a run of ``model`` reports, with (``eha``) or without actuator figures:
+    the keys ``MetricsAccumulator.finish`` makes, so there is one list."""
+    half = model == "half_car"
+    return list(_metric_names(2 if half else 1, eha, half))

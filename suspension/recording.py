@@ -9,6 +9,7 @@ call per series; static geometry is logged once. Reads a run's result objects; h
 from __future__ import annotations
 
 import math
+import time
 from pathlib import Path
 from typing import Iterable, Mapping
 
@@ -20,6 +21,9 @@ VARIANT_COLOURS = {"passive": (128, 128, 128), "ideal": (40, 170, 60), "baseline
                    "improved": (40, 100, 230)}
 OTHER_COLOURS = [(230, 150, 20), (150, 60, 200), (20, 180, 180), (200, 90, 150)]
 VARIANT_SPACING_M = 2.5  # side-by-side offset of the variants' cars in the 3-D view
+
+
+WRITE_TIMEOUT_S = 120.0  # far above the 0.1 s a 60 s run's recording takes to write
 
 
 class RecordingWriter:
@@ -34,17 +38,29 @@ class RecordingWriter:
         # fork shares the imports already done (the child only adds Rerun's); but forking a process
         # that runs other threads can deadlock the child, so then a fresh interpreter is spawned.
         single = threading.active_count() == 1
-        ctx = mp.get_context("fork" if single and "fork" in mp.get_all_start_methods() else "spawn")
+        fork = single and "fork" in mp.get_all_start_methods()
+        ctx = mp.get_context("fork" if fork else "spawn")
         self._conn, child = ctx.Pipe()
-        self._proc = ctx.Process(target=_serve_recording, args=(child,), daemon=True)
+        # A forked child inherits this end too: it must close it, or it never sees EOF when we die.
+        self._proc = ctx.Process(target=_serve_recording, args=(child, self._conn if fork else None), daemon=True)
         self._proc.start()
         child.close()
 
-    def write(self, path: Path, **kwargs) -> None:
-        """``write_vehicle_recording(path, **kwargs)`` in the child; its error, if any, raised here."""
+    def write(self, path: Path, timeout_s: float = WRITE_TIMEOUT_S, **kwargs) -> None:
+        """``write_vehicle_recording(path, **kwargs)`` in the child; its error, if any, raised here.
+        A child that neither answers nor ends within ``timeout_s`` (a full disk can block Rerun's
+        writer for ever) is killed and reported as an error."""
         try:
             self._conn.send((str(path), kwargs))
-            error = self._conn.recv()
+            deadline = time.monotonic() + timeout_s
+            while not self._conn.poll(0.2):
+                if not self._proc.is_alive():
+                    raise EOFError
+                if time.monotonic() > deadline:
+                    error = f"no answer from the recording process within {timeout_s:g} s (is the disk full?)"
+                    break
+            else:
+                error = self._conn.recv()
         except (EOFError, OSError):
             error = "the recording process ended unexpectedly"
         finally:
@@ -53,14 +69,23 @@ class RecordingWriter:
             raise RuntimeError(f"recording failed: {error}")
 
     def close(self) -> None:
-        self._conn.close()
-        self._proc.join(timeout=5)
+        self._conn.close()  # the child's recv() sees EOF and returns at once
+        self._proc.join(timeout=2)
         if self._proc.is_alive():
-            self._proc.terminate()
+            self._proc.kill()
+            self._proc.join(timeout=2)
 
 
-def _serve_recording(conn) -> None:
+def _serve_recording(conn, inherited=None) -> None:
+    import signal
+
+    if inherited is not None:
+        inherited.close()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to report, in one line
+    _die_with_parent()
     import rerun  # noqa: F401  (the import is why this process exists: it runs during the simulation)
+
+    _warm_up()
 
     try:
         path, kwargs = conn.recv()
@@ -71,6 +96,39 @@ def _serve_recording(conn) -> None:
         conn.send("")
     except Exception as exc:  # noqa: BLE001  (reported to the parent, which raises it)
         conn.send(f"{type(exc).__name__}: {exc}")
+
+
+def _warm_up() -> None:
+    """Write a tiny recording to a temporary folder while the simulation runs: Rerun's first
+    recording in a process costs ~0.15 s of set-up (its sink, archetypes, blueprint), which would
+    otherwise fall on the real one, after the run."""
+    import tempfile
+
+    names = {series.format(c="") for series, *_ in VEHICLE_SERIES} | {"body_accel_wk"}
+    zeros = Result(time=np.arange(1, 5) * 1e-3, signals={n: np.zeros(4) for n in names},
+                   info={"tyre_load_static_n": 1.0})
+    with tempfile.TemporaryDirectory() as d:
+        try:
+            write_vehicle_recording(Path(d) / "warm.rrd", scenario_name="warm-up", scenario_text="", model="quarter_car",
+                                    results={"warm-up": zeros}, metrics={"warm-up": {}}, eha_variants=["warm-up"],
+                                    stroke_half_m=0.05, relief_pa=1.0, speed_m_s=1.0, wheelbase_m=1.0)
+        except Exception:  # noqa: BLE001  (only a warm-up: the real write reports its own errors)
+            pass
+
+
+def _die_with_parent() -> None:
+    """Linux: have the kernel kill this process when its parent dies (it would live on, orphaned)."""
+    import ctypes
+    import os
+    import signal
+
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        return  # not Linux: the closed pipe still ends the child when the parent exits
+    if os.getppid() == 1:  # the parent died before prctl took effect
+        os._exit(0)
 
 
 def variant_colour(name: str, index: int) -> tuple[int, int, int]:

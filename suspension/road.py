@@ -18,6 +18,8 @@ from typing import Sequence
 
 import numpy as np
 
+from .limits import check_bytes
+
 N0_CYCLES_PER_M = 0.1
 # ISO 8608 Table 1: geometric-mean Gd(n0) per class, m³ (= m²/(cycle/m)); each class is 4× the previous.
 ISO8608_GD_N0 = {c: 16e-6 * 4 ** k for k, c in enumerate("ABCDEFGH")}
@@ -238,21 +240,43 @@ class Measured:
         return z, np.gradient(z, x)
 
 
+MAX_PROFILE_BYTES = 256 << 20  # 256 MiB: about 10 million rows, 500 km at 5 cm
+MAX_PROFILE_HEIGHT_M = 1.0  # a road surface, not a cliff
+
+
 def read_profile_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
-    """Read ``x_m,z_m`` columns; raise RoadError naming the file and the problem."""
+    """Read ``x_m,z_m`` columns; raise RoadError naming the file and the problem. At most
+    ``MAX_PROFILE_BYTES`` are read; every value must be a finite number, heights within
+    ±``MAX_PROFILE_HEIGHT_M``."""
     try:
-        with open(path, newline="") as fh:
-            rows = list(csv.reader(fh))
+        with open(path, "rb") as fh:
+            raw = fh.read(MAX_PROFILE_BYTES + 1)
     except OSError as exc:
-        raise RoadError(f"road.csv: cannot read {path}: {exc.strerror}") from None
+        raise RoadError(f"road.csv: cannot read {path}: {exc.strerror or exc}") from None
+    if len(raw) > MAX_PROFILE_BYTES:
+        raise RoadError(f"road.csv: {path} is larger than {MAX_PROFILE_BYTES >> 20} MiB")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise RoadError(f"road.csv: {path} is not UTF-8 text (byte {exc.start})") from None
+    rows = list(csv.reader(text.splitlines()))
     if not rows or [c.strip() for c in rows[0][:2]] != ["x_m", "z_m"]:
         raise RoadError(f"road.csv: {path} must start with the header 'x_m,z_m'")
     try:
         data = np.array([[float(r[0]), float(r[1])] for r in rows[1:] if r], float)
     except (ValueError, IndexError):
         raise RoadError(f"road.csv: {path} has a row that is not two numbers x_m,z_m") from None
-    if data.shape[0] < 2 or np.any(np.diff(data[:, 0]) <= 0):
-        raise RoadError(f"road.csv: {path} needs at least two rows with strictly increasing x_m")
+    if data.shape[0] < 2:
+        raise RoadError(f"road.csv: {path} needs at least two rows")
+    bad = ~np.isfinite(data).all(axis=1)
+    if bad.any():
+        raise RoadError(f"road.csv: {path} row {int(np.argmax(bad)) + 2} is not finite; every x_m and z_m must be "
+                        f"a finite number")
+    if np.any(np.diff(data[:, 0]) <= 0):
+        raise RoadError(f"road.csv: {path} needs strictly increasing x_m")
+    if np.abs(data[:, 1]).max() > MAX_PROFILE_HEIGHT_M:
+        raise RoadError(f"road.csv: {path} has a height beyond ±{MAX_PROFILE_HEIGHT_M:g} m (allowed: within "
+                        f"±{MAX_PROFILE_HEIGHT_M:g} m)")
     return data[:, 0], data[:, 1]
 
 
@@ -305,6 +329,9 @@ class RoadProfile:
         # its extent (the random part is anchored at x = 0).
         first = self.first = math.floor(self.x_start / self.dx)
         n = int(math.ceil(self.x_end / self.dx)) - first + 1
+        # x, z and slope, and the same again while a random component is summed in.
+        check_bytes(6 * 8 * n, f"a road of {self.x_end - self.x_start:.4g} m on a {self.dx:g} m grid",
+                    "shorten it (duration_s, speed_kmh or --length-m)")
         self.x = self.dx * (first + np.arange(n))
         z, s = np.zeros(n), np.zeros(n)
         for comp in self.components:

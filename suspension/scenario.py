@@ -14,11 +14,12 @@ from pathlib import Path
 from typing import Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator, model_validator
 
 from .control import CONTROLLERS
+from .metrics import metric_names
 from .eha.params import PRESETS, ParameterError, override_names, preset
-from .road import ISO8608, Bump, Measured, Pothole, RoadError, RoadProfile, Step, Sweep
+from .road import ISO8608, Bump, Measured, Pothole, RoadError, RoadProfile, Step, Sweep, read_profile_csv
 from .sim import SimConfig, Variant
 from .sim import check_rates as sim_rates
 from .sim import check_tyre_step
@@ -32,36 +33,52 @@ class ScenarioError(ValueError):
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", populate_by_name=True)
+    """Unknown keys, non-finite numbers and booleans given for numbers are refused."""
+
+    model_config = ConfigDict(extra="forbid", populate_by_name=True, allow_inf_nan=False)
+
+    @field_validator("*", mode="before")
+    @classmethod
+    def _no_bool_for_a_number(cls, value: Any, info: ValidationInfo) -> Any:
+        if isinstance(value, bool) and _numeric(cls.model_fields[info.field_name].annotation):
+            raise ValueError(f"a number is needed, got the boolean {value}")
+        return value
+
+
+def _numeric(annotation: Any) -> bool:
+    """Whether a field takes a number (float, int, or one of them or None)."""
+    return annotation in (float, int) or set(getattr(annotation, "__args__", ())) in ({float, type(None)},
+                                                                                       {int, type(None)})
 
 
 class VehicleSpec(_Strict):
-    sprung_mass_kg: float = Field(2000.0, gt=0)
-    unsprung_mass_kg: float = Field(300.0, gt=0)
-    spring_stiffness_n_per_m: float = Field(1.55e5, gt=0)
-    damping_n_s_per_m: float = Field(8.8e3, ge=0)
-    tyre_stiffness_n_per_m: float = Field(1.0e6, gt=0)
-    tyre_damping_n_s_per_m: float = Field(0.0, ge=0)
-    stroke_mm: float = Field(50.0, gt=0, description="half stroke: end stops at ±stroke_mm")
-    wheelbase_m: float = Field(3.8, gt=0)
-    cg_to_front_m: float | None = Field(None, gt=0)
-    pitch_inertia_kg_m2: float = Field(1.2e4, gt=0)
+    # Physical ranges: a corner from a scooter's to a mining truck's.
+    sprung_mass_kg: float = Field(2000.0, ge=10, le=1e5)
+    unsprung_mass_kg: float = Field(300.0, ge=1, le=1e4)
+    spring_stiffness_n_per_m: float = Field(1.55e5, ge=1e2, le=1e8)
+    damping_n_s_per_m: float = Field(8.8e3, ge=0, le=1e7)
+    tyre_stiffness_n_per_m: float = Field(1.0e6, ge=1e3, le=1e10)
+    tyre_damping_n_s_per_m: float = Field(0.0, ge=0, le=1e6)
+    stroke_mm: float = Field(50.0, ge=1, le=1000, description="half stroke: end stops at ±stroke_mm")
+    wheelbase_m: float = Field(3.8, ge=0.5, le=30)
+    cg_to_front_m: float | None = Field(None, gt=0, le=30)
+    pitch_inertia_kg_m2: float = Field(1.2e4, ge=1, le=1e8)
 
 
 class _EventFields(_Strict):
     """Parameters of a discrete road event (the road's own, or one in ``road.events``)."""
 
-    x_m: float = 20.0
-    height_mm: float = Field(80.0, description="bump or step height")
-    depth_mm: float = Field(50.0, gt=0)
-    length_m: float = Field(0.5, gt=0)
+    x_m: float = Field(20.0, ge=-1e4, le=1e7)
+    height_mm: float = Field(80.0, ge=-1000, le=1000, description="bump or step height")
+    depth_mm: float = Field(50.0, gt=0, le=1000)
+    length_m: float = Field(0.5, gt=0, le=1000)
     shape: Literal["half_sine", "trapezoid"] = "half_sine"
-    ramp_m: float = Field(0.1, gt=0)
-    rise_m: float = Field(0.05, gt=0)
-    f_start_hz: float = Field(0.5, gt=0)
-    f_end_hz: float = Field(20.0, gt=0)
-    amplitude_mm: float = Field(5.0, gt=0)
-    sweep_duration_s: float | None = Field(None, gt=0)
+    ramp_m: float = Field(0.1, gt=0, le=500)
+    rise_m: float = Field(0.05, gt=0, le=1000)
+    f_start_hz: float = Field(0.5, gt=0, le=1000)
+    f_end_hz: float = Field(20.0, gt=0, le=1000)
+    amplitude_mm: float = Field(5.0, gt=0, le=1000)
+    sweep_duration_s: float | None = Field(None, gt=0, le=7200)
 
 
 class EventSpec(_EventFields):
@@ -72,13 +89,13 @@ class RoadSpec(_EventFields):
     type: Literal["iso8608", "bump", "pothole", "step", "sweep", "csv", "flat"] = "iso8608"
     road_class: Literal["A", "B", "C", "D", "E", "F", "G", "H"] = Field("C", alias="class")
     waviness: float = Field(2.0, ge=0.5, le=4.0)
-    n_min_cycles_per_m: float = Field(0.011, gt=0)
-    n_max_cycles_per_m: float = Field(2.83, gt=0)
+    n_min_cycles_per_m: float = Field(0.011, gt=0, le=100)
+    n_max_cycles_per_m: float = Field(2.83, gt=0, le=100)
     speed_kmh: float = Field(72.0, gt=0, le=300)
-    seed: int = Field(1, ge=0)
+    seed: int = Field(1, ge=0, lt=2 ** 63)
     amplitudes: Literal["fixed", "rayleigh"] = Field("fixed", description="harmonic amplitudes of the ISO road")
-    fade_in_m: float = Field(10.0, ge=0)
-    envelope_m: float = Field(0.0, ge=0)
+    fade_in_m: float = Field(10.0, ge=0, le=1e4)
+    envelope_m: float = Field(0.0, ge=0, le=5)
     csv: str | None = None
     events: list[EventSpec] = []
 
@@ -94,13 +111,13 @@ class RoadSpec(_EventFields):
 
 class ControllerSpec(_Strict):
     type: Literal["skyhook", "groundhook", "hybrid", "lqr"] = "skyhook"
-    sky_damping_n_s_per_m: float = Field(2.0e4, ge=0)
-    ground_damping_n_s_per_m: float = Field(1.0e4, ge=0)
+    sky_damping_n_s_per_m: float = Field(2.0e4, ge=0, le=1e7)
+    ground_damping_n_s_per_m: float = Field(1.0e4, ge=0, le=1e7)
     alpha: float = Field(0.7, ge=0, le=1)
-    accel_weight: float = Field(1.0, ge=0)
-    travel_weight: float = Field(1.0e3, ge=0)
-    tyre_weight: float = Field(1.0e-8, ge=0)
-    force_weight: float = Field(1.0e-10, gt=0)
+    accel_weight: float = Field(1.0, ge=0, le=1e12)
+    travel_weight: float = Field(1.0e3, ge=0, le=1e12)
+    tyre_weight: float = Field(1.0e-8, ge=0, le=1e12)
+    force_weight: float = Field(1.0e-10, ge=1e-20, le=1e12)
 
 
 class ExpectSpec(_Strict):
@@ -109,7 +126,7 @@ class ExpectSpec(_Strict):
     max: float | None = None
     min: float | None = None
     below_variant: str | None = None
-    by_pct: float = Field(0.0, ge=0)
+    by_pct: float = Field(0.0, ge=0, le=100)
 
     @model_validator(mode="after")
     def _one_bound(self) -> "ExpectSpec":
@@ -122,10 +139,10 @@ class ScenarioSpec(_Strict):
     name: str
     model: Literal["quarter_car", "half_car"] = "quarter_car"
     duration_s: float = Field(60.0, gt=0, le=7200)
-    physics_dt_s: float = Field(2e-4, gt=0, le=2e-3)
+    physics_dt_s: float = Field(2e-4, ge=1e-6, le=2e-3)
     impact_substeps: int = Field(8, ge=1, le=64)
-    controller_hz: float = Field(1000.0, gt=0)
-    log_hz: float = Field(1000.0, ge=1000.0)
+    controller_hz: float = Field(1000.0, gt=0, le=1e6)
+    log_hz: float = Field(1000.0, ge=1000.0, le=1e6)
     description: str = ""
     vehicle: VehicleSpec = VehicleSpec()
     road: RoadSpec = RoadSpec()
@@ -133,6 +150,14 @@ class ScenarioSpec(_Strict):
     eha: dict[str, float] = {}
     variants: list[str] = ["passive", "ideal", "baseline", "improved"]
     expect: list[ExpectSpec] = []
+
+    @field_validator("eha", mode="before")
+    @classmethod
+    def _eha_numbers(cls, value: Any) -> Any:
+        for key, v in (value.items() if isinstance(value, dict) else ()):
+            if isinstance(v, bool):
+                raise ValueError(f"eha.{key}: a number is needed, got the boolean {v}")
+        return value
 
     @field_validator("eha")
     @classmethod
@@ -194,15 +219,56 @@ def resolve_path(name_or_path: str) -> Path:
     raise ScenarioError(f"scenario {name_or_path!r} not found: give a YAML path or one of {', '.join(shipped)}")
 
 
-def load_raw(path: Path) -> dict[str, Any]:
+MAX_SCENARIO_BYTES = 1 << 20  # a scenario or sweep file is a few hundred bytes; refuse anything past 1 MiB
+
+
+class _StrictLoader(yaml.SafeLoader):
+    """YAML as scenarios need it: no duplicate keys (the last one would silently win) and no
+    anchors or aliases (an alias bomb grows without bound)."""
+
+    def compose_node(self, parent, index):  # noqa: ANN001  (PyYAML's signature)
+        if self.check_event(yaml.AliasEvent):
+            mark = self.peek_event().start_mark
+            raise yaml.YAMLError(f"aliases (*name) are not allowed, at line {mark.line + 1}")
+        return super().compose_node(parent, index)
+
+    def construct_mapping(self, node, deep=False):  # noqa: ANN001
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise yaml.YAMLError(f"duplicate key {key!r} at line {key_node.start_mark.line + 1}")
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+def parse_yaml(text: str, where: str) -> Any:
+    """``text`` as YAML (``_StrictLoader``); ScenarioError naming ``where`` and the line."""
     try:
-        data = yaml.safe_load(path.read_text())
+        return yaml.load(text, Loader=_StrictLoader)  # noqa: S506  (a SafeLoader subclass)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        raise ScenarioError(f"{path}: malformed YAML{where}: {getattr(exc, 'problem', exc)}") from None
+        at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        raise ScenarioError(f"{where}: malformed YAML{at}: {getattr(exc, 'problem', None) or exc}") from None
+
+
+def read_text_bounded(path: Path, limit: int = MAX_SCENARIO_BYTES) -> str:
+    """A UTF-8 text file of at most ``limit`` bytes (never more is read: /dev/zero is refused too)."""
+    try:
+        with open(path, "rb") as fh:
+            data = fh.read(limit + 1)
     except OSError as exc:
-        raise ScenarioError(f"{path}: cannot read: {exc.strerror}") from None
+        raise ScenarioError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    if len(data) > limit:
+        raise ScenarioError(f"{path}: larger than {limit // 1024} KiB; a scenario is a short YAML text")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{path}: not UTF-8 text (byte {exc.start})") from None
+
+
+def load_raw(path: Path) -> dict[str, Any]:
+    data = parse_yaml(read_text_bounded(path), str(path))
     if not isinstance(data, dict):
         raise ScenarioError(f"{path}: a scenario must be a YAML mapping of keys to values")
     return data
@@ -221,10 +287,7 @@ def apply_sets(raw: dict[str, Any], assignments: list[str]) -> dict[str, Any]:
             node = node.setdefault(part, {})
             if not isinstance(node, dict):
                 raise ScenarioError(f"--set {key}: {part!r} is not a mapping")
-        try:
-            node[parts[-1]] = yaml.safe_load(value)
-        except yaml.YAMLError:
-            raise ScenarioError(f"--set {key}: cannot parse value {value!r}") from None
+        node[parts[-1]] = parse_yaml(value, f"--set {key}")
     return out
 
 
@@ -264,6 +327,12 @@ def load(name_or_path: str, sets: list[str] | None = None) -> tuple[ScenarioSpec
     check_rates(spec, str(path))
     if spec.road.csv and not Path(spec.road.csv).is_absolute():
         spec.road.csv = str((path.parent / spec.road.csv).resolve())
+    if spec.road.type == "csv":
+        try:
+            read_profile_csv(spec.road.csv)  # refused now, before any run, if it is not a finite profile
+        except RoadError as exc:
+            raise ScenarioError(str(exc)) from None
+    check_expect_metrics(spec, str(path))
     return spec, yaml.safe_dump(raw, sort_keys=False)
 
 
@@ -346,6 +415,21 @@ def build_config(spec: ScenarioSpec, *, progress: bool = False, road: RoadProfil
                      speed_m_s=spec.road.speed_kmh * KMH, duration_s=spec.duration_s, physics_dt=spec.physics_dt_s,
                      controller_hz=spec.controller_hz, log_hz=spec.log_hz, progress=progress,
                      impact_substeps=spec.impact_substeps)
+
+
+def check_expect_metrics(spec: ScenarioSpec, source: str = "scenario") -> None:
+    """Each ``expect:`` entry must name a numeric metric that its variant (and ``below_variant``) reports."""
+    for e in spec.expect:
+        for variant in (e.variant, e.below_variant):
+            if variant is None:
+                continue
+            allowed = metric_names(spec.model, variant not in ("passive", "ideal"))
+            if e.metric not in allowed:
+                what = ("is text, not a number" if e.metric == "comfort_label" else
+                        f"is not reported for {variant}" if e.metric in metric_names(spec.model, True) else
+                        f"is unknown{_suggest(e.metric, allowed)}")
+                raise ScenarioError(f"{source}: expect: metric {e.metric!r} {what}; allowed for {variant}: "
+                                    f"{', '.join(allowed)}")
 
 
 def check_expectations(spec: ScenarioSpec, metrics: dict[str, dict[str, float]]) -> list[dict[str, Any]]:

@@ -29,7 +29,8 @@ from .eha import EHA, EHAParams
 from .eha.drive import CascadeDrive
 from .metrics import END_STOP_FRACTION, CarTotals, MetricsAccumulator, Motor, Result, StrutTotals
 from .road import RoadProfile
-from .vehicle import WHEEL_DROP_M, Vehicle, VehicleParams
+from .limits import check_bytes
+from .vehicle import MODELS, WHEEL_DROP_M, Vehicle, VehicleParams
 
 
 class DivergenceError(RuntimeError):
@@ -141,6 +142,23 @@ def eha_for_vehicle(params: EHAParams, vehicle: VehicleParams, size_bypass: bool
     return params.with_overrides(**over)
 
 
+def check_memory(cfg: SimConfig, variant: Variant, *, keep_traces: bool) -> None:
+    """Refuse (MemoryBudgetError, naming the fields) a run whose arrays would exceed the budget:
+    the road samples and log buffers of one chunk, and with ``keep_traces`` every trace."""
+    nc = len(MODELS[cfg.model])
+    n_log = steps_per("log_hz", cfg.log_hz, cfg.physics_dt)
+    n_signals = 8 + (32 if variant.kind == "eha" else 12) * nc  # the log's traces, car totals included
+    chunk_samples = int(round(cfg.log_hz)) * COMPILED_CHUNK_BLOCKS
+    chunk_bytes = 8 * chunk_samples * (n_log * (1 + 2 * nc) + n_signals)
+    check_bytes(chunk_bytes, f"physics_dt_s = {cfg.physics_dt:g} s with log_hz = {cfg.log_hz:g}",
+                "use a longer physics step or a lower log_hz")
+    if keep_traces:
+        samples = int(round(cfg.duration_s / cfg.physics_dt)) // n_log
+        check_bytes(2 * 8 * samples * n_signals + chunk_bytes,
+                    f"the traces of duration_s = {cfg.duration_s:g} s at log_hz = {cfg.log_hz:g}",
+                    "shorten the run or lower log_hz (or run without --rrd / --traces: metrics alone need no traces)")
+
+
 def simulate(cfg: SimConfig, variant: Variant, *, keep_traces: bool = True, engine: str = "auto") -> Result:
     """Run one variant. The result holds the metrics, accumulated as the run goes, and — with
     ``keep_traces`` — time (s) and named signals at ``log_hz``, SI units.
@@ -150,6 +168,7 @@ def simulate(cfg: SimConfig, variant: Variant, *, keep_traces: bool = True, engi
     ``COMPILED_MIN_STEPS`` EHA steps long, so short runs do not pay numba's import)."""
     if engine not in ("auto", "python", "compiled"):
         raise ValueError(f"engine must be 'auto', 'python' or 'compiled', got {engine!r}")
+    check_memory(cfg, variant, keep_traces=keep_traces)
     dt = cfg.physics_dt
     n_ctrl = steps_per("controller_hz", cfg.controller_hz, dt)
     n_log = steps_per("log_hz", cfg.log_hz, dt)

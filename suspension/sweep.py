@@ -31,8 +31,11 @@ class SweepError(ValueError):
     """Bad sweep input; one line naming the field."""
 
 
+MAX_CASES = 100_000  # cases per sweep: each is a row, a part file and a task
+
+
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
 class Linspace(_Strict):
@@ -41,8 +44,8 @@ class Linspace(_Strict):
     @field_validator("linspace")
     @classmethod
     def _count(cls, v):
-        if v[2] < 1:
-            raise ValueError("linspace needs [start, stop, count] with count >= 1")
+        if not 1 <= v[2] <= MAX_CASES:
+            raise ValueError(f"linspace needs [start, stop, count] with 1 <= count <= {MAX_CASES}, got count {v[2]}")
         return v
 
 
@@ -58,16 +61,38 @@ class Bounds(_Strict):
 
 
 class RandomSample(_Strict):
-    random: int = Field(gt=0)
-    seed: int = 0
+    random: int = Field(gt=0, le=MAX_CASES)
+    seed: int = Field(0, ge=0)
 
 
 class LHSSample(_Strict):
-    lhs: int = Field(gt=0)
-    seed: int = 0
+    lhs: int = Field(gt=0, le=MAX_CASES)
+    seed: int = Field(0, ge=0)
 
 
 AxisValues = Union[list[Any], Linspace, Bounds]
+
+
+def _axis(path: str, values: Any) -> AxisValues:
+    """One axis: a list of numbers or of strings (one kind), {linspace: [a, b, n]} or {range: [lo, hi]}."""
+    for key, model in (("linspace", Linspace), ("range", Bounds)):
+        if isinstance(values, dict) and set(values) == {key}:
+            try:
+                return model.model_validate(values)
+            except ValidationError as exc:
+                reason = exc.errors()[0]["msg"].removeprefix("Value error, ")
+                raise ValueError(f"axes.{path}.{key}: {reason}") from None
+    if not isinstance(values, list):
+        raise ValueError(f"axes.{path}: give a list of values, {{linspace: [start, stop, count]}} or "
+                         f"{{range: [low, high]}}, got {values!r}")
+    if not values:
+        raise ValueError(f"axes.{path}: the list of values is empty")
+    numbers = [isinstance(v, (int, float)) and not isinstance(v, bool) for v in values]
+    if not (all(numbers) or all(isinstance(v, str) for v in values)):
+        raise ValueError(f"axes.{path}: the values must be all numbers or all strings, got {values!r}")
+    if all(numbers) and not all(math.isfinite(v) for v in values):
+        raise ValueError(f"axes.{path}: every value must be a finite number, got {values!r}")
+    return values
 
 
 class SweepSpec(_Strict):
@@ -77,13 +102,37 @@ class SweepSpec(_Strict):
     axes: dict[str, AxisValues]
     sample: Literal["grid"] | RandomSample | LHSSample = "grid"
 
+    @field_validator("sample", mode="before")
+    @classmethod
+    def _sample(cls, value: Any) -> Any:
+        if value == "grid":
+            return value
+        for key, model in (("random", RandomSample), ("lhs", LHSSample)):
+            if isinstance(value, dict) and key in value:
+                try:
+                    return model.model_validate(value)
+                except ValidationError as exc:
+                    err = exc.errors()[0]
+                    where = ".".join(str(p) for p in err["loc"])
+                    raise ValueError(f"sample.{where}: {err['msg']}") from None
+        raise ValueError(f"sample: give grid, {{random: N, seed: S}} or {{lhs: N, seed: S}}, got {value!r}")
+
+    @field_validator("axes", mode="before")
+    @classmethod
+    def _axes(cls, value: Any) -> Any:
+        if not isinstance(value, dict):
+            raise ValueError("axes: a mapping of dotted scenario paths to values")
+        return {str(path): _axis(str(path), values) for path, values in value.items()}
+
     @model_validator(mode="after")
     def _check(self) -> "SweepSpec":
         if not self.axes:
             raise ValueError("axes: at least one axis is needed")
+        if self.sample == "grid":
+            size = math.prod(len(_grid(v)) if not isinstance(v, Bounds) else 1 for v in self.axes.values())
+            if size > MAX_CASES:
+                raise ValueError(f"the grid has {size:,} cases; at most {MAX_CASES:,} are allowed")
         for path, values in self.axes.items():
-            if isinstance(values, list) and not values:
-                raise ValueError(f"axes.{path}: the list of values is empty")
             if isinstance(values, Bounds) and self.sample == "grid":
                 raise ValueError(f"axes.{path}: a range needs sample: {{random: N}} or {{lhs: N}}; "
                                  "use a list or linspace for a grid")
@@ -92,29 +141,44 @@ class SweepSpec(_Strict):
 
 def load_sweep(path: str | Path) -> tuple[SweepSpec, Path]:
     path = Path(path)
-    raw = sc.load_raw(path) if path.is_file() else None
-    if raw is None:
+    if not path.is_file():
         raise SweepError(f"sweep file {path} not found")
+    try:
+        raw = sc.load_raw(path)
+    except sc.ScenarioError as exc:
+        raise SweepError(str(exc)) from None
     try:
         spec = SweepSpec.model_validate(raw)
     except ValidationError as exc:
         err = exc.errors()[0]
-        loc = ".".join(str(p) for p in err["loc"])
+        loc = ".".join(str(p) for p in err["loc"] if not str(p).startswith("function-"))
         msg = err["msg"].removeprefix("Value error, ")
         if err["type"] == "extra_forbidden":
             msg = f"unknown key; allowed: {', '.join(SweepSpec.model_fields)}"
         raise SweepError(f"{path}: field {loc!r}: {msg}") from None
     base = (path.parent / spec.base).resolve()
-    # Validate the base and every axis path now, with the first value of each axis.
-    probe = {**spec.set, **{k: _first_value(v) for k, v in spec.axes.items()}}
-    try:
-        sc.load(str(base), _assignments(probe))
-    except sc.ScenarioError as exc:
-        raise SweepError(f"{path}: {exc}") from None
+    # Validate the base and every value of every axis now (the others at their first value).
+    first = {k: _first_value(v) for k, v in spec.axes.items()}
+    probes = [first] + [{**first, axis: value} for axis, values in spec.axes.items()
+                        for value in _probe_values(values)[1:]]
+    for probe in probes:
+        try:
+            sc.load(str(base), _assignments({**spec.set, **probe}))
+        except sc.ScenarioError as exc:
+            raise SweepError(f"{path}: {exc}") from None
     for v in spec.variants or []:
         if v not in sc.variant_names():
             raise SweepError(f"{path}: unknown variant {v!r}; allowed: {', '.join(sc.variant_names())}")
     return spec, base
+
+
+def _probe_values(values: AxisValues) -> list[Any]:
+    """The values that validate an axis: every listed one, or the two ends."""
+    if isinstance(values, Linspace):
+        return [values.linspace[0], values.linspace[1]]
+    if isinstance(values, Bounds):
+        return list(values.range)
+    return list(values)
 
 
 def _first_value(values: AxisValues) -> Any:
@@ -165,9 +229,29 @@ def _grid(values: AxisValues) -> list[Any]:
     return list(values)
 
 
-def case_id(base: Path, fixed: dict[str, Any], case: dict[str, Any], variant: str) -> str:
-    text = json.dumps({"base": base.name, "set": fixed, "case": case, "variant": variant}, sort_keys=True)
-    return hashlib.sha1(text.encode()).hexdigest()[:16]
+def case_id(resolved: str, variant: str) -> str:
+    """A row's identity: the content of the fully resolved case (the scenario after every override,
+    and a CSV road's bytes), the variant and the package version. Same content, same row."""
+    from . import __version__
+
+    text = json.dumps({"scenario": resolved, "variant": variant, "version": __version__}, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+def resolve_case(base_raw: dict[str, Any], assignments: list[str]) -> str:
+    """The case's scenario after its overrides, validated, as canonical JSON; an invalid case's
+    identity is its overrides (it becomes an error row)."""
+    try:
+        spec = sc.validate(sc.apply_sets(base_raw, assignments))
+    except sc.ScenarioError:
+        return json.dumps({"invalid": assignments})
+    resolved = spec.model_dump(mode="json", by_alias=True)
+    if spec.road.csv:
+        try:
+            resolved["road"]["csv_sha256"] = hashlib.sha256(Path(spec.road.csv).read_bytes()).hexdigest()
+        except OSError:
+            pass
+    return json.dumps(resolved, sort_keys=True)
 
 
 # -- one case (runs on a worker) -------------------------------------------------------------------------
@@ -205,17 +289,51 @@ def parts_dir(out: Path) -> Path:
     return out.with_name(out.name + ".parts")
 
 
+MANIFEST = "sweep.manifest"  # in the parts folder (JSON): which sweep the folder belongs to
+
+
 def done_rows(out: Path) -> dict[str, dict[str, Any]]:
+    """The rows on disk. A part that is not a row of its own name (cut short by a crash, emptied,
+    overwritten) is ignored: that case runs again and its part is replaced."""
     rows = {}
     d = parts_dir(out)
     if d.is_dir():
         for f in d.glob("*.json"):
             try:
-                row = json.loads(f.read_text())
-            except (OSError, json.JSONDecodeError):
-                continue  # a part cut short by a crash: that case runs again
-            rows[row["case_id"]] = row
+                row = json.loads(f.read_text(encoding="utf-8"))
+            except (OSError, ValueError):
+                continue
+            if isinstance(row, dict) and row.get("case_id") == f.stem and row.get("status") in ("ok", "error"):
+                rows[row["case_id"]] = row
     return rows
+
+
+def _claim_folder(out: Path, sweep_id: str, source: str, fresh: bool) -> None:
+    """One results folder belongs to one sweep: refuse another sweep's, unless ``fresh``."""
+    d = parts_dir(out)
+    manifest = d / MANIFEST
+    if d.exists() and not d.is_dir():
+        raise SweepError(f"--out {out}: {d} exists and is not a folder")
+    owner = None
+    if manifest.is_file():
+        try:
+            owner = json.loads(manifest.read_text(encoding="utf-8")).get("sweep_id")
+        except (OSError, ValueError, AttributeError):
+            owner = "unreadable"
+    elif d.is_dir() and any(d.glob("*.json")):
+        owner = "unknown"  # parts without a manifest: from an older version or another tool
+    if owner is not None and owner != sweep_id:
+        if not fresh:
+            raise SweepError(f"--out {out}: its results belong to another sweep (or another version of this one); "
+                             f"use another --out, or --fresh to delete them and start again")
+        for f in d.iterdir():
+            if f.is_file():
+                f.unlink()
+        out.unlink(missing_ok=True)
+    d.mkdir(parents=True, exist_ok=True)
+    tmp = d / f".{MANIFEST}.tmp"
+    tmp.write_text(json.dumps({"sweep_id": sweep_id, "sweep": source}))
+    os.replace(tmp, manifest)
 
 
 def _write_part(out: Path, row: dict[str, Any]) -> None:
@@ -250,30 +368,35 @@ def read_table(path: str | Path) -> list[dict[str, Any]]:
 
 
 def run_sweep(sweep_path: str | Path, out: str | Path, *, workers: int | None = None, dask_address: str | None = None,
-              progress: bool = True, log=print) -> list[dict[str, Any]]:
-    """Run (or finish) a sweep; returns every row. Rows already on disk are not recomputed."""
-    from dask.distributed import Client, LocalCluster, as_completed
-
+              progress: bool = True, log=print, fresh: bool = False) -> list[dict[str, Any]]:
+    """Run (or finish) a sweep; returns every row. Rows already on disk are not recomputed; a
+    results folder of another sweep is refused unless ``fresh``."""
     spec, base = load_sweep(sweep_path)
     out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    parts_dir(out).mkdir(exist_ok=True)
+    if out.is_dir():
+        raise SweepError(f"--out {out}: is a folder; give a file path such as results.parquet")
     base_spec, _ = sc.load(str(base), _assignments(spec.set))
+    base_raw = sc.load_raw(base)
     variants = spec.variants or base_spec.variants
     cases = expand_cases(spec)
     tasks = []
     for index, case in enumerate(cases):
+        resolved = resolve_case(base_raw, _assignments({**spec.set, **case}))
         for v in variants:
-            cid = case_id(base, spec.set, case, v)
-            tasks.append((cid, index, case, v))
+            tasks.append((case_id(resolved, v), index, case, v))
+    sweep_id = hashlib.sha256("".join(sorted(t[0] for t in tasks)).encode()).hexdigest()[:20]
+    out.parent.mkdir(parents=True, exist_ok=True)
+    _claim_folder(out, sweep_id, str(Path(sweep_path).resolve()), fresh)
     rows = done_rows(out)
     todo = [t for t in tasks if t[0] not in rows]
     log(f"sweep {Path(sweep_path).name}: {len(cases)} cases × {len(variants)} variants = {len(tasks)} runs; "
         f"{len(tasks) - len(todo)} on disk, {len(todo)} to run")
     if todo:
+        from dask.distributed import Client, LocalCluster, as_completed
+
         cluster = None
         if dask_address:
-            client = Client(dask_address)
+            client = _connect(dask_address)
         else:
             n = workers or os.cpu_count() or 1
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
@@ -318,6 +441,21 @@ def run_sweep(sweep_path: str | Path, out: str | Path, *, workers: int | None = 
     failed = sum(r["status"] != "ok" for r in final)
     log(f"wrote {out}: {len(final)} rows, {failed} failed")
     return final
+
+
+DASK_CONNECT_TIMEOUT_S = 10.0
+
+
+def _connect(address: str):
+    """A client of the scheduler at ``address``, or SweepError naming it within the timeout."""
+    from dask.distributed import Client
+
+    try:
+        return Client(address, timeout=DASK_CONNECT_TIMEOUT_S)
+    except Exception as exc:  # noqa: BLE001  (dask raises OSError, TimeoutError, ValueError, …)
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise SweepError(f"--dask {address}: cannot reach a Dask scheduler there within "
+                         f"{DASK_CONNECT_TIMEOUT_S:g} s ({reason})") from None
 
 
 def _bar(enabled: bool, total: int):
@@ -403,8 +541,20 @@ def design(scenario: str, target: str, vary: str, *, variant: str | None = None,
         lo, hi = (float(x) for x in rng.split(":"))
     except ValueError:
         raise SweepError("--target needs METRIC=VALUE and --vary needs PATH=LOW:HIGH") from None
+    for name, value in (("--target", bound), ("--vary LOW", lo), ("--vary HIGH", hi)):
+        if not math.isfinite(value):
+            raise SweepError(f"{name} must be a finite number, got {value}")
+    if lo == hi:
+        raise SweepError(f"--vary needs LOW != HIGH, got {lo:g}:{hi:g}")
+    if tol is not None and not (math.isfinite(tol) and tol > 0):
+        raise SweepError(f"--tol must be a finite number > 0, got {tol}")
     spec, _ = sc.load(scenario, sets or [])
     variant = variant or next((v for v in spec.variants if v not in ("passive", "ideal")), spec.variants[-1])
+    if metric not in sc.metric_names(spec.model, variant not in ("passive", "ideal")):
+        raise SweepError(f"--target: unknown metric {metric!r} for {variant}; allowed: "
+                         f"{', '.join(sc.metric_names(spec.model, variant not in ('passive', 'ideal')))}")
+    for x in (lo, hi):  # both ends must be valid scenarios before the first run
+        sc.load(scenario, list(sets or []) + [f"{path}={x!r}"])
     tol = tol if tol is not None else abs(hi - lo) / 200
     runs: list[dict[str, float]] = []
 
@@ -427,6 +577,8 @@ def design(scenario: str, target: str, vary: str, *, variant: str | None = None,
     a, b = lo, hi  # f(a) > bound >= f(b)
     while abs(b - a) > tol:
         mid = 0.5 * (a + b)
+        if mid in (a, b):  # the bracket is one float wide: a finer --tol cannot be met
+            break
         if evaluate(mid) <= bound:
             b = mid
         else:

@@ -91,11 +91,13 @@ def test_interrupted_sweep_keeps_rows_and_resumes(tmp_path):
 
 
 def test_failing_case_is_recorded_and_others_finish(tmp_path):
-    sweep = _sweep_file(tmp_path, "  vehicle.sprung_mass_kg: [2000, -5, 1800]\n")
+    # Each value is valid on its own (every axis value is checked when the sweep loads), but a tyre
+    # of 1e8 N/m is too stiff for the explicit tyre at a 1 ms step: that case is an error row.
+    sweep = _sweep_file(tmp_path, "  vehicle.tyre_stiffness_n_per_m: [1.0e6, 1.0e8]\n  physics_dt_s: [2.0e-4, 1.0e-3]\n")
     rows = run_sweep(sweep, tmp_path / "f.parquet", workers=1, progress=False, log=lambda *_: None)
     status = [r["status"] for r in rows]
-    assert status == ["ok", "error", "ok"]
-    assert "vehicle.sprung_mass_kg" in rows[1]["error"]
+    assert status == ["ok", "ok", "ok", "error"]
+    assert "vehicle.tyre_stiffness_n_per_m = 1e+08" in rows[3]["error"]
     assert main(["sweep", str(sweep), "--workers", "1", "--out", str(tmp_path / "f.parquet")]) == 1
 
 

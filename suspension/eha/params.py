@@ -188,8 +188,24 @@ class EHAParams:
             owner = [g for g, obj in groups.items() if key in {f.name for f in fields(obj)}]
             if not owner:
                 raise ParameterError(f"unknown EHA parameter {key!r}; allowed: {', '.join(sorted(override_names()))}")
+            _check_range(key, value, getattr(type(groups[owner[0]])(), key))
             changes[owner[0]][key] = value
         return EHAParams(**{g: replace(obj, **changes[g]) for g, obj in groups.items()})
+
+
+OVERRIDE_DECADES = 6  # an override may lie at most this many decades from the paper's (default) value
+
+
+def _check_range(key: str, value: object, default: object) -> None:
+    """Refuse a non-number, a non-finite number, or one more than OVERRIDE_DECADES decades from the
+    default (where the default is a positive number): 1e-300 of the rotor inertia is not a design."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ParameterError(f"EHA parameter {key} must be a finite number, got {value!r}")
+    if isinstance(default, (int, float)) and default > 0 and value > 0:
+        lo, hi = default * 10.0 ** -OVERRIDE_DECADES, default * 10.0 ** OVERRIDE_DECADES
+        if not lo <= value <= hi:
+            raise ParameterError(f"EHA parameter {key} = {value:g} is outside its physical range "
+                                 f"[{lo:.3g}, {hi:.3g}] ({OVERRIDE_DECADES} decades either side of {default:g})")
 
 
 def override_names() -> list[str]:
