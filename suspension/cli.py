@@ -44,6 +44,18 @@ def check_output_path(path: str | Path, flag: str, *, folder: bool = False) -> N
         raise UsageError(f"{flag} {path}: cannot write in {ancestor}: {exc.strerror or exc}") from None
 
 
+def _check_free_space(path: str | Path, flag: str, nbytes: float) -> None:
+    """Refuse before the run an output that will not fit on its disk."""
+    import shutil
+
+    folder = Path(path).resolve().parent
+    while not folder.exists():
+        folder = folder.parent
+    free = shutil.disk_usage(folder).free
+    if free < nbytes:
+        raise UsageError(f"{flag} {path}: needs about {nbytes / 1e6:.3g} MB, {free / 1e6:.3g} MB free on {folder}")
+
+
 def _atomic_write(path: str | Path, writer: Callable[[Path], None]) -> None:
     path = Path(path)
     try:
@@ -108,8 +120,9 @@ def _run_variants(args: argparse.Namespace, names: list[str] | None) -> int:
         check_memory(cfg, v, keep_traces=bool(args.rrd))
     recorder = None
     if args.rrd:
-        from .recording import RecordingWriter
+        from .recording import RecordingWriter, recording_size_bytes
 
+        _check_free_space(args.rrd, "--rrd", recording_size_bytes(spec.duration_s, len(variants), args.rrd_hz))
         recorder = RecordingWriter()
     results, metrics = {}, {}
     try:

@@ -26,6 +26,14 @@ VARIANT_SPACING_M = 2.5  # side-by-side offset of the variants' cars in the 3-D 
 WRITE_TIMEOUT_S = 120.0  # far above the 0.1 s a 60 s run's recording takes to write
 
 
+RECORDING_BYTES_PER_SAMPLE = 12.0  # measured: 6.5 MB for the 60 s default run, 23 series at 250 Hz, with the scene
+
+
+def recording_size_bytes(duration_s: float, n_variants: int, scalar_hz: float, n_series: int = 40) -> float:
+    """An upper estimate of a vehicle recording's size (bytes), for a free-space check before the run."""
+    return 1e6 + RECORDING_BYTES_PER_SAMPLE * n_series * n_variants * duration_s * max(scalar_hz, 60.0)
+
+
 class RecordingWriter:
     """Writes a vehicle recording from a child process that imports Rerun (~0.7 s) while the
     simulation runs in this one, on another core and without sharing the GIL. Start it before the
@@ -77,12 +85,14 @@ class RecordingWriter:
 
 
 def _serve_recording(conn, inherited=None) -> None:
+    import os
     import signal
 
     if inherited is not None:
         inherited.close()
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to report, in one line
     _die_with_parent()
+    os.environ["RUST_LOG"] = "off"  # Rerun's own log lines would break the one-line error on stderr
     import rerun  # noqa: F401  (the import is why this process exists: it runs during the simulation)
 
     _warm_up()

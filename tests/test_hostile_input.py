@@ -242,3 +242,38 @@ def test_ctrl_c_during_a_recorded_run_prints_one_line(tmp_path):
     assert proc.returncode == 130, err
     assert err.strip() == "interrupted" and "Traceback" not in err
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    """A 3 MB tmpfs (needs root and mount); skipped where the machine does not allow it."""
+    mount = tmp_path / "small"
+    mount.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=3m", "tmpfs", str(mount)], capture_output=True).returncode:
+        pytest.skip("cannot mount a small tmpfs here (needs root) to fill a disk")
+    yield mount
+    subprocess.run(["umount", str(mount)], capture_output=True)
+
+
+def test_a_full_disk_gives_one_line_and_no_file(small_disk, capsys, monkeypatch):
+    run = ["run", "iso8608_c_72kmh", "--variant", "improved", "--duration", "60", "--skip-expect"]
+    _refused(capsys, run + ["--rrd", str(small_disk / "r.rrd")], "MB free on")  # refused before the run
+    # Past the estimate (as when the disk fills during the run), the write fails in one line too.
+    import suspension.cli as cli
+
+    monkeypatch.setattr(cli, "_check_free_space", lambda *a: None)
+    started = time.perf_counter()
+    _refused(capsys, run + ["--rrd", str(small_disk / "r.rrd")], "recording failed")
+    assert time.perf_counter() - started < 60
+    assert list(small_disk.iterdir()) == []
+    # A disk with no room at all: --json fails in one line, no file.
+    with open(small_disk / "fill", "wb") as fh:
+        try:
+            while True:
+                fh.write(b"\0" * 65536)
+                fh.flush()
+        except OSError:
+            pass
+    _refused(capsys, ["run", "iso8608_c_72kmh", "--variant", "passive", "--duration", "1", "--skip-expect",
+                      "--json", str(small_disk / "o.json")], "o.json")
+    assert sorted(p.name for p in small_disk.iterdir()) == ["fill"]
