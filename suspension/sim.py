@@ -156,7 +156,7 @@ def check_memory(cfg: SimConfig, variant: Variant, *, keep_traces: bool) -> None
         samples = int(round(cfg.duration_s / cfg.physics_dt)) // n_log
         check_bytes(2 * 8 * samples * n_signals + chunk_bytes,
                     f"the traces of duration_s = {cfg.duration_s:g} s at log_hz = {cfg.log_hz:g}",
-                    "shorten the run or lower log_hz (or run without --rrd / --traces: metrics alone need no traces)")
+                    "shorten the run or lower log_hz (or run without --rrd: the metrics need no traces)")
 
 
 def simulate(cfg: SimConfig, variant: Variant, *, keep_traces: bool = True, engine: str = "auto") -> Result:

@@ -188,6 +188,7 @@ def test_metrics_equal_the_statistics_of_per_step_traces():
                 np.mean(np.abs(r["eha_speed" + s]) >= 0.99 * w_max), abs=1e-12)
             assert m["current_limit_time_fraction" + s] == pytest.approx(
                 np.mean(r["eha_at_current_limit" + s]), abs=1e-12)
+        assert m["speed_limit_time_fraction"] > 0.01 and m["current_limit_time_fraction"] > 0.001  # both counted
         if model == "half_car":  # the car-level figure is the worse corner's; energies add up
             for key in ("suspension_travel_rms", "motor_torque_rms_nm", "current_limit_time_fraction"):
                 assert m[key] == max(m[key + "_front"], m[key + "_rear"])
