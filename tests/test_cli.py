@@ -152,3 +152,16 @@ def test_end_stop_hits_that_are_under_resolved_get_a_note(capsys):
         assert "end stops" not in capsys.readouterr().err
     assert main(["run", "iso8608_c_72kmh", "--variant", "passive", "--duration", "2"]) == 0  # no hits
     assert "end stops" not in capsys.readouterr().err
+
+
+def test_skip_expect_says_so_and_pass_lines_show_value_and_bound(tmp_path, capsys):
+    text = BASE + "expect:\n  - {variant: ideal, metric: body_accel_rms, max: 1.0e-3}\n"
+    scenario = _write(tmp_path, text)
+    assert main(["compare", scenario]) == 1  # the bound fails
+    assert "FAIL ideal body_accel_rms:" in capsys.readouterr().out
+    assert main(["compare", scenario, "--skip-expect"]) == 0
+    out = capsys.readouterr().out
+    assert "skipped 1 expectation(s) of the scenario (--skip-expect)" in out and "FAIL" not in out
+    assert main(["compare", _write(tmp_path, BASE + "expect:\n  - {variant: ideal, metric: body_accel_rms, max: 50}\n",
+                                   "ok.yaml")]) == 0
+    assert "PASS ideal body_accel_rms: " in (line := capsys.readouterr().out) and "within max 50" in line

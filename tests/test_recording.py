@@ -51,8 +51,9 @@ def _scalar_values(path, entity):
 def compare_recording(tmp_path_factory):
     d = tmp_path_factory.mktemp("rrd")
     path, js = d / "c.rrd", d / "c.json"
-    # 0.4 s is too short for the scenario's expectations (exit 1); the recording is written either way.
-    assert main(["compare", "iso8608_c_72kmh", "--duration", "0.4", "--rrd", str(path), "--json", str(js)]) in (0, 1)
+    # 0.4 s is too short for the scenario's expectations: skipped.
+    assert main(["compare", "iso8608_c_72kmh", "--duration", "0.4", "--rrd", str(path), "--json", str(js),
+                 "--skip-expect"]) == 0
     return path
 
 
@@ -140,7 +141,7 @@ def test_bench_recording(tmp_path):
 @pytest.mark.parametrize("name", sorted(p.stem for p in sc.scenario_dir().glob("*.yaml")))
 def test_every_scenario_records(name, tmp_path):
     path = tmp_path / f"{name}.rrd"
-    assert main(["compare", name, "--duration", "0.2", "--rrd", str(path)]) in (0, 1)
+    assert main(["compare", name, "--duration", "0.2", "--rrd", str(path), "--skip-expect"]) == 0
     rows = _rows(path)
     spec, _ = sc.load(name)
     for v in spec.variants:
