@@ -62,6 +62,7 @@ def main(argv: list[str] | None = None) -> int:
     cases += [(f"batch_{n}", s) for n, s in batch_s.items()]
     if args.long:
         cases.append(("ours_quarter_improved", 3600.0))
+        cases.append(("recording_quarter_improved", 600.0))  # memory of a streamed recording, flat in duration
     results = []
     for name, dur in cases:
         # The short cases run three times and keep the median: one stray process on a 2-core machine

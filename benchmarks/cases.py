@@ -126,26 +126,31 @@ def ours(model: str, variant: str, duration: float, record: bool = False, engine
     if compiled:
         simulate(_default_config(model, 0.01, physics_dt)[2], v, keep_traces=False, engine="compiled")
     t0 = time.perf_counter()
-    if record:  # as `suspension run --rrd` does
-        from suspension.recording import RecordingWriter
+    with tempfile.TemporaryDirectory() as d:
+        path, on_block = Path(d) / "bench.rrd", None
+        if record:  # as `suspension run --rrd` does: the recording streams while the run goes
+            from suspension.recording import RecordingWriter
 
-        recorder = RecordingWriter()
-    res = simulate(cfg, v, keep_traces=record, engine=engine)
-    out = {"wall_s": time.perf_counter() - t0, "setup_s": t0 - t_start, "warmup_s": t0 - t_warm,
-           "engine": res.info["engine"], "sim_s": duration,
-           "steps": int(round(duration / cfg.physics_dt)), "eha_substeps": res.info["eha_substeps"],
-           "body_accel_rms": res.metrics["body_accel_rms"]}
-    if record:
-        t1 = time.perf_counter()
-        with tempfile.TemporaryDirectory() as d:
-            path = Path(d) / "bench.rrd"
-            recorder.write(path, scenario_name=spec.name, scenario_text=text, model=spec.model,
-                           results={variant: res}, metrics={variant: res.metrics}, eha_variants=[variant],
-                           stroke_half_m=cfg.vehicle.stroke_half_m, relief_pa=v.eha.hydraulic.relief_pressure,
-                           speed_m_s=cfg.speed_m_s, wheelbase_m=cfg.vehicle.wheelbase_m)
+            recorder = RecordingWriter()
+            recorder.begin(path, scenario_name=spec.name, scenario_text=text, model=spec.model, variants=[variant],
+                           eha_variants=[variant], stroke_half_m=cfg.vehicle.stroke_half_m,
+                           relief_pa=v.eha.hydraulic.relief_pressure, speed_m_s=cfg.speed_m_s,
+                           wheelbase_m=cfg.vehicle.wheelbase_m)
+
+            def on_block(first, t, signals):
+                recorder.block(variant, first, t, signals)
+        res = simulate(cfg, v, keep_traces=False, engine=engine, on_block=on_block)
+        out = {"wall_s": time.perf_counter() - t0, "setup_s": t0 - t_start, "warmup_s": t0 - t_warm,
+               "engine": res.info["engine"], "sim_s": duration,
+               "steps": int(round(duration / cfg.physics_dt)), "eha_substeps": res.info["eha_substeps"],
+               "body_accel_rms": res.metrics["body_accel_rms"]}
+        if record:
+            t1 = time.perf_counter()
+            recorder.end_variant(variant, res.info)
+            recorder.finish({variant: res.metrics})
             out["rrd_mb"] = path.stat().st_size / 1e6
-        out["record_s"] = time.perf_counter() - t1
-        out["wall_s"] += out["record_s"]
+            out["record_s"] = time.perf_counter() - t1  # the wait for the file after the run
+            out["wall_s"] += out["record_s"]
     return out
 
 

@@ -7,6 +7,7 @@ written to a temporary name and renamed when complete, so a failed run leaves no
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
@@ -56,7 +57,10 @@ def _check_free_space(path: str | Path, flag: str, nbytes: float) -> None:
         raise UsageError(f"{flag} {path}: needs about {nbytes / 1e6:.3g} MB, {free / 1e6:.3g} MB free on {folder}")
 
 
-def _atomic_write(path: str | Path, writer: Callable[[Path], None]) -> None:
+@contextlib.contextmanager
+def _atomic_output(path: str | Path):
+    """A temporary path beside ``path``, renamed to it when the block completes and removed when it
+    fails: an output is whole or absent."""
     path = Path(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -68,7 +72,7 @@ def _atomic_write(path: str | Path, writer: Callable[[Path], None]) -> None:
     os.umask(umask)
     os.chmod(tmp, 0o666 & ~umask)  # mkstemp's 0600 would make the result private
     try:
-        writer(Path(tmp))
+        yield Path(tmp)
         os.replace(tmp, path)
     except OSError as exc:  # a full disk, a vanished folder: one line, and no half-written file
         Path(tmp).unlink(missing_ok=True)
@@ -76,6 +80,11 @@ def _atomic_write(path: str | Path, writer: Callable[[Path], None]) -> None:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def _atomic_write(path: str | Path, writer: Callable[[Path], None]) -> None:
+    with _atomic_output(path) as tmp:
+        writer(tmp)
 
 
 def _write_json(path: str | Path, payload: Any) -> None:
@@ -95,9 +104,51 @@ def _jsonable(x: Any) -> Any:
 
 
 # -- vehicle runs ------------------------------------------------------------------------------------
+def _run_and_write(args: argparse.Namespace, sc, spec, text: str, cfg, variants) -> tuple[dict, list]:
+    """Run every variant, streaming the recording (``--rrd``) as it goes, then write the output
+    files; each output is renamed into place only when all of it succeeded."""
+    from .sim import simulate
+
+    with contextlib.ExitStack() as stack:
+        recorder = None
+        if args.rrd:
+            from .recording import RecordingWriter, recording_size_bytes
+
+            _check_free_space(args.rrd, "--rrd", recording_size_bytes(spec.duration_s, len(variants), args.rrd_hz))
+            rrd_tmp = stack.enter_context(_atomic_output(args.rrd))
+            recorder = RecordingWriter()
+            # On failure the child is ended first (it may still be opening the file), then the file removed.
+            stack.callback(recorder.close)
+            eha_names = [v.name for v in variants if v.kind == "eha"]
+            relief = next((v.eha.hydraulic.relief_pressure for v in variants if v.kind == "eha"), None)
+            recorder.begin(rrd_tmp, scenario_name=spec.name, scenario_text=text, model=spec.model,
+                           variants=[v.name for v in variants], eha_variants=eha_names,
+                           stroke_half_m=cfg.vehicle.stroke_half_m, relief_pa=relief, speed_m_s=cfg.speed_m_s,
+                           wheelbase_m=cfg.vehicle.wheelbase_m, scalar_hz=args.rrd_hz)
+        metrics = {}
+        for v in variants:
+            stream = (lambda first, t, sig, name=v.name: recorder.block(name, first, t, sig)) if recorder else None
+            result = simulate(cfg, v, keep_traces=False, on_block=stream)
+            metrics[v.name] = result.metrics
+            if recorder is not None:
+                recorder.end_variant(v.name, result.info)
+        expect = [] if args.skip_expect else sc.check_expectations(spec, metrics)
+        payload = {"scenario": spec.model_dump(by_alias=True),
+                   "variants": {n: {"metrics": m} for n, m in metrics.items()}, "expect": expect}
+        # Files first, then the terminal: a reader that goes away (`| head`) cannot cost an output file.
+        if args.json:
+            _write_json(args.json, payload)
+        if recorder is not None:
+            try:
+                recorder.finish(metrics)
+            except RuntimeError as exc:  # the recording process failed (full disk, …): one line, no file
+                raise UsageError(f"--rrd {args.rrd}: {exc}") from None
+        return metrics, expect
+
+
 def _run_variants(args: argparse.Namespace, names: list[str] | None) -> int:
     from . import scenario as sc
-    from .sim import DivergenceError, check_memory, simulate
+    from .sim import DivergenceError, check_memory
 
     sets = list(args.set or [])
     if args.duration is not None:
@@ -116,48 +167,20 @@ def _run_variants(args: argparse.Namespace, names: list[str] | None) -> int:
         sc.check_rates(spec, args.scenario)  # the variants asked for here, before any of them runs
     cfg = sc.build_config(spec, progress=True)
     variants = [sc.build_variant(spec, n) for n in spec.variants]
-    for v in variants:  # every variant's memory before the first step
-        check_memory(cfg, v, keep_traces=bool(args.rrd))
-    recorder = None
-    if args.rrd:
-        from .recording import RecordingWriter, recording_size_bytes
-
-        _check_free_space(args.rrd, "--rrd", recording_size_bytes(spec.duration_s, len(variants), args.rrd_hz))
-        recorder = RecordingWriter()
-    results, metrics = {}, {}
+    for v in variants:  # every variant's memory before the first step (a recording streams: no traces)
+        check_memory(cfg, v, keep_traces=False)
     try:
-        for v in variants:
-            results[v.name] = simulate(cfg, v, keep_traces=recorder is not None)
-            metrics[v.name] = results[v.name].metrics
-    except DivergenceError as exc:
+        metrics, expect = _run_and_write(args, sc, spec, text, cfg, variants)
+    except DivergenceError as exc:  # raised inside the outputs' context: no file is left
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_EXPECT
-    finally:
-        if recorder is not None and len(results) < len(variants):
-            recorder.close()
-    expect = [] if args.skip_expect else sc.check_expectations(spec, metrics)
-    payload = {"scenario": spec.model_dump(by_alias=True), "variants": {n: {"metrics": m} for n, m in metrics.items()},
-               "expect": expect}
-    # Files first, then the terminal: a reader that goes away (`| head`) cannot cost an output file.
-    if args.json:
-        _write_json(args.json, payload)
-    if recorder is not None:
-        eha_names = [v.name for v in variants if v.kind == "eha"]
-        relief = variants[[v.name for v in variants].index(eha_names[0])].eha.hydraulic.relief_pressure if eha_names else None
-        try:
-            _atomic_write(args.rrd, lambda p: recorder.write(
-                p, scenario_name=spec.name, scenario_text=text, model=spec.model, results=results, metrics=metrics,
-                eha_variants=eha_names, stroke_half_m=cfg.vehicle.stroke_half_m, relief_pa=relief,
-                speed_m_s=cfg.speed_m_s, wheelbase_m=cfg.vehicle.wheelbase_m, scalar_hz=args.rrd_hz))
-        except RuntimeError as exc:  # the recording process failed (full disk, …): one line, no file
-            raise UsageError(f"--rrd {args.rrd}: {exc}") from None
     _print_table(spec.name, metrics)
     for e in expect:
         print(("PASS " if e["passed"] else "FAIL ") + e["message"])
     if args.skip_expect and spec.expect:
         print(f"skipped {len(spec.expect)} expectation(s) of the scenario (--skip-expect)")
     _note_end_stops(spec, metrics)
-    if recorder is not None:
+    if args.rrd:
         print(f"wrote {args.rrd}")
         _spawn(args)
     return EXIT_OK if all(e["passed"] for e in expect) else EXIT_EXPECT

@@ -35,9 +35,14 @@ def recording_size_bytes(duration_s: float, n_variants: int, scalar_hz: float, n
 
 
 class RecordingWriter:
-    """Writes a vehicle recording from a child process that imports Rerun (~0.7 s) while the
-    simulation runs in this one, on another core and without sharing the GIL. Start it before the
-    run, call ``write`` after; ``close`` ends the child if the run fails."""
+    """Streams a vehicle recording to a child process that imports Rerun (~0.7 s) and writes the
+    file while the simulation runs in this one, on another core and without sharing the GIL.
+
+    ``begin(path, …)``; for each variant ``block(name, first, time, signals)`` as the run goes (a
+    simulated second at a time, so neither process holds the whole run) and ``end_variant(name,
+    info)``; then ``finish(metrics)``, which waits for the file and raises RuntimeError with the
+    child's error. ``write(path, results=…)`` does all of it for finished runs. ``close`` ends the
+    child (also when the run fails)."""
 
     def __init__(self) -> None:
         import multiprocessing as mp
@@ -53,21 +58,40 @@ class RecordingWriter:
         self._proc = ctx.Process(target=_serve_recording, args=(child, self._conn if fork else None), daemon=True)
         self._proc.start()
         child.close()
+        self._broken = False
 
-    def write(self, path: Path, timeout_s: float = WRITE_TIMEOUT_S, **kwargs) -> None:
-        """``write_vehicle_recording(path, **kwargs)`` in the child; its error, if any, raised here.
-        A child that neither answers nor ends within ``timeout_s`` (a full disk can block Rerun's
-        writer for ever) is killed and reported as an error."""
+    def _send(self, kind: str, **payload) -> None:
+        if self._broken:
+            return
         try:
-            self._conn.send((str(path), kwargs))
+            self._conn.send((kind, payload))
+        except OSError:  # the child is gone; finish() reports it
+            self._broken = True
+
+    def begin(self, path: Path, **static) -> None:
+        """Open the recording at ``path``; ``static``: the other arguments of ``VehicleRecording``."""
+        self._send("begin", path=str(path), **static)
+
+    def block(self, name: str, first: int, time_s: np.ndarray, signals: Mapping[str, np.ndarray]) -> None:
+        """Log samples ``first`` … of variant ``name``: ``time_s`` (s) and its signals (SI)."""
+        self._send("block", name=name, first=first, time_s=time_s, signals=dict(signals))
+
+    def end_variant(self, name: str, info: Mapping[str, float]) -> None:
+        self._send("end_variant", name=name, info=dict(info))
+
+    def finish(self, metrics: Mapping[str, Mapping[str, object]], timeout_s: float = WRITE_TIMEOUT_S) -> None:
+        """Complete the file; the child's error, if any, raised here. A child that neither answers
+        nor ends within ``timeout_s`` (a full disk can block Rerun's writer for ever) is killed."""
+        self._send("finish", metrics={k: dict(v) for k, v in metrics.items()})
+        error = "the recording process ended unexpectedly" if self._broken else ""
+        try:
             deadline = time.monotonic() + timeout_s
-            while not self._conn.poll(0.2):
+            while not error and not self._conn.poll(0.2):
                 if not self._proc.is_alive():
                     raise EOFError
                 if time.monotonic() > deadline:
                     error = f"no answer from the recording process within {timeout_s:g} s (is the disk full?)"
-                    break
-            else:
+            if not error:
                 error = self._conn.recv()
         except (EOFError, OSError):
             error = "the recording process ended unexpectedly"
@@ -75,6 +99,15 @@ class RecordingWriter:
             self.close()
         if error:
             raise RuntimeError(f"recording failed: {error}")
+
+    def write(self, path: Path, *, results: Mapping[str, Result], metrics: Mapping[str, Mapping[str, object]],
+              timeout_s: float = WRITE_TIMEOUT_S, **static) -> None:
+        """The recording of finished runs (``results`` with traces), in one go."""
+        self.begin(path, variants=list(results), **static)
+        for name, res in results.items():
+            self.block(name, 0, res.time, res.signals)
+            self.end_variant(name, res.info)
+        self.finish(metrics, timeout_s)
 
     def close(self) -> None:
         self._conn.close()  # the child's recv() sees EOF and returns at once
@@ -96,16 +129,31 @@ def _serve_recording(conn, inherited=None) -> None:
     import rerun  # noqa: F401  (the import is why this process exists: it runs during the simulation)
 
     _warm_up()
-
-    try:
-        path, kwargs = conn.recv()
-    except EOFError:  # the run failed: nothing to write
-        return
-    try:
-        write_vehicle_recording(Path(path), **kwargs)
-        conn.send("")
-    except Exception as exc:  # noqa: BLE001  (reported to the parent, which raises it)
-        conn.send(f"{type(exc).__name__}: {exc}")
+    recording, error = None, ""
+    while True:
+        try:
+            kind, payload = conn.recv()
+        except EOFError:  # the run failed or the parent died: the parent removes the file
+            return
+        if error and kind != "finish":
+            continue  # the first error is the one reported
+        try:
+            if kind == "begin":
+                recording = VehicleRecording(Path(payload.pop("path")), **payload)
+            elif kind == "block":
+                recording.block(**payload)
+            elif kind == "end_variant":
+                recording.end_variant(**payload)
+            elif kind == "finish":
+                if not error:
+                    recording.finish(**payload)
+                conn.send(error)
+                return
+        except Exception as exc:  # noqa: BLE001  (reported to the parent, which raises it)
+            error = f"{type(exc).__name__}: {exc}"
+            if kind == "finish":
+                conn.send(error)
+                return
 
 
 def _warm_up() -> None:
@@ -168,93 +216,151 @@ VEHICLE_SERIES = [
 ]
 
 
-def _corner_suffixes(result: Result) -> list[str]:
-    return ["_front", "_rear"] if "suspension_travel_front" in result.signals else [""]
+def _style(rec, path: str, label: str, colour, *, dashed: bool = False) -> None:
+    import rerun as rr
+
+    rec.log(path, rr.SeriesLines(colors=[colour], names=[label], widths=[1.0 if dashed else 1.5]), static=True)
+
+
+def _columns(rec, path: str, time: np.ndarray, values: np.ndarray) -> None:
+    import rerun as rr
+
+    rec.send_columns(path, indexes=[rr.TimeColumn("sim_time", duration=time)],
+                     columns=rr.Scalars.columns(scalars=np.asarray(values, float)))
 
 
 def _series(rec, path: str, time: np.ndarray, values: np.ndarray, name: str, colour, *, dashed=False) -> None:
-    import rerun as rr
-
-    rec.log(path, rr.SeriesLines(colors=[colour], names=[name], widths=[1.0 if dashed else 1.5]), static=True)
-    rec.send_columns(path, indexes=[rr.TimeColumn("sim_time", duration=time)],
-                     columns=rr.Scalars.columns(scalars=np.asarray(values, float)))
+    _style(rec, path, name, colour, dashed=dashed)
+    _columns(rec, path, time, values)
 
 
 def _limit_line(rec, path: str, t0: float, t1: float, value: float, name: str) -> None:
     _series(rec, path, np.array([t0, t1]), np.array([value, value]), name, (90, 90, 90), dashed=True)
 
 
-def log_vehicle_variant(rec, name: str, index: int, result: Result, *, scalar_hz: float, view_hz: float,
-                        stroke_half_m: float, relief_pa: float | None, speed_m_s: float, model: str,
-                        wheelbase_m: float) -> None:
-    """All series and the moving 3-D scene of one variant under ``/variants/<name>``."""
-    base = f"/variants/{name}"
-    colour = variant_colour(name, index)
-    fs = 1.0 / result.dt
-    stride = max(1, int(round(fs / scalar_hz)))
-    t = result.time[::stride]
-    suffixes = _corner_suffixes(result)
-    for signal, entity, label, unit in VEHICLE_SERIES:
-        for c in (suffixes if "{c}" in signal else [""]):
-            key = signal.format(c=c)
-            if key not in result.signals:
-                continue
-            _series(rec, f"{base}/{entity.format(c=c)}", t, result[key][::stride],
-                    f"{name} {label.format(c=c.replace('_', ' '))} [{unit}]", colour)
-    aw = result["body_accel_wk"] if "body_accel_wk" in result.signals else weighted(result["body_accel"], fs, "Wk")
-    _series(rec, f"{base}/comfort/body_accel_wk", t, aw[::stride], f"{name} body acceleration Wk [m/s²]", colour)
-    t0, t1 = float(result.time[0]), float(result.time[-1])
-    for sign in (1, -1):
-        _limit_line(rec, f"{base}/suspension/stroke_limit_{'plus' if sign > 0 else 'minus'}", t0, t1,
-                    sign * stroke_half_m, "end stop [m]")
-        if relief_pa is not None:
-            _limit_line(rec, f"{base}/eha/relief_{'plus' if sign > 0 else 'minus'}", t0, t1, sign * relief_pa,
-                        "relief pressure [Pa]")
-    for c in suffixes:
-        static = result.info.get("tyre_load_static_corner_n" + c, result.info["tyre_load_static_n"] / len(suffixes))
-        _limit_line(rec, f"{base}/tyre/static_load{c}", t0, t1, static, "static tyre load [N]")
-    _log_scene(rec, base, index, result, view_hz=view_hz, colour=colour, speed=speed_m_s, model=model,
-               wheelbase=wheelbase_m, suffixes=suffixes)
+def _every(first: int, n: int, stride: int) -> slice:
+    """The samples of a block (global indices ``first`` … ``first + n``) whose global index is a
+    multiple of ``stride``: decimating block by block gives what decimating the whole run gives."""
+    return slice((-first) % stride, n, stride)
 
 
-def _log_scene(rec, base: str, index: int, result: Result, *, view_hz: float, colour, speed: float, model: str,
-               wheelbase: float, suffixes: list[str]) -> None:
-    import rerun as rr
+class VehicleRecording:
+    """A vehicle recording written block by block: every variant under ``/variants/<name>`` —
+    series at ``scalar_hz``, the moving 3-D scene at ``view_hz`` — plus ``/scenario`` and
+    ``/metrics`` text documents. Memory stays flat in the run's duration but for the road strip
+    under the scene (a point every 5 cm: 24 bytes per 5 cm of road)."""
 
-    y = index * VARIANT_SPACING_M
-    stride = max(1, int(round(1.0 / (view_hz * result.dt))))
-    t = result.time[::stride]
-    x = speed * t
-    arms = [0.0] if model == "quarter_car" else [wheelbase / 2, -wheelbase / 2]
-    body_len = 1.0 if model == "quarter_car" else wheelbase + 1.0
-    # Road strip under the car: logged once, in world coordinates.
-    for k, c in enumerate(suffixes):
-        zr = result["road_height" + c]
-        xr = speed * result.time - (0.0 if k == 0 else wheelbase) + arms[k]
-        keep = slice(None, None, max(1, int(round(0.05 / max(speed * result.dt, 1e-9)))))
-        pts = np.column_stack([xr[keep], np.full(xr[keep].size, y), zr[keep]])
-        rec.log(f"{base}/scene/road{c}", rr.LineStrips3D([pts], colors=[(70, 70, 70)], radii=[0.15]), static=True)
-    rec.log(f"{base}/scene/body", rr.Boxes3D(half_sizes=[[body_len / 2, 0.5, 0.15]], colors=[colour]), static=True)
-    pitch = result["pitch"][::stride] if "pitch" in result.signals else np.zeros_like(t)
-    body_z = 1.0 + result["body_height"][::stride]
-    quats = np.column_stack([np.zeros_like(t), np.sin(pitch / 2), np.zeros_like(t), np.cos(pitch / 2)])  # xyzw
-    times = [rr.TimeColumn("sim_time", duration=t)]
-    rec.send_columns(f"{base}/scene/body", indexes=times,
-                     columns=rr.Transform3D.columns(translation=np.column_stack([x, np.full_like(t, y), body_z]),
-                                                    quaternion=quats))
-    for k, c in enumerate(suffixes):
-        wz = 0.5 + result["wheel_height" + c][::stride]
-        wx = x + arms[k] * np.cos(pitch)
-        rec.log(f"{base}/scene/wheel{c}", rr.Ellipsoids3D(half_sizes=[[0.5, 0.15, 0.5]], colors=[(30, 30, 30)],
-                                                          fill_mode="solid"), static=True)
-        rec.send_columns(f"{base}/scene/wheel{c}", indexes=times,
-                         columns=rr.Transform3D.columns(translation=np.column_stack([wx, np.full_like(t, y), wz])))
-        top = np.column_stack([wx, np.full_like(t, y), body_z - arms[k] * np.sin(pitch) - 0.15])
-        bottom = np.column_stack([wx, np.full_like(t, y), wz])
-        rec.log(f"{base}/scene/actuator{c}", rr.Arrows3D.from_fields(colors=[(200, 200, 210)], radii=[0.04]),
-                static=True)
-        rec.send_columns(f"{base}/scene/actuator{c}", indexes=times,
-                         columns=rr.Arrows3D.columns(origins=top, vectors=bottom - top))
+    def __init__(self, path: Path, *, scenario_name: str, scenario_text: str, model: str, variants: list[str],
+                 eha_variants: Iterable[str], stroke_half_m: float, relief_pa: float | None, speed_m_s: float,
+                 wheelbase_m: float, scalar_hz: float = 250.0, view_hz: float = 60.0) -> None:
+        import rerun as rr
+
+        self.model, self.variants, self.eha = model, list(variants), set(eha_variants)
+        self.stroke, self.relief, self.speed, self.wheelbase = stroke_half_m, relief_pa, speed_m_s, wheelbase_m
+        self.scalar_hz, self.view_hz = scalar_hz, view_hz
+        self.arms = [0.0] if model == "quarter_car" else [wheelbase_m / 2, -wheelbase_m / 2]
+        self.rec = rr.RecordingStream(application_id="suspension", recording_id=scenario_name)
+        self.rec.save(str(path), default_blueprint=blueprint(self.variants, self.eha, model == "half_car"))
+        self.rec.log("/scenario", rr.TextDocument(f"```yaml\n{scenario_text}\n```", media_type=rr.MediaType.MARKDOWN),
+                     static=True)
+        self.state: dict[str, dict] = {}
+
+    def _start(self, name: str, time_s: np.ndarray, signals: Mapping[str, np.ndarray]) -> dict:
+        """A variant's first block: its strides, series styles and static geometry."""
+        import rerun as rr
+
+        dt = float(time_s[1] - time_s[0]) if time_s.size > 1 else 1.0 / self.scalar_hz
+        suffixes = ["_front", "_rear"] if "suspension_travel_front" in signals else [""]
+        index = self.variants.index(name)
+        base, colour = f"/variants/{name}", variant_colour(name, index)
+        st = {"base": base, "suffixes": suffixes, "y": index * VARIANT_SPACING_M,
+              "stride": max(1, int(round(1.0 / (self.scalar_hz * dt)))),
+              "view": max(1, int(round(1.0 / (self.view_hz * dt)))),
+              "road": max(1, int(round(0.05 / max(self.speed * dt, 1e-9)))),
+              "road_points": [[] for _ in suffixes], "t0": float(time_s[0]), "t1": float(time_s[0]), "series": []}
+        for signal, entity, label, unit in VEHICLE_SERIES:
+            for c in (suffixes if "{c}" in signal else [""]):
+                if signal.format(c=c) in signals:
+                    path = f"{base}/{entity.format(c=c)}"
+                    st["series"].append((signal.format(c=c), path))
+                    _style(self.rec, path, f"{name} {label.format(c=c.replace('_', ' '))} [{unit}]", colour)
+        st["series"].append(("body_accel_wk", f"{base}/comfort/body_accel_wk"))
+        _style(self.rec, f"{base}/comfort/body_accel_wk", f"{name} body acceleration Wk [m/s²]", colour)
+        body_len = 1.0 if self.model == "quarter_car" else self.wheelbase + 1.0
+        self.rec.log(f"{base}/scene/body", rr.Boxes3D(half_sizes=[[body_len / 2, 0.5, 0.15]], colors=[colour]),
+                     static=True)
+        for c in suffixes:
+            self.rec.log(f"{base}/scene/wheel{c}", rr.Ellipsoids3D(half_sizes=[[0.5, 0.15, 0.5]], colors=[(30, 30, 30)],
+                                                                   fill_mode="solid"), static=True)
+            self.rec.log(f"{base}/scene/actuator{c}", rr.Arrows3D.from_fields(colors=[(200, 200, 210)], radii=[0.04]),
+                         static=True)
+        self.state[name] = st
+        return st
+
+    def block(self, name: str, first: int, time_s: np.ndarray, signals: Mapping[str, np.ndarray]) -> None:
+        """Samples ``first`` … of one variant: ``time_s`` (s) and its signals (``sim`` names, SI)."""
+        import rerun as rr
+
+        time_s = np.asarray(time_s, float)
+        if time_s.size == 0:
+            return
+        st = self.state.get(name) or self._start(name, time_s, signals)
+        st["t1"] = float(time_s[-1])
+        keep = _every(first, time_s.size, st["stride"])
+        for key, path in st["series"]:
+            _columns(self.rec, path, time_s[keep], signals[key][keep])
+        # The road strip under each wheel (the rear wheel runs the wheelbase behind), logged at the end.
+        road = _every(first, time_s.size, st["road"])
+        for k, c in enumerate(st["suffixes"]):
+            xr = self.speed * time_s[road] - (0.0 if k == 0 else self.wheelbase) + self.arms[k]
+            st["road_points"][k].append(np.column_stack([xr, np.full(xr.size, st["y"]),
+                                                         signals["road_height" + c][road]]))
+        view = _every(first, time_s.size, st["view"])
+        t = time_s[view]
+        x, y = self.speed * t, st["y"]
+        pitch = signals["pitch"][view] if "pitch" in signals else np.zeros_like(t)
+        body_z = 1.0 + signals["body_height"][view]
+        quats = np.column_stack([np.zeros_like(t), np.sin(pitch / 2), np.zeros_like(t), np.cos(pitch / 2)])  # xyzw
+        times = [rr.TimeColumn("sim_time", duration=t)]
+        base = st["base"]
+        self.rec.send_columns(f"{base}/scene/body", indexes=times,
+                              columns=rr.Transform3D.columns(translation=np.column_stack([x, np.full_like(t, y), body_z]),
+                                                             quaternion=quats))
+        for k, c in enumerate(st["suffixes"]):
+            wz = 0.5 + signals["wheel_height" + c][view]
+            wx = x + self.arms[k] * np.cos(pitch)
+            self.rec.send_columns(f"{base}/scene/wheel{c}", indexes=times,
+                                  columns=rr.Transform3D.columns(translation=np.column_stack([wx, np.full_like(t, y), wz])))
+            top = np.column_stack([wx, np.full_like(t, y), body_z - self.arms[k] * np.sin(pitch) - 0.15])
+            bottom = np.column_stack([wx, np.full_like(t, y), wz])
+            self.rec.send_columns(f"{base}/scene/actuator{c}", indexes=times,
+                                  columns=rr.Arrows3D.columns(origins=top, vectors=bottom - top))
+
+    def end_variant(self, name: str, info: Mapping[str, float]) -> None:
+        """The variant's limit lines (over its whole time) and its road strip."""
+        import rerun as rr
+
+        st = self.state[name]
+        base, t0, t1 = st["base"], st["t0"], st["t1"]
+        for sign in (1, -1):
+            side = "plus" if sign > 0 else "minus"
+            _limit_line(self.rec, f"{base}/suspension/stroke_limit_{side}", t0, t1, sign * self.stroke, "end stop [m]")
+            if self.relief is not None and name in self.eha:
+                _limit_line(self.rec, f"{base}/eha/relief_{side}", t0, t1, sign * self.relief, "relief pressure [Pa]")
+        for k, c in enumerate(st["suffixes"]):
+            static = info.get("tyre_load_static_corner_n" + c, info["tyre_load_static_n"] / len(st["suffixes"]))
+            _limit_line(self.rec, f"{base}/tyre/static_load{c}", t0, t1, static, "static tyre load [N]")
+            self.rec.log(f"{base}/scene/road{c}", rr.LineStrips3D([np.concatenate(st["road_points"][k])],
+                                                                  colors=[(70, 70, 70)], radii=[0.15]), static=True)
+        st["road_points"] = []
+
+    def finish(self, metrics: Mapping[str, Mapping[str, object]]) -> None:
+        import rerun as rr
+
+        self.rec.log("/metrics", rr.TextDocument(metrics_markdown(metrics), media_type=rr.MediaType.MARKDOWN),
+                     static=True)
+        self.rec.flush()
+        self.rec.disconnect()
 
 
 def blueprint(variants: Iterable[str], eha_variants: Iterable[str], half_car: bool):
@@ -303,25 +409,18 @@ def metrics_markdown(metrics: Mapping[str, Mapping[str, object]]) -> str:
     return "\n".join(lines)
 
 
-def write_vehicle_recording(path: Path, *, scenario_name: str, scenario_text: str, model: str,
-                            results: Mapping[str, Result], metrics: Mapping[str, Mapping[str, object]],
-                            eha_variants: Iterable[str], stroke_half_m: float, relief_pa: float | None,
-                            speed_m_s: float, wheelbase_m: float, scalar_hz: float = 250.0,
-                            view_hz: float = 60.0) -> None:
-    """One recording holding every variant of a run or a comparison, written to ``path``."""
-    import rerun as rr
-
-    rec = rr.RecordingStream(application_id="suspension", recording_id=scenario_name)
-    rec.save(str(path), default_blueprint=blueprint(results, eha_variants, model == "half_car"))
-    rec.log("/scenario", rr.TextDocument(f"```yaml\n{scenario_text}\n```", media_type=rr.MediaType.MARKDOWN),
-            static=True)
-    rec.log("/metrics", rr.TextDocument(metrics_markdown(metrics), media_type=rr.MediaType.MARKDOWN), static=True)
-    for i, (name, res) in enumerate(results.items()):
-        log_vehicle_variant(rec, name, i, res, scalar_hz=scalar_hz, view_hz=view_hz, stroke_half_m=stroke_half_m,
-                            relief_pa=relief_pa if name in set(eha_variants) else None, speed_m_s=speed_m_s,
-                            model=model, wheelbase_m=wheelbase_m)
-    rec.flush()
-    rec.disconnect()
+def write_vehicle_recording(path: Path, *, results: Mapping[str, Result], metrics: Mapping[str, Mapping[str, object]],
+                            **static) -> None:
+    """One recording of every variant of finished runs (``results`` with traces), at ``path``;
+    ``static``: the other arguments of ``VehicleRecording``."""
+    recording = VehicleRecording(path, variants=list(results), **static)
+    for name, res in results.items():
+        signals = res.signals
+        if "body_accel_wk" not in signals:
+            signals = {**signals, "body_accel_wk": weighted(res["body_accel"], 1.0 / res.dt, "Wk")}
+        recording.block(name, 0, res.time, signals)
+        recording.end_variant(name, res.info)
+    recording.finish(metrics)
 
 
 BENCH_SERIES = [("command", "position/command", "command", "m"), ("position", "position/actual", "position", "m"),

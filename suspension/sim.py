@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 import sys
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -159,9 +160,12 @@ def check_memory(cfg: SimConfig, variant: Variant, *, keep_traces: bool) -> None
                     "shorten the run or lower log_hz (or run without --rrd: the metrics need no traces)")
 
 
-def simulate(cfg: SimConfig, variant: Variant, *, keep_traces: bool = True, engine: str = "auto") -> Result:
+def simulate(cfg: SimConfig, variant: Variant, *, keep_traces: bool = True, engine: str = "auto",
+             on_block: Callable[[int, np.ndarray, dict[str, np.ndarray]], None] | None = None) -> Result:
     """Run one variant. The result holds the metrics, accumulated as the run goes, and — with
-    ``keep_traces`` — time (s) and named signals at ``log_hz``, SI units.
+    ``keep_traces`` — time (s) and named signals at ``log_hz``, SI units. ``on_block(first, time,
+    signals)`` receives the traces as the run goes, a simulated second at a time (samples ``first``
+    …; the arrays are reused afterwards), so a consumer such as a recording needs no ``keep_traces``.
 
     ``engine``: ``"python"`` (the loop below), ``"compiled"`` (the same loop in ``kernel``, same
     numbers bit for bit) or ``"auto"`` (compiled when numba is installed and the run is at least
@@ -232,11 +236,15 @@ def simulate(cfg: SimConfig, variant: Variant, *, keep_traces: bool = True, engi
             _python_block(veh, road, step0, n_chunk, n_ctrl, n_log, controller, variant, ehas, n_sub, c_bypass,
                           demand, forces, log, stroke, struts, car)
         for sub0 in range(0, m_chunk, block):
-            signals = log.signals(sub0, min(block, m_chunk - sub0))
+            m_block = min(block, m_chunk - sub0)
+            signals = log.signals(sub0, m_block)
             accumulator.update(signals)
+            signals["body_accel_wk"] = accumulator.body.last_weighted
             if keep_traces:
                 kept.append({k: v.copy() for k, v in signals.items()})
-                kept[-1]["body_accel_wk"] = accumulator.body.last_weighted
+            if on_block is not None:
+                first = chunk0 + sub0
+                on_block(first, (first + np.arange(m_block) + 1) * n_log * dt, signals)
         step0 += n_chunk
         if bar is not None:
             bar.update(n_chunk)

@@ -105,11 +105,19 @@ def test_variants_given_on_the_command_line_have_their_rates_checked_first(tmp_p
     assert time.perf_counter() - started < 5
 
 
-def test_traces_beyond_the_memory_budget_are_refused_before_the_run(tmp_path, capsys):
-    path = tmp_path / "r.rrd"
-    _refused(capsys, ["run", _write(tmp_path, SHORT), "--set", "duration_s=7200", "--set", "log_hz=50000",
-                      "--set", "physics_dt_s=2e-5", "--rrd", str(path)], "the traces of duration_s = 7200 s")
-    assert not path.exists()
+def test_runs_beyond_the_memory_budget_are_refused_before_they_start(tmp_path, capsys):
+    from suspension import scenario as sc
+    from suspension.limits import MemoryBudgetError
+    from suspension.sim import simulate
+
+    started = time.perf_counter()
+    _refused(capsys, ["run", _write(tmp_path, SHORT), "--set", "physics_dt_s=1e-6", "--set", "log_hz=1000000",
+                      "--set", "model=half_car", "--set", "variants=[improved]"], "physics_dt_s = 1e-06 s with log_hz = 1e+06")
+    assert time.perf_counter() - started < 5
+    # Traces kept in memory (the Python API's keep_traces; a recording streams instead) are budgeted too.
+    spec, _ = sc.load(_write(tmp_path, SHORT), ["duration_s=7200", "log_hz=50000", "physics_dt_s=2e-5"])
+    with pytest.raises(MemoryBudgetError, match="the traces of duration_s = 7200 s at log_hz = 50000"):
+        simulate(sc.build_config(spec), sc.build_variant(spec, "passive"), keep_traces=True)
 
 
 @pytest.mark.parametrize("argv, needle", [

@@ -126,7 +126,7 @@ def test_writer_process_reports_its_error_and_leaves_no_file(tmp_path):
 
     writer = RecordingWriter()
     with pytest.raises(RuntimeError, match="recording failed: TypeError"):
-        writer.write(tmp_path / "x.rrd", no_such_argument=1)
+        writer.write(tmp_path / "x.rrd", results={}, metrics={}, no_such_argument=1)
     assert not list(tmp_path.iterdir())
 
 
@@ -146,3 +146,20 @@ def test_every_scenario_records(name, tmp_path):
     spec, _ = sc.load(name)
     for v in spec.variants:
         assert rows[f"/variants/{v}/comfort/body_accel"]["Scalars:scalars"] == 50
+
+
+def test_a_run_streams_every_sample_once_in_blocks():
+    """What a recording receives as the run goes is exactly the run's traces: no sample twice or lost."""
+    from suspension.sim import simulate
+
+    spec, _ = sc.load("half_car_iso8608_c_72kmh", ["duration_s=2.5"])
+    cfg, variant = sc.build_config(spec), sc.build_variant(spec, "improved")
+    blocks = []
+    streamed = simulate(cfg, variant, keep_traces=False,
+                        on_block=lambda first, t, sig: blocks.append((first, t.copy(), {k: v.copy() for k, v in sig.items()})))
+    kept = simulate(cfg, variant)
+    assert [b[0] for b in blocks] == [0, 1000, 2000] and streamed.signals == {}
+    np.testing.assert_array_equal(np.concatenate([b[1] for b in blocks]), kept.time)
+    for key in kept.signals:
+        np.testing.assert_array_equal(np.concatenate([b[2][key] for b in blocks]), kept[key])
+    assert streamed.metrics == kept.metrics
