@@ -9,6 +9,8 @@ call per series; static geometry is logged once. Reads a run's result objects; h
 from __future__ import annotations
 
 import math
+import queue
+import threading
 import time
 from pathlib import Path
 from typing import Iterable, Mapping
@@ -24,6 +26,7 @@ VARIANT_SPACING_M = 2.5  # side-by-side offset of the variants' cars in the 3-D 
 
 
 WRITE_TIMEOUT_S = 120.0  # far above the 0.1 s a 60 s run's recording takes to write
+SEND_QUEUE_BLOCKS = 128  # simulated seconds a recording may lag behind the run (the child imports Rerun): ~6 MB
 
 
 RECORDING_BYTES_PER_SAMPLE = 12.0  # measured: 6.5 MB for the 60 s default run, 23 series at 250 Hz, with the scene
@@ -59,22 +62,35 @@ class RecordingWriter:
         self._proc.start()
         child.close()
         self._broken = False
+        # Blocks go out from a thread, so the run does not wait while the child imports Rerun or
+        # writes; the queue is bounded, so memory stays flat if the child falls behind.
+        self._queue: queue.Queue = queue.Queue(maxsize=SEND_QUEUE_BLOCKS)
+        self._sender = threading.Thread(target=self._drain, daemon=True)
+        self._sender.start()
+        self._thin: dict[str, float] = {}
+
+    def _drain(self) -> None:
+        while (item := self._queue.get()) is not None:
+            if not self._broken:
+                try:
+                    self._conn.send(item)
+                except OSError:  # the child is gone; finish() reports it
+                    self._broken = True
 
     def _send(self, kind: str, **payload) -> None:
-        if self._broken:
-            return
-        try:
-            self._conn.send((kind, payload))
-        except OSError:  # the child is gone; finish() reports it
-            self._broken = True
+        self._queue.put((kind, payload))
 
     def begin(self, path: Path, **static) -> None:
         """Open the recording at ``path``; ``static``: the other arguments of ``VehicleRecording``."""
+        self._thin = {"scalar_hz": static.get("scalar_hz", 250.0), "view_hz": static.get("view_hz", 60.0),
+                      "speed_m_s": static.get("speed_m_s", 0.0)}
         self._send("begin", path=str(path), **static)
 
     def block(self, name: str, first: int, time_s: np.ndarray, signals: Mapping[str, np.ndarray]) -> None:
-        """Log samples ``first`` … of variant ``name``: ``time_s`` (s) and its signals (SI)."""
-        self._send("block", name=name, first=first, time_s=time_s, signals=dict(signals))
+        """Log samples ``first`` … of variant ``name``: ``time_s`` (s) and its signals (SI); only what
+        the recording keeps is sent (``thin_block``)."""
+        if np.size(time_s):
+            self._send("thinned", name=name, thinned=thin_block(first, time_s, signals, **self._thin))
 
     def end_variant(self, name: str, info: Mapping[str, float]) -> None:
         self._send("end_variant", name=name, info=dict(info))
@@ -83,6 +99,8 @@ class RecordingWriter:
         """Complete the file; the child's error, if any, raised here. A child that neither answers
         nor ends within ``timeout_s`` (a full disk can block Rerun's writer for ever) is killed."""
         self._send("finish", metrics={k: dict(v) for k, v in metrics.items()})
+        self._queue.put(None)
+        self._sender.join(timeout=timeout_s)
         error = "the recording process ended unexpectedly" if self._broken else ""
         try:
             deadline = time.monotonic() + timeout_s
@@ -96,7 +114,7 @@ class RecordingWriter:
         except (EOFError, OSError):
             error = "the recording process ended unexpectedly"
         finally:
-            self.close()
+            self.close(wait=True)
         if error:
             raise RuntimeError(f"recording failed: {error}")
 
@@ -109,9 +127,20 @@ class RecordingWriter:
             self.end_variant(name, res.info)
         self.finish(metrics, timeout_s)
 
-    def close(self) -> None:
-        self._conn.close()  # the child's recv() sees EOF and returns at once
-        self._proc.join(timeout=2)
+    def close(self, wait: bool = False) -> None:
+        """End the child: after ``finish`` (``wait``) it is already leaving; otherwise the run
+        failed and its file is of no use, so it is killed at once rather than waited for."""
+        if self._sender.is_alive():  # a failed run: drop what is queued and stop the sender
+            self._broken = True
+            while True:
+                try:
+                    self._queue.get_nowait()
+                except queue.Empty:
+                    break
+            self._queue.put(None)
+            self._sender.join(timeout=2)
+        self._conn.close()  # the child's recv() sees EOF and returns
+        self._proc.join(timeout=2 if wait else 0.05)
         if self._proc.is_alive():
             self._proc.kill()
             self._proc.join(timeout=2)
@@ -140,8 +169,8 @@ def _serve_recording(conn, inherited=None) -> None:
         try:
             if kind == "begin":
                 recording = VehicleRecording(Path(payload.pop("path")), **payload)
-            elif kind == "block":
-                recording.block(**payload)
+            elif kind == "thinned":
+                recording.thinned(**payload)
             elif kind == "end_variant":
                 recording.end_variant(**payload)
             elif kind == "finish":
@@ -244,6 +273,26 @@ def _every(first: int, n: int, stride: int) -> slice:
     return slice((-first) % stride, n, stride)
 
 
+def thin_block(first: int, time_s: np.ndarray, signals: Mapping[str, np.ndarray], *, scalar_hz: float,
+               view_hz: float, speed_m_s: float) -> dict:
+    """What a recording keeps of a block of log samples ``first`` … (times ``time_s``, s): the series
+    at ``scalar_hz``, the scene's poses at ``view_hz`` and the road under the wheels every 5 cm, each
+    on the global sample grid (so thinning block by block equals thinning the whole run)."""
+    time_s = np.asarray(time_s, float)
+    dt = float(time_s[0]) / (first + 1)  # log sample k is at (k + 1)·dt
+
+    def pick(stride: int, keys) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        keep = _every(first, time_s.size, stride)
+        return time_s[keep], {k: np.asarray(signals[k])[keep] for k in keys if k in signals}
+
+    series = [s.format(c=c) for s, *_ in VEHICLE_SERIES for c in ("", "_front", "_rear")] + ["body_accel_wk"]
+    return {"series": pick(max(1, int(round(1.0 / (scalar_hz * dt)))), dict.fromkeys(series)),
+            "view": pick(max(1, int(round(1.0 / (view_hz * dt)))),
+                         ["body_height", "pitch", "wheel_height", "wheel_height_front", "wheel_height_rear"]),
+            "road": pick(max(1, int(round(0.05 / max(speed_m_s * dt, 1e-9)))),
+                         ["road_height", "road_height_front", "road_height_rear"])}
+
+
 class VehicleRecording:
     """A vehicle recording written block by block: every variant under ``/variants/<name>`` —
     series at ``scalar_hz``, the moving 3-D scene at ``view_hz`` — plus ``/scenario`` and
@@ -265,19 +314,16 @@ class VehicleRecording:
                      static=True)
         self.state: dict[str, dict] = {}
 
-    def _start(self, name: str, time_s: np.ndarray, signals: Mapping[str, np.ndarray]) -> dict:
-        """A variant's first block: its strides, series styles and static geometry."""
+    def _start(self, name: str, thinned: dict) -> dict:
+        """A variant's first block: its series styles and static geometry."""
         import rerun as rr
 
-        dt = float(time_s[1] - time_s[0]) if time_s.size > 1 else 1.0 / self.scalar_hz
+        signals = thinned["series"][1]
         suffixes = ["_front", "_rear"] if "suspension_travel_front" in signals else [""]
         index = self.variants.index(name)
         base, colour = f"/variants/{name}", variant_colour(name, index)
-        st = {"base": base, "suffixes": suffixes, "y": index * VARIANT_SPACING_M,
-              "stride": max(1, int(round(1.0 / (self.scalar_hz * dt)))),
-              "view": max(1, int(round(1.0 / (self.view_hz * dt)))),
-              "road": max(1, int(round(0.05 / max(self.speed * dt, 1e-9)))),
-              "road_points": [[] for _ in suffixes], "t0": float(time_s[0]), "t1": float(time_s[0]), "series": []}
+        st = {"base": base, "suffixes": suffixes, "y": index * VARIANT_SPACING_M, "road_points": [[] for _ in suffixes],
+              "t0": None, "t1": None, "series": []}
         for signal, entity, label, unit in VEHICLE_SERIES:
             for c in (suffixes if "{c}" in signal else [""]):
                 if signal.format(c=c) in signals:
@@ -299,27 +345,30 @@ class VehicleRecording:
 
     def block(self, name: str, first: int, time_s: np.ndarray, signals: Mapping[str, np.ndarray]) -> None:
         """Samples ``first`` … of one variant: ``time_s`` (s) and its signals (``sim`` names, SI)."""
+        if np.size(time_s):
+            self.thinned(name, thin_block(first, time_s, signals, scalar_hz=self.scalar_hz, view_hz=self.view_hz,
+                                          speed_m_s=self.speed))
+
+    def thinned(self, name: str, thinned: dict) -> None:
+        """A block as ``thin_block`` returns it."""
         import rerun as rr
 
-        time_s = np.asarray(time_s, float)
-        if time_s.size == 0:
-            return
-        st = self.state.get(name) or self._start(name, time_s, signals)
-        st["t1"] = float(time_s[-1])
-        keep = _every(first, time_s.size, st["stride"])
+        st = self.state.get(name) or self._start(name, thinned)
+        t, series = thinned["series"]
+        if t.size:
+            st["t0"] = float(t[0]) if st["t0"] is None else st["t0"]
+            st["t1"] = float(t[-1])
         for key, path in st["series"]:
-            _columns(self.rec, path, time_s[keep], signals[key][keep])
+            _columns(self.rec, path, t, series[key])
         # The road strip under each wheel (the rear wheel runs the wheelbase behind), logged at the end.
-        road = _every(first, time_s.size, st["road"])
+        t_road, road = thinned["road"]
         for k, c in enumerate(st["suffixes"]):
-            xr = self.speed * time_s[road] - (0.0 if k == 0 else self.wheelbase) + self.arms[k]
-            st["road_points"][k].append(np.column_stack([xr, np.full(xr.size, st["y"]),
-                                                         signals["road_height" + c][road]]))
-        view = _every(first, time_s.size, st["view"])
-        t = time_s[view]
+            xr = self.speed * t_road - (0.0 if k == 0 else self.wheelbase) + self.arms[k]
+            st["road_points"][k].append(np.column_stack([xr, np.full(xr.size, st["y"]), road["road_height" + c]]))
+        t, view = thinned["view"]
         x, y = self.speed * t, st["y"]
-        pitch = signals["pitch"][view] if "pitch" in signals else np.zeros_like(t)
-        body_z = 1.0 + signals["body_height"][view]
+        pitch = view["pitch"] if "pitch" in view else np.zeros_like(t)
+        body_z = 1.0 + view["body_height"]
         quats = np.column_stack([np.zeros_like(t), np.sin(pitch / 2), np.zeros_like(t), np.cos(pitch / 2)])  # xyzw
         times = [rr.TimeColumn("sim_time", duration=t)]
         base = st["base"]
@@ -327,7 +376,7 @@ class VehicleRecording:
                               columns=rr.Transform3D.columns(translation=np.column_stack([x, np.full_like(t, y), body_z]),
                                                              quaternion=quats))
         for k, c in enumerate(st["suffixes"]):
-            wz = 0.5 + signals["wheel_height" + c][view]
+            wz = 0.5 + view["wheel_height" + c]
             wx = x + self.arms[k] * np.cos(pitch)
             self.rec.send_columns(f"{base}/scene/wheel{c}", indexes=times,
                                   columns=rr.Transform3D.columns(translation=np.column_stack([wx, np.full_like(t, y), wz])))
