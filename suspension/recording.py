@@ -68,6 +68,7 @@ class RecordingWriter:
         self._sender = threading.Thread(target=self._drain, daemon=True)
         self._sender.start()
         self._thin: dict[str, float] = {}
+        self._path: Path | None = None
 
     def _drain(self) -> None:
         while (item := self._queue.get()) is not None:
@@ -82,6 +83,7 @@ class RecordingWriter:
 
     def begin(self, path: Path, **static) -> None:
         """Open the recording at ``path``; ``static``: the other arguments of ``VehicleRecording``."""
+        self._path = Path(path)
         self._thin = {"scalar_hz": static.get("scalar_hz", 250.0), "view_hz": static.get("view_hz", 60.0),
                       "speed_m_s": static.get("speed_m_s", 0.0)}
         self._send("begin", path=str(path), **static)
@@ -103,12 +105,15 @@ class RecordingWriter:
         self._sender.join(timeout=timeout_s)
         error = "the recording process ended unexpectedly" if self._broken else ""
         try:
-            deadline = time.monotonic() + timeout_s
+            start = time.monotonic()
             while not error and not self._conn.poll(0.2):
                 if not self._proc.is_alive():
                     raise EOFError
-                if time.monotonic() > deadline:
-                    error = f"no answer from the recording process within {timeout_s:g} s (is the disk full?)"
+                waited = time.monotonic() - start
+                if waited > 1.0 and self._path is not None and _disk_full(self._path):
+                    error = f"no space left on the disk of {self._path.parent}"  # Rerun's writer may hang on it
+                elif waited > timeout_s:
+                    error = f"no answer from the recording process within {timeout_s:g} s"
             if not error:
                 error = self._conn.recv()
         except (EOFError, OSError):
@@ -144,6 +149,15 @@ class RecordingWriter:
         if self._proc.is_alive():
             self._proc.kill()
             self._proc.join(timeout=2)
+
+
+def _disk_full(path: Path) -> bool:
+    import shutil
+
+    try:
+        return shutil.disk_usage(path.parent).free < 1 << 20
+    except OSError:
+        return False
 
 
 def _serve_recording(conn, inherited=None) -> None:
