@@ -23,7 +23,7 @@ from .road import ISO8608, Bump, Measured, Pothole, RoadError, RoadProfile, Step
 from .sim import SimConfig, Variant
 from .sim import check_rates as sim_rates
 from .sim import check_tyre_step
-from .vehicle import VehicleError, VehicleParams
+from .vehicle import VehicleError, VehicleParams, body_pitch_inertia
 
 KMH = 1 / 3.6
 
@@ -345,7 +345,10 @@ def check_rates(spec: ScenarioSpec, source: str = "scenario") -> None:
         except ValueError as exc:
             raise ScenarioError(f"{source}: {exc}") from None
     try:
-        check_tyre_step(build_vehicle(spec), spec.physics_dt_s)
+        vehicle = build_vehicle(spec)
+        check_tyre_step(vehicle, spec.physics_dt_s)
+        if spec.model == "half_car":
+            body_pitch_inertia(vehicle)
     except ValueError as exc:
         raise ScenarioError(f"{source}: {exc}") from None
 

@@ -97,17 +97,38 @@ def configured_spec(model: str, params: VehicleParams, *, timestep: float, strut
     if model == "half_car":
         a = params.front_arm_m
         b = params.wheelbase_m - a
-        body.inertia = np.array([body.inertia[0], params.pitch_inertia_kg_m2, params.pitch_inertia_kg_m2])
+        pitch = body_pitch_inertia(params)
+        body.inertia = np.array([body.inertia[0], pitch, pitch])
         _find(spec.body, "body", "wheel_front").pos = np.array([a, 0.0, -WHEEL_DROP_M])
         _find(spec.body, "body", "wheel_rear").pos = np.array([-b, 0.0, -WHEEL_DROP_M])
     for c, load in zip(corners, corner_static_loads(model, params)):
-        _find(spec.body, "body", f"wheel_{c}").mass = params.unsprung_mass_kg
+        wheel = _find(spec.body, "body", f"wheel_{c}")
+        wheel.mass = params.unsprung_mass_kg
+        wheel.inertia = np.full(3, WHEEL_ROTATIONAL_INERTIA_KG_M2)  # a point mass: it has no spin DOF
         strut = _find(spec.joint, "joint", f"strut_{c}")
         strut.stiffness[0] = params.spring_stiffness_n_per_m
         strut.springref = load / params.spring_stiffness_n_per_m  # preload: mid-stroke at rest
         strut.damping[0] = params.damping_n_s_per_m if strut_damping else 0.0
         strut.range = np.array([-params.stroke_half_m, params.stroke_half_m])
     return spec
+
+
+# The wheels are point masses on their struts: a rotational inertia would pitch with the body and
+# add to pitch_inertia_kg_m2. MuJoCo needs a positive one; this is negligible against any body's.
+WHEEL_ROTATIONAL_INERTIA_KG_M2 = 1e-6
+
+
+def body_pitch_inertia(params: VehicleParams) -> float:
+    """The MJCF body's own pitch inertia (kg·m²), so that the car pitches with exactly
+    ``pitch_inertia_kg_m2``, the sprung body's: each wheel hangs WHEEL_DROP_M below the pitch axis
+    and swings its mass about it (m_u·drop², at static mid-stroke), which is taken off here."""
+    wheels = 2 * params.unsprung_mass_kg * WHEEL_DROP_M ** 2
+    own = params.pitch_inertia_kg_m2 - wheels
+    if own <= 0.01 * params.pitch_inertia_kg_m2:
+        raise VehicleError(f"vehicle.pitch_inertia_kg_m2 = {params.pitch_inertia_kg_m2:g} kg·m² is less than the "
+                           f"{wheels:g} kg·m² that the two wheels, {WHEEL_DROP_M:g} m below the pitch axis, add by "
+                           f"themselves; allowed: more than {wheels / 0.99:.4g} kg·m²")
+    return own
 
 
 def build_fleet(params: VehicleParams, n: int, *, timestep: float, strut_damping: bool) -> mujoco.MjModel:
