@@ -671,7 +671,11 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if argv[:1] == ["bench"]:  # every argument, options too, belongs to python -m benchmarks
             return cmd_bench(argparse.Namespace(bench_args=argv[1:]))
-        args = build_parser().parse_args(argv)
+        parser = build_parser()
+        if not argv:  # no command: the usage, as a start
+            print(parser.format_help(), end="")
+            return EXIT_BAD_INPUT
+        args = parser.parse_args(argv)
         _check_outputs(args)
         code = args.func(args)
         sys.stdout.flush()  # a closed pipe shows here, not in the interpreter's exit

@@ -3,11 +3,17 @@
 Every controller maps one corner's measured state to an active force u (N, + = extension);
 the actuated variants deliver F = u − c·v_rel, the damper's law plus u (see ``sim``).
 Sensors are ideal; the controller runs at its own rate.
+
+The interface (``ForceLaw``): any object with ``force(state: CornerState) -> float``. The compiled
+loop runs the four shipped laws below (exactly these classes); any other object — a user's law,
+or a subclass that overrides ``force`` — runs on the interpreted loop, with the reason in the
+result's ``info["engine_note"]`` and a warning.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 from scipy.linalg import solve_continuous_are
@@ -26,6 +32,14 @@ class CornerState:
 
 class ControllerError(ValueError):
     pass
+
+
+class ForceLaw(Protocol):
+    """What the coupled loop calls at ``controller_hz``, per corner."""
+
+    def force(self, state: CornerState) -> float:
+        """Active force u (N, + = extension) on top of the passive damper's law."""
+        ...
 
 
 @dataclass(frozen=True)
@@ -119,5 +133,5 @@ Controller = Skyhook | Groundhook | Hybrid | LQR
 CONTROLLERS = {"skyhook": Skyhook, "groundhook": Groundhook, "hybrid": Hybrid, "lqr": LQR}
 
 
-__all__ = ["CONTROLLERS", "Controller", "ControllerError", "CornerState", "Groundhook", "Hybrid", "LQR", "Skyhook",
+__all__ = ["CONTROLLERS", "Controller", "ControllerError", "CornerState", "ForceLaw", "Groundhook", "Hybrid", "LQR", "Skyhook",
            "design_lqr", "quarter_car_matrices"]

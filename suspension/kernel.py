@@ -394,6 +394,14 @@ def unpack_eha(eha, state: np.ndarray, tick: int) -> None:
         setattr(eha.duty, n, value)
 
 
+def compiles(controller) -> bool:
+    """Whether the compiled loop runs ``controller``: one of the shipped laws, by exact class (a
+    subclass may have changed ``force``)."""
+    from . import control
+
+    return type(controller) in (control.Skyhook, control.Groundhook, control.Hybrid, control.LQR)
+
+
 def controller_gains(controller) -> tuple[int, np.ndarray]:
     name = type(controller).__name__
     if name == "Skyhook":

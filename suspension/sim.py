@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import sys
+import warnings
 from dataclasses import dataclass
 from typing import Callable
 
@@ -206,6 +207,14 @@ def simulate(cfg: SimConfig, variant: Variant, *, keep_traces: bool = True, engi
         kernel = _kernel()
         if kernel is None and engine == "compiled":
             raise RuntimeError("the compiled engine needs numba (pip install numba) and a loadable libmujoco")
+        if kernel is not None and not kernel.compiles(controller):
+            note = (f"the compiled loop runs the shipped controllers only; {type(controller).__name__} runs on the "
+                    f"interpreted loop (same numbers, about 10× slower)")
+            if engine == "compiled":
+                raise ValueError(note)
+            info["engine_note"] = note
+            warnings.warn(note, stacklevel=2)
+            kernel = None
     # The compiled loop hands back to the interpreter every COMPILED_CHUNK_BLOCKS seconds rather than
     # every second: fewer waits for the GIL while a recording's Rerun import runs. Memory stays flat.
     chunk = block * (COMPILED_CHUNK_BLOCKS if kernel is not None else 1)

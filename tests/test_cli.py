@@ -165,3 +165,9 @@ def test_skip_expect_says_so_and_pass_lines_show_value_and_bound(tmp_path, capsy
     assert main(["compare", _write(tmp_path, BASE + "expect:\n  - {variant: ideal, metric: body_accel_rms, max: 50}\n",
                                    "ok.yaml")]) == 0
     assert "PASS ideal body_accel_rms: " in (line := capsys.readouterr().out) and "within max 50" in line
+
+
+def test_no_arguments_print_the_usage(capsys):
+    assert main([]) == 2
+    out = capsys.readouterr().out
+    assert out.startswith("usage: suspension") and "compare" in out and "sweep" in out

@@ -46,3 +46,30 @@ def test_auto_engine_compiles_long_runs_only():
     spec, _ = sc.load("iso8608_c_72kmh", ["duration_s=1"])
     with pytest.raises(ValueError, match="engine must be"):
         simulate(sc.build_config(spec), sc.build_variant(spec, "passive"), engine="numba")
+
+
+def test_a_user_force_law_runs_on_the_interpreted_loop_with_a_note():
+    """The compiled loop runs the shipped controllers only; any other force law must still run (it
+    crashed above 10 s before), on the interpreted loop, with the same numbers."""
+    from dataclasses import dataclass
+
+    from suspension.control import CornerState, Skyhook
+
+    @dataclass(frozen=True)
+    class MySkyhook:
+        c: float = 2.0e4
+
+        def force(self, s: CornerState) -> float:
+            return -self.c * s.body_velocity
+
+    spec, _ = sc.load("iso8608_c_72kmh", ["duration_s=10.5"])
+    cfg = sc.build_config(spec)
+    v = sc.build_variant(spec, "improved")
+    shipped = simulate(type(cfg)(**{**cfg.__dict__, "controller": Skyhook(2.0e4)}), v, keep_traces=False)
+    with pytest.warns(UserWarning, match="MySkyhook runs on the interpreted loop"):
+        mine = simulate(type(cfg)(**{**cfg.__dict__, "controller": MySkyhook()}), v, keep_traces=False)
+    assert (shipped.info["engine"], mine.info["engine"]) == ("compiled", "python")
+    assert "interpreted loop" in mine.info["engine_note"]
+    assert mine.metrics == shipped.metrics
+    with pytest.raises(ValueError, match="shipped controllers only"):
+        simulate(type(cfg)(**{**cfg.__dict__, "controller": MySkyhook()}), v, keep_traces=False, engine="compiled")
