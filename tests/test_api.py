@@ -1,0 +1,51 @@
+"""The Python API: the README's example runs, and its results are the simulator's own."""
+
+import contextlib
+import io
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import suspension
+
+README = Path(__file__).resolve().parent.parent / "README.md"
+
+
+def test_the_readme_example_runs_and_says_what_the_simulator_says():
+    text = README.read_text()
+    code = re.search(r"## Python API\n\n```python\n(.*?)```", text, re.S).group(1)
+    out = io.StringIO()
+    namespace: dict = {}
+    with contextlib.redirect_stdout(out):
+        exec(compile(code, "README.md", "exec"), namespace)  # noqa: S102  (our own README)
+    runs = namespace["runs"]
+    lines = out.getvalue().splitlines()
+    assert lines[0].startswith("passive") and lines[1].startswith("improved") and lines[2].startswith("power")
+    assert runs["improved"].metrics["body_accel_wk_rms"] < runs["passive"].metrics["body_accel_wk_rms"]
+    assert f"{runs['improved'].metrics['body_accel_wk_rms']:.3f}" in lines[1]
+    assert runs["improved"].info.engine == "compiled" and runs["improved"].info.duration_s == 20.0
+    frame = namespace["frame"]
+    assert frame.shape[0] == runs["improved"].time.size and frame.index.name == "time_s"
+
+
+def test_results_are_the_engine_s_own_and_traces_are_named_like_the_recording():
+    from suspension import scenario as sc
+    from suspension.sim import simulate
+
+    scenario = suspension.load_scenario("half_car_iso8608_c_72kmh", ["duration_s=3"])
+    run = suspension.simulate(scenario, "baseline")
+    spec, _ = sc.load("half_car_iso8608_c_72kmh", ["duration_s=3"])
+    raw = simulate(sc.build_config(spec), sc.build_variant(spec, "baseline"))
+    assert run.metrics == {k: v for k, v in raw.metrics.items() if isinstance(v, float)}
+    assert run.comfort_label == raw.metrics["comfort_label"]
+    np.testing.assert_array_equal(run.traces["eha/current_front"], raw["eha_current_front"])
+    assert "eha/current" not in run.traces and "suspension/travel" not in run.traces  # corners only
+    # The trace RMS is the metric but for the content above the log's Nyquist frequency.
+    assert np.sqrt(np.mean(run.traces["comfort/body_accel"] ** 2)) == pytest.approx(run.metrics["body_accel_rms"],
+                                                                                      rel=1e-3)
+    assert run.info.versions["suspension"] == suspension.__version__ and run.info.eha_substeps == 1
+    with pytest.raises(sc.ScenarioError, match="duration_s"):
+        suspension.load_scenario("iso8608_c_72kmh", {"duration_s": float("nan")})
+    assert "simulate" in dir(suspension)
