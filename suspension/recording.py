@@ -426,33 +426,43 @@ class VehicleRecording:
         self.rec.disconnect()
 
 
+def view_contents(variants: Iterable[str], eha_variants: Iterable[str], half_car: bool) -> dict[str, list[str]]:
+    """Each view of the default blueprint and the entity paths it shows: exact paths, or a prefix with
+    a trailing ``/**`` (the only wildcard Rerun's query expressions support)."""
+    variants, eha_variants = list(variants), list(eha_variants)
+    c = "_front" if half_car else ""
+    return {
+        "vehicle": [f"/variants/{v}/scene/**" for v in variants],
+        "body acceleration": [f"/variants/{v}/comfort/body_accel" for v in variants],
+        "body acceleration, Wk weighted": [f"/variants/{v}/comfort/body_accel_wk" for v in variants],
+        "suspension travel (end stops dashed)": [f"/variants/{v}/suspension/**" for v in variants],
+        "tyre load": [f"/variants/{v}/tyre/**" for v in variants],
+        "force: demand vs delivered": [f"/variants/{v}/force/**" for v in variants if v != "passive"],
+        "motor torque and limit": [f"/variants/{v}/eha/torque{c}" for v in eha_variants]
+        + [f"/variants/{v}/eha/torque_limit{c}" for v in eha_variants],
+        "motor current": [f"/variants/{v}/eha/current{c}" for v in eha_variants],
+        "load pressure (relief dashed)": [f"/variants/{v}/eha/pressure{c}" for v in eha_variants]
+        + [f"/variants/{v}/eha/relief_{side}" for v in eha_variants for side in ("plus", "minus")],
+        "electrical power": [f"/variants/{v}/eha/electrical_power{c}" for v in eha_variants],
+        "winding temperature": [f"/variants/{v}/eha/winding_temperature{c}" for v in eha_variants],
+    }
+
+
 def blueprint(variants: Iterable[str], eha_variants: Iterable[str], half_car: bool):
     """3-D view, a comfort panel and an actuator panel; the scenario and metrics as text."""
     import rerun.blueprint as rrb
 
-    variants, eha_variants = list(variants), list(eha_variants)
-    c = "_front" if half_car else ""
+    views = view_contents(variants, eha_variants, half_car)
 
-    def plot(title: str, paths: list[str]):
-        return rrb.TimeSeriesView(name=title, origin="/", contents=[f"+ {p}" for p in paths])
+    def plot(title: str):
+        return rrb.TimeSeriesView(name=title, origin="/", contents=[f"+ {p}" for p in views[title]])
 
-    comfort = rrb.Vertical(
-        plot("body acceleration", [f"/variants/{v}/comfort/body_accel" for v in variants]),
-        plot("body acceleration, Wk weighted", [f"/variants/{v}/comfort/body_accel_wk" for v in variants]),
-        plot("suspension travel (end stops dashed)", [f"/variants/{v}/suspension/**" for v in variants]),
-        plot("tyre load", [f"/variants/{v}/tyre/**" for v in variants]),
-        name="comfort")
-    actuator = rrb.Vertical(
-        plot("force: demand vs delivered", [f"/variants/{v}/force/**" for v in variants if v != "passive"]),
-        plot("motor torque and limit", [f"/variants/{v}/eha/torque{c}" for v in eha_variants]
-             + [f"/variants/{v}/eha/torque_limit{c}" for v in eha_variants]),
-        plot("motor current", [f"/variants/{v}/eha/current{c}" for v in eha_variants]),
-        plot("load pressure (relief dashed)", [f"/variants/{v}/eha/pressure{c}" for v in eha_variants]
-             + [f"/variants/{v}/eha/relief_*" for v in eha_variants]),
-        plot("electrical power", [f"/variants/{v}/eha/electrical_power{c}" for v in eha_variants]),
-        plot("winding temperature", [f"/variants/{v}/eha/winding_temperature{c}" for v in eha_variants]),
-        name="actuator")
-    scene = rrb.Vertical(rrb.Spatial3DView(name="vehicle", origin="/", contents=["+ /variants/*/scene/**"]),
+    comfort = rrb.Vertical(*(plot(t) for t in ("body acceleration", "body acceleration, Wk weighted",
+                                               "suspension travel (end stops dashed)", "tyre load")), name="comfort")
+    actuator = rrb.Vertical(*(plot(t) for t in ("force: demand vs delivered", "motor torque and limit",
+                                                "motor current", "load pressure (relief dashed)",
+                                                "electrical power", "winding temperature")), name="actuator")
+    scene = rrb.Vertical(rrb.Spatial3DView(name="vehicle", origin="/", contents=[f"+ {p}" for p in views["vehicle"]]),
                          rrb.Tabs(rrb.TextDocumentView(name="metrics", origin="/metrics"),
                                   rrb.TextDocumentView(name="scenario", origin="/scenario")),
                          row_shares=[3, 1])
