@@ -125,25 +125,49 @@ def _run_and_write(args: argparse.Namespace, sc, spec, text: str, cfg, variants)
                            variants=[v.name for v in variants], eha_variants=eha_names,
                            stroke_half_m=cfg.vehicle.stroke_half_m, relief_pa=relief, speed_m_s=cfg.speed_m_s,
                            wheelbase_m=cfg.vehicle.wheelbase_m, scalar_hz=args.rrd_hz)
-        metrics = {}
+        metrics, infos, traces = {}, {}, {}
         for v in variants:
             stream = (lambda first, t, sig, name=v.name: recorder.block(name, first, t, sig)) if recorder else None
-            result = simulate(cfg, v, keep_traces=False, on_block=stream)
-            metrics[v.name] = result.metrics
+            result = simulate(cfg, v, keep_traces=bool(args.traces), on_block=stream)
+            metrics[v.name], infos[v.name] = result.metrics, result.info
+            if args.traces:
+                from .api import trace_names
+
+                names = trace_names(result.signals)
+                traces["time_s"] = result.time
+                traces.update({f"{v.name}/{names[k]}": a for k, a in result.signals.items() if k in names})
             if recorder is not None:
                 recorder.end_variant(v.name, result.info)
         expect = [] if args.skip_expect else sc.check_expectations(spec, metrics)
-        payload = {"scenario": spec.model_dump(by_alias=True),
-                   "variants": {n: {"metrics": m} for n, m in metrics.items()}, "expect": expect}
+        from .api import versions
+
+        payload = {"scenario": spec.model_dump(by_alias=True), "scenario_text": text, "versions": versions(),
+                   "variants": {n: {"metrics": m, "info": infos[n]} for n, m in metrics.items()}, "expect": expect}
         # Files first, then the terminal: a reader that goes away (`| head`) cannot cost an output file.
         if args.json:
             _write_json(args.json, payload)
+        if args.traces:
+            _atomic_write(args.traces, lambda p: _write_traces(p, Path(args.traces).suffix, traces))
         if recorder is not None:
             try:
                 recorder.finish(metrics)
             except RuntimeError as exc:  # the recording process failed (full disk, …): one line, no file
                 raise UsageError(f"--rrd {args.rrd}: {exc}") from None
         return metrics, expect
+
+
+def _write_traces(path: Path, suffix: str, columns: dict[str, "object"]) -> None:
+    """``columns`` (name → array, one row per log sample) as Parquet or CSV at ``path``."""
+    if suffix == ".parquet":
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        pq.write_table(pa.table(columns), path)
+    else:
+        import numpy as np
+
+        np.savetxt(path, np.column_stack(list(columns.values())), delimiter=",", header=",".join(columns),
+                   comments="", fmt="%.17g")
 
 
 def _run_variants(args: argparse.Namespace, names: list[str] | None) -> int:
@@ -167,8 +191,10 @@ def _run_variants(args: argparse.Namespace, names: list[str] | None) -> int:
         sc.check_rates(spec, args.scenario)  # the variants asked for here, before any of them runs
     cfg = sc.build_config(spec, progress=True)
     variants = [sc.build_variant(spec, n) for n in spec.variants]
+    if args.traces and Path(args.traces).suffix not in (".parquet", ".csv"):
+        raise UsageError(f"--traces {args.traces}: give a .parquet or a .csv path")
     for v in variants:  # every variant's memory before the first step (a recording streams: no traces)
-        check_memory(cfg, v, keep_traces=False)
+        check_memory(cfg, v, keep_traces=bool(args.traces))
     try:
         metrics, expect = _run_and_write(args, sc, spec, text, cfg, variants)
     except DivergenceError as exc:  # raised inside the outputs' context: no file is left
@@ -580,6 +606,8 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("--seed", type=int, help="road seed (overrides road.seed)")
         sp.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario field by dotted path")
         sp.add_argument("--json", metavar="PATH", help="write metrics and expectations as JSON")
+        sp.add_argument("--traces", metavar="PATH",
+                        help="write every variant's traces: .parquet or .csv, columns time_s and <variant>/<signal> (SI)")
         sp.add_argument("--skip-expect", action="store_true",
                         help="do not check the scenario's expect: block (say so, exit 0 unless the run fails)")
         recording_args(sp)

@@ -52,7 +52,7 @@ def test_compare_json_shape_and_expect_exit_codes(tmp_path):
     out = tmp_path / "r.json"
     assert main(["compare", _write(tmp_path, text), "--json", str(out)]) == 0
     data = json.loads(out.read_text())
-    assert set(data) == {"scenario", "variants", "expect"}
+    assert {"scenario", "scenario_text", "versions", "variants", "expect"} <= set(data)
     keys = {"body_accel_rms", "body_accel_wk_rms", "body_accel_vdv", "suspension_travel_rms", "suspension_travel_max",
             "tyre_load_rms", "energy_electrical_j", "power_mean_w"}
     for v in ("passive", "ideal"):
@@ -171,3 +171,28 @@ def test_no_arguments_print_the_usage(capsys):
     assert main([]) == 2
     out = capsys.readouterr().out
     assert out.startswith("usage: suspension") and "compare" in out and "sweep" in out
+
+
+@pytest.mark.parametrize("suffix", [".parquet", ".csv"])
+def test_trace_export_has_a_row_per_log_sample_and_json_says_how_it_was_made(tmp_path, suffix):
+    import numpy as np
+    import pyarrow.parquet as pq
+
+    traces, js = tmp_path / f"t{suffix}", tmp_path / "r.json"
+    assert main(["compare", _write(tmp_path, BASE), "--traces", str(traces), "--json", str(js)]) == 0
+    if suffix == ".parquet":
+        table = pq.read_table(traces).to_pydict()
+    else:
+        data = np.genfromtxt(traces, delimiter=",", names=True, deletechars="")
+        table = {name: data[name] for name in data.dtype.names}
+    time_s = np.asarray(table["time_s"])
+    assert time_s.size == 500 and np.all(np.diff(time_s) > 0)  # 0.5 s at 1 kHz
+    assert {"passive/comfort/body_accel", "ideal/suspension/travel", "ideal/force/delivered"} <= set(table)
+    payload = json.loads(js.read_text())
+    assert payload["versions"]["suspension"] and payload["variants"]["ideal"]["info"]["engine"] == "python"
+    assert "name: t" in payload["scenario_text"]
+
+
+def test_trace_export_needs_a_known_format(tmp_path, capsys):
+    assert main(["run", _write(tmp_path, BASE), "--traces", str(tmp_path / "t.txt")]) == 2
+    assert "give a .parquet or a .csv path" in capsys.readouterr().err
