@@ -371,7 +371,7 @@ def cmd_eha_analyze(args: argparse.Namespace) -> int:
     from .eha import preset
     from .eha.analysis import PAPER_FIGURES, analyze
 
-    name = _eha_variants(args.variant, "baseline")[0]
+    name = _eha_variants(args.variants, "baseline")[0]
     out = analyze(preset(name))
     notes = {
         "hydraulic_natural_frequency_hz": "Eq. 5 with Table 1 (M = 2000 kg) gives ~30 Hz; 250 Hz needs M ≈ 30 kg",
@@ -540,13 +540,19 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         raise UsageError("--workers and --dask exclude each other")
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers must be >= 1, got {args.workers}")
+    from . import scenario as sc
+
     sweep_file = Path(args.target[0])
-    if not sweep_file.is_file():
-        candidate = Path(__file__).resolve().parent.parent / "roads" / "sweeps" / sweep_file.name
-        sweep_file = candidate if candidate.is_file() else sweep_file
+    if not sweep_file.is_file():  # a shipped sweep, by name or stem
+        for candidate in (sc.scenario_dir() / "sweeps" / sweep_file.name,
+                          sc.scenario_dir() / "sweeps" / f"{sweep_file.name}.yaml"):
+            if candidate.is_file():
+                sweep_file = candidate
+                break
     out = Path(args.out) if args.out else Path(sweep_file.stem + ".parquet")
     try:
-        rows = run_sweep(sweep_file, out, workers=args.workers, dask_address=args.dask, fresh=args.fresh)
+        rows = run_sweep(sweep_file, out, workers=args.workers, dask_address=args.dask, fresh=args.fresh,
+                         sets=args.set or [])
     except SweepError as exc:
         raise UsageError(str(exc)) from None
     except KeyboardInterrupt:
@@ -556,6 +562,29 @@ def cmd_sweep(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return 130
     return EXIT_OK if all(r["status"] == "ok" for r in rows) else EXIT_EXPECT
+
+
+def cmd_list(args: argparse.Namespace) -> int:
+    """Each shipped scenario and sweep with its description (the ``description:`` key, or the
+    file's first comment line)."""
+    from . import scenario as sc
+
+    def describe(path: Path) -> str:
+        first = ""
+        for line in path.read_text(encoding="utf-8").splitlines():
+            if line.startswith("description:"):
+                return line.split(":", 1)[1].strip().strip("'\"")
+            if line.startswith("#") and not first:
+                first = line.lstrip("# ").strip()
+        return first
+
+    print("scenarios (suspension run|compare NAME):")
+    for path in sorted(sc.scenario_dir().glob("*.yaml")):
+        print(f"  {path.stem:28s} {describe(path)}")
+    print("sweeps (suspension sweep NAME):")
+    for path in sorted((sc.scenario_dir() / "sweeps").glob("*.yaml")):
+        print(f"  {path.stem:28s} {describe(path)}")
+    return EXIT_OK
 
 
 def cmd_design(args: argparse.Namespace) -> int:
@@ -622,15 +651,22 @@ def build_parser() -> argparse.ArgumentParser:
     cmp_.set_defaults(func=cmd_compare)
 
     road = sub.add_parser("road", help="export a scenario's front-track road profile")
-    road.add_argument("scenario")
-    road.add_argument("--set", action="append", metavar="KEY=VALUE")
-    road.add_argument("--length-m", type=float)
+    road.add_argument("scenario", help="YAML path or the name of a shipped scenario in roads/")
+    road.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario field by dotted path")
+    road.add_argument("--length-m", type=float, help="metres to export (default: the run's distance); the same road "
+                                                     "whatever the length")
     road.add_argument("--out", required=True, help="CSV path (x_m,z_m)")
     road.add_argument("--plot", metavar="PATH", help="PNG of the PSD against the ISO 8608 class bands")
     road.set_defaults(func=cmd_road)
 
-    sw = sub.add_parser("sweep", help="run a sweep file, or `sweep report RESULTS.parquet`")
-    sw.add_argument("target", nargs="+", metavar="SWEEP.yaml | report RESULTS.parquet")
+    sw = sub.add_parser("sweep", help="run a sweep file, or `sweep report RESULTS.parquet`",
+                        usage="suspension sweep SWEEP [--workers N | --dask ADDRESS] [--out RESULTS.parquet] "
+                              "[--set KEY=VALUE …] [--fresh]\n       suspension sweep report RESULTS.parquet "
+                              "[--plot DIR] [--metric NAME]")
+    sw.add_argument("target", nargs="+", metavar="SWEEP",
+                    help="a sweep file's path or the stem of a shipped one (roads/sweeps/), or: report RESULTS.parquet")
+    sw.add_argument("--set", action="append", metavar="KEY=VALUE",
+                    help="a fixed override of every case (added to the sweep file's set:)")
     sw.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
     sw.add_argument("--dask", metavar="ADDRESS", help="a dask.distributed scheduler, e.g. tcp://host:8786")
     sw.add_argument("--out", metavar="RESULTS.parquet", help="results file (its rows also go to RESULTS.parquet.parts/)")
@@ -639,14 +675,17 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--plot", metavar="DIR", help="report: write PNG plots here")
     sw.add_argument("--metric", default="body_accel_wk_rms", help="report: the comfort metric")
     sw.set_defaults(func=cmd_sweep)
+    ls = sub.add_parser("list", help="the shipped scenarios and sweeps, one line each")
+    ls.set_defaults(func=cmd_list)
     de = sub.add_parser("design", help="smallest value of a monotone axis that meets a comfort target")
-    de.add_argument("scenario")
-    de.add_argument("--target", required=True, metavar="METRIC=VALUE")
-    de.add_argument("--vary", required=True, metavar="PATH=LOW:HIGH")
-    de.add_argument("--variant")
-    de.add_argument("--set", action="append", metavar="KEY=VALUE")
+    de.add_argument("scenario", help="YAML path or the name of a shipped scenario in roads/")
+    de.add_argument("--target", required=True, metavar="METRIC=VALUE", help="meet METRIC <= VALUE")
+    de.add_argument("--vary", required=True, metavar="PATH=LOW:HIGH",
+                    help="the monotone axis to bisect; HIGH:LOW where less is better")
+    de.add_argument("--variant", help="the variant to run (default: the scenario's first EHA variant)")
+    de.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario field by dotted path")
     de.add_argument("--tol", type=float, help="bracket width to stop at (default: range/200)")
-    de.add_argument("--json", metavar="PATH")
+    de.add_argument("--json", metavar="PATH", help="write the result and every run it took as JSON")
     de.set_defaults(func=cmd_design)
 
     bn = sub.add_parser("bench", help="performance benchmarks: python -m benchmarks [--duration S] "
@@ -657,25 +696,26 @@ def build_parser() -> argparse.ArgumentParser:
     eha = sub.add_parser("eha", help="the paper's actuator study")
     esub = eha.add_subparsers(dest="eha_command", required=True, parser_class=_Parser)
     an = esub.add_parser("analyze", help="Sections 2-3 figures from the parameters")
-    an.add_argument("--variant", default="baseline")
-    an.add_argument("--json", metavar="PATH")
-    an.add_argument("--plot", metavar="DIR", help="Fig. 3 load characteristics of --variants (default baseline, improved)")
-    an.add_argument("--variants", help="comma-separated presets for --plot")
+    an.add_argument("--variants", "--variant", dest="variants", metavar="NAMES",
+                    help="comma-separated EHA presets: the first is analysed (default baseline), all are plotted "
+                         "(default baseline, improved)")
+    an.add_argument("--json", metavar="PATH", help="write the figures, and the paper's beside them, as JSON")
+    an.add_argument("--plot", metavar="DIR", help="write Fig. 3's load characteristics of --variants as PNGs")
     an.set_defaults(func=cmd_eha_analyze)
     be = esub.add_parser("bench", help="the paper's step / sine rig (Fig. 6)")
-    be.add_argument("--test", choices=["step", "sine"], required=True)
-    be.add_argument("--amplitude-mm", type=float)
-    be.add_argument("--frequency-hz", type=float)
-    be.add_argument("--variants")
-    be.add_argument("--json", metavar="PATH")
-    be.add_argument("--plot", metavar="DIR")
+    be.add_argument("--test", choices=["step", "sine"], required=True, help="Fig. 6's step or sine test")
+    be.add_argument("--amplitude-mm", type=float, help="step height or sine amplitude (default: the paper's)")
+    be.add_argument("--frequency-hz", type=float, help="sine frequency (default 2 Hz)")
+    be.add_argument("--variants", help="comma-separated EHA presets (default baseline, improved)")
+    be.add_argument("--json", metavar="PATH", help="write the KPIs, and the paper's beside them, as JSON")
+    be.add_argument("--plot", metavar="DIR", help="write the response plots as PNGs")
     recording_args(be, default_hz=1000.0)
     be.set_defaults(func=cmd_eha_bench)
     bo = esub.add_parser("bode", help="closed-loop position frequency response")
-    bo.add_argument("--variants")
-    bo.add_argument("--amplitude-mm", type=float)
-    bo.add_argument("--json", metavar="PATH")
-    bo.add_argument("--plot", metavar="DIR")
+    bo.add_argument("--variants", help="comma-separated EHA presets (default baseline, improved)")
+    bo.add_argument("--amplitude-mm", type=float, help="large-signal amplitude (default: the paper's 0.75 mm)")
+    bo.add_argument("--json", metavar="PATH", help="write the curves and corner frequencies as JSON")
+    bo.add_argument("--plot", metavar="DIR", help="write the Bode plots as PNGs")
     bo.set_defaults(func=cmd_eha_bode)
     return p
 

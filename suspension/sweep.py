@@ -139,12 +139,18 @@ class SweepSpec(_Strict):
         return self
 
 
-def load_sweep(path: str | Path) -> tuple[SweepSpec, Path]:
+def load_sweep(path: str | Path, sets: list[str] | None = None) -> tuple[SweepSpec, Path]:
+    """The validated sweep and its base scenario's path; ``sets`` (``KEY=VALUE``) join its ``set:``."""
     path = Path(path)
     if not path.is_file():
-        raise SweepError(f"sweep file {path} not found")
+        shipped = ", ".join(sorted(p.stem for p in (sc.scenario_dir() / "sweeps").glob("*.yaml")))
+        raise SweepError(f"sweep file {path} not found; give a path or one of {shipped}")
     try:
         raw = sc.load_raw(path)
+        if sets:
+            fixed = raw.get("set") if isinstance(raw.get("set"), dict) else {}
+            raw = {**raw, "set": {**fixed, **{k.strip(): v for k, v in
+                                              (_split_set(item) for item in sets)}}}
     except sc.ScenarioError as exc:
         raise SweepError(str(exc)) from None
     try:
@@ -157,6 +163,11 @@ def load_sweep(path: str | Path) -> tuple[SweepSpec, Path]:
             msg = f"unknown key; allowed: {', '.join(SweepSpec.model_fields)}"
         raise SweepError(f"{path}: field {loc!r}: {msg}") from None
     base = (path.parent / spec.base).resolve()
+    if not base.is_file():  # a shipped scenario's stem
+        try:
+            base = sc.resolve_path(spec.base).resolve()
+        except sc.ScenarioError as exc:
+            raise SweepError(f"{path}: base: {exc}") from None
     # Validate the base and every value of every axis now (the others at their first value).
     first = {k: _first_value(v) for k, v in spec.axes.items()}
     probes = [first] + [{**first, axis: value} for axis, values in spec.axes.items()
@@ -170,6 +181,14 @@ def load_sweep(path: str | Path) -> tuple[SweepSpec, Path]:
         if v not in sc.variant_names():
             raise SweepError(f"{path}: unknown variant {v!r}; allowed: {', '.join(sc.variant_names())}")
     return spec, base
+
+
+def _split_set(item: str) -> tuple[str, Any]:
+    """``KEY=VALUE`` with the value parsed as YAML, as ``--set`` does for scenarios."""
+    if "=" not in item:
+        raise sc.ScenarioError(f"--set needs KEY=VALUE, got {item!r}")
+    key, value = item.split("=", 1)
+    return key, sc.parse_yaml(value, f"--set {key}")
 
 
 def _probe_values(values: AxisValues) -> list[Any]:
@@ -368,10 +387,11 @@ def read_table(path: str | Path) -> list[dict[str, Any]]:
 
 
 def run_sweep(sweep_path: str | Path, out: str | Path, *, workers: int | None = None, dask_address: str | None = None,
-              progress: bool = True, log=print, fresh: bool = False) -> list[dict[str, Any]]:
+              progress: bool = True, log=print, fresh: bool = False, sets: list[str] | None = None) -> list[dict[str, Any]]:
     """Run (or finish) a sweep; returns every row. Rows already on disk are not recomputed; a
-    results folder of another sweep is refused unless ``fresh``."""
-    spec, base = load_sweep(sweep_path)
+    results folder of another sweep is refused unless ``fresh``. ``sets``: ``--set`` overrides
+    added to the file's ``set:``."""
+    spec, base = load_sweep(sweep_path, sets or [])
     out = Path(out)
     if out.is_dir():
         raise SweepError(f"--out {out}: is a folder; give a file path such as results.parquet")
@@ -474,7 +494,8 @@ def report(path: str | Path, plot_dir: str | Path | None = None, metric: str = "
         raise SweepError(f"{path}: no successful rows to report")
     axes = [k for k in rows[0] if "." in k]
     if metric not in rows[0]:
-        raise SweepError(f"metric {metric!r} not in {path}")
+        allowed = [k for k, v in rows[0].items() if isinstance(v, float) and "." not in k and k != "wall_s"]
+        raise SweepError(f"--metric {metric!r} is not in {path}; allowed: {', '.join(allowed)}")
     lines = [f"{len(rows)} successful rows; axes: {', '.join(axes) or '(none)'}; metric: {metric}"]
     for axis in axes:
         lines.append(f"\nmarginal effect of {axis} on {metric} (mean over the other axes):")

@@ -196,3 +196,25 @@ def test_trace_export_has_a_row_per_log_sample_and_json_says_how_it_was_made(tmp
 def test_trace_export_needs_a_known_format(tmp_path, capsys):
     assert main(["run", _write(tmp_path, BASE), "--traces", str(tmp_path / "t.txt")]) == 2
     assert "give a .parquet or a .csv path" in capsys.readouterr().err
+
+
+def test_every_option_has_help_text_and_the_analyze_variant_alias_works(tmp_path):
+    import argparse
+
+    from suspension.cli import build_parser
+
+    def parsers(p, prefix):
+        yield prefix, p
+        for action in p._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                for name, sub in action.choices.items():
+                    yield from parsers(sub, f"{prefix} {name}")
+
+    missing = [f"{where} {a.option_strings or a.dest}" for where, p in parsers(build_parser(), "suspension")
+               for a in p._actions if not isinstance(a, argparse._SubParsersAction) and a.dest != "bench_args"
+               and not a.help]
+    assert missing == []
+    a, b = tmp_path / "a.json", tmp_path / "b.json"
+    assert main(["eha", "analyze", "--variant", "improved", "--json", str(a)]) == 0
+    assert main(["eha", "analyze", "--variants", "improved", "--json", str(b)]) == 0
+    assert json.loads(a.read_text()) == json.loads(b.read_text()) and json.loads(a.read_text())["variant"] == "improved"

@@ -148,3 +148,26 @@ def test_report_marginals_pareto_and_plots(tmp_path):
     assert {p.name for p in (tmp_path / "plots").iterdir()} == {
         "heatmap.png", "pareto.png", "marginal_eha_inertia_scale.png", "marginal_eha_peak_torque_nm.png",
         "marginal_road_speed_kmh.png"}
+
+
+def test_shipped_sweeps_and_bases_by_stem_and_fixed_overrides_from_the_command_line(tmp_path, capsys):
+    p = tmp_path / "stem.yaml"
+    p.write_text("base: iso8608_c_72kmh\nvariants: [passive]\naxes: {road.seed: [1, 2]}\n")
+    spec, base = load_sweep(p, ["duration_s=0.2"])
+    assert base.name == "iso8608_c_72kmh.yaml" and spec.set == {"duration_s": 0.2}
+    out = tmp_path / "g.parquet"
+    assert main(["sweep", "paper_grid_class_c", "--set", "duration_s=0.2", "--set", "road.class=B", "--workers", "1",
+                 "--out", str(out)]) == 0
+    rows = read_table(out)
+    assert len(rows) == 27 and all(r["status"] == "ok" for r in rows)
+    assert main(["sweep", "report", str(out), "--metric", "body_acel"]) == 2
+    err = capsys.readouterr().err
+    assert "allowed:" in err and "body_accel_wk_rms" in err
+
+
+def test_list_names_every_shipped_scenario_and_sweep(capsys):
+    assert main(["list"]) == 0
+    out = capsys.readouterr().out
+    for name in ("iso8608_c_72kmh", "half_car_speed_bump_20kmh", "paper_grid_class_c", "cluster_lhs_500"):
+        assert f"  {name} " in out
+    assert "The default scenario" in out
