@@ -498,9 +498,13 @@ def cmd_eha_bode(args: argparse.Namespace) -> int:
     curves = {}
     print(f"closed-loop position response; small signal = 1e-3 mm (no limit acts), large signal = {amp * 1000:g} mm")
     print(f"{'variant':10s}{'small -3dB Hz':>15s}{'small -90° Hz':>15s}{'large -3dB Hz':>15s}{'large -90° Hz':>15s}")
+    from .sim import progress_bar
+
+    bar = progress_bar(True, 2 * len(names) * f.size, "eha bode", unit="frequency")
+    tick = bar.update if bar is not None else None
     for n in names:
-        small = frequency_response(preset(n), 1e-6, f)
-        large = frequency_response(preset(n), amp, f)
+        small = frequency_response(preset(n), 1e-6, f, on_frequency=tick)
+        large = frequency_response(preset(n), amp, f, on_frequency=tick)
         bs, bl = bandwidths(small), bandwidths(large)
         payload["variants"][n] = {"small_signal": {**bs, "frequency_hz": f, "gain_db": 20 * np.log10(small["gain"]),
                                                    "phase_deg": small["phase_deg"],
@@ -511,6 +515,8 @@ def cmd_eha_bode(args: argparse.Namespace) -> int:
         curves[n] = (small, large)
         fmt = lambda v: f"{v:15.2f}" if math.isfinite(v) else f"{'> ' + str(f[-1]):>15s}"  # noqa: E731
         print(f"{n:10s}{fmt(bs['bandwidth_hz'])}{fmt(bs['phase_90_hz'])}{fmt(bl['bandwidth_hz'])}{fmt(bl['phase_90_hz'])}")
+    if bar is not None:
+        bar.close()
     print("paper (Figs. 4-5): about 5 Hz (baseline) and about 10 Hz (improved)")
     if args.json:
         _write_json(args.json, payload)

@@ -227,7 +227,7 @@ def simulate(cfg: SimConfig, variant: Variant, *, keep_traces: bool = True, engi
     kept: list[dict[str, np.ndarray]] = []
     demand = [0.0] * nc
     forces = [0.0] * nc
-    bar = _progress(cfg.progress, n_log_samples * n_log, variant.name)
+    bar = progress_bar(cfg.progress, n_log_samples * n_log, variant.name)
     stroke = p.stroke_half_m
     fast = (_CompiledLoop(kernel, veh, controller, variant, ehas, n_sub, c_bypass, n_ctrl, n_log, chunk, stroke)
             if kernel is not None else None)
@@ -534,10 +534,11 @@ def _absmax(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return np.where(np.abs(x) >= np.abs(y), x, y)
 
 
-def _progress(enabled: bool, total: int, name: str):
+def progress_bar(enabled: bool, total: int, name: str, unit: str = "step"):
+    """A tqdm bar on stderr when it is a terminal (and ``enabled``), else None."""
     if not enabled or not sys.stderr.isatty():
         return None
     from tqdm import tqdm  # imported only when a bar is shown
 
-    return tqdm(total=total, desc=name, unit="step", unit_scale=True, leave=False)
+    return tqdm(total=total, desc=name, unit=unit, unit_scale=unit == "step", leave=False)
 

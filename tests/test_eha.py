@@ -150,3 +150,15 @@ def test_large_signal_phase_bandwidth_is_clearly_wider_for_improved():
     base = bandwidths(frequency_response(preset("baseline"), 0.75e-3, f, cycles=6, min_duration_s=0.8))
     imp = bandwidths(frequency_response(preset("improved"), 0.75e-3, f, cycles=6, min_duration_s=0.8))
     assert imp["phase_90_hz"] > 1.5 * base["phase_90_hz"]
+
+
+def test_the_stepped_sine_reports_each_frequency_as_it_goes():
+    """`eha bode` draws its progress bar from this callback."""
+    import numpy as np
+
+    from suspension.eha.bench import frequency_response
+
+    seen = []
+    out = frequency_response(preset("improved"), 1e-6, np.array([2.0, 5.0]), min_duration_s=0.2, cycles=2,
+                             on_frequency=lambda: seen.append(1))
+    assert len(seen) == 2 and out["gain"].shape == (2,)

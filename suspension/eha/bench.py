@@ -137,11 +137,13 @@ def harmonic_response(time: np.ndarray, u: np.ndarray, y: np.ndarray, frequency_
 
 
 def frequency_response(params: EHAParams, amplitude_m: float, frequencies_hz: np.ndarray, *,
-                       dt: float = BENCH_DT_S, cycles: int = 8, min_duration_s: float = 1.5) -> dict[str, np.ndarray]:
+                       dt: float = BENCH_DT_S, cycles: int = 8, min_duration_s: float = 1.5,
+                       on_frequency=None) -> dict[str, np.ndarray]:
     """Stepped-sine closed-loop position response at each frequency (Hz); gain (–) and phase (deg).
 
     Each frequency runs long enough (``min_duration_s``, at least ``cycles``) for the loop to settle;
     the fit uses the second half. ``current_limit_fraction`` tells whether a limit acted.
+    ``on_frequency()`` is called after each frequency (a progress bar).
     """
     gains, phases, limited = [], [], []
     for f in frequencies_hz:
@@ -154,6 +156,8 @@ def frequency_response(params: EHAParams, amplitude_m: float, frequencies_hz: np
         gains.append(g)
         phases.append(math.degrees(ph))
         limited.append(r.time_at_current_limit_fraction)
+        if on_frequency is not None:
+            on_frequency()
     return {"frequency_hz": np.asarray(frequencies_hz, float), "gain": np.array(gains),
             "phase_deg": np.unwrap(np.array(phases), period=360.0), "current_limit_fraction": np.array(limited)}
 
