@@ -27,13 +27,9 @@ import numpy as np
 
 from .eha.model import DutyAccount
 from .metrics import CarTotals, StrutTotals
+from .signals import BODY_SIGNALS, CORNER_SIGNALS
 
-# Rows of the log buffer: four body signals, then CORNER_SIGNALS rows per corner.
-BODY_SIGNALS = ("heave_accel", "body_height", "pitch_accel", "pitch")
-CORNER_SIGNALS = ("road_height", "suspension_travel", "suspension_velocity", "tyre_load", "wheel_height",
-                  "body_accel_corner", "force_demand", "force_delivered", "eha_current", "eha_voltage", "eha_speed",
-                  "eha_torque", "eha_torque_limit", "eha_pressure", "eha_pump_flow", "eha_power", "eha_temperature",
-                  "eha_relief_flow", "eha_at_current_limit", "eha_at_speed_limit", "eha_speed_reference_clamped")
+# Rows of the log buffer: four body signals, then CORNER_SIGNALS rows per corner (``signals``).
 N_CORNER_ROWS = len(CORNER_SIGNALS)
 CONTROLLER_KINDS = {"Skyhook": 0, "Groundhook": 1, "Hybrid": 2, "LQR": 3}
 VARIANT_KINDS = {"passive": 0, "ideal": 1, "eha": 2}

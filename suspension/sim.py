@@ -31,6 +31,7 @@ from .eha import EHA, EHAParams
 from .eha.drive import CascadeDrive
 from .metrics import END_STOP_FRACTION, CarTotals, MetricsAccumulator, Motor, Result, StrutTotals
 from .road import RoadProfile
+from .signals import EHA_CORNER_SIGNALS, VEHICLE_CORNER_SIGNALS
 from .limits import check_bytes
 from .vehicle import MODELS, WHEEL_DROP_M, Vehicle, VehicleParams
 
@@ -458,14 +459,9 @@ class _Log:
         self.velocity = [0.0] * (2 + nc)
         self.suffix = ["_front", "_rear"] if half else [""]
         names = ["body_accel", "heave_accel", "body_height"]
-        corner = ["road_height", "suspension_travel", "suspension_velocity", "tyre_load", "wheel_height",
-                  "body_accel_corner", "force_demand", "force_delivered"]
         if half:
             names += ["pitch_accel", "pitch"]
-        if eha:
-            corner += ["eha_current", "eha_voltage", "eha_speed", "eha_torque", "eha_torque_limit", "eha_pressure",
-                       "eha_pump_flow", "eha_power", "eha_temperature", "eha_relief_flow", "eha_at_current_limit",
-                       "eha_at_speed_limit", "eha_speed_reference_clamped"]
+        corner = list(VEHICLE_CORNER_SIGNALS + (EHA_CORNER_SIGNALS if eha else ()))
         self.arrays = {k: np.zeros(n) for k in names}
         for c in corner:
             for s in self.suffix:

@@ -1,0 +1,12 @@
+"""The names of the traces a run logs, in the order the compiled loop's log buffer holds them
+(``kernel``) — one list for the Python loop, the compiled loop and the readers of both."""
+
+# Whole-body rows of the compiled loop's buffer (pitch rows are zero on the quarter car).
+BODY_SIGNALS = ("heave_accel", "body_height", "pitch_accel", "pitch")
+# Per corner (suffixed _front/_rear on the half car): the vehicle's, then the EHA's.
+VEHICLE_CORNER_SIGNALS = ("road_height", "suspension_travel", "suspension_velocity", "tyre_load", "wheel_height",
+                          "body_accel_corner", "force_demand", "force_delivered")
+EHA_CORNER_SIGNALS = ("eha_current", "eha_voltage", "eha_speed", "eha_torque", "eha_torque_limit", "eha_pressure",
+                      "eha_pump_flow", "eha_power", "eha_temperature", "eha_relief_flow", "eha_at_current_limit",
+                      "eha_at_speed_limit", "eha_speed_reference_clamped")
+CORNER_SIGNALS = VEHICLE_CORNER_SIGNALS + EHA_CORNER_SIGNALS
