@@ -179,7 +179,6 @@ def _run_variants(args: argparse.Namespace, names: list[str] | None) -> int:
         sets.append(f"duration_s={args.duration}")
     if args.seed is not None:
         sets.append(f"road.seed={args.seed}")
-    _check_output(args)
     spec, text = sc.load(args.scenario, sets)
     if names:
         unknown = [n for n in names if n not in sc.variant_names()]
@@ -248,6 +247,12 @@ def _check_outputs(args: argparse.Namespace) -> None:
     elif plot:
         check_output_path(plot, "--plot", folder=True)
     files = [(flag, path) for flag, path in files if path]
+    rrd = getattr(args, "rrd", None)
+    if rrd and Path(rrd).exists() and not getattr(args, "force", False):  # never overwritten silently
+        raise UsageError(f"--rrd {rrd} exists; pass --force to overwrite it")
+    hz = getattr(args, "rrd_hz", None)
+    if hz is not None and not 1.0 <= hz <= 1000.0:
+        raise UsageError(f"--rrd-hz must be in [1, 1000] Hz, got {hz:g}")
     for flag, path in files:
         check_output_path(path, flag)
     resolved = {}
@@ -263,16 +268,6 @@ def _check_outputs(args: argparse.Namespace) -> None:
     for name in filter(None, inputs):
         if Path(name).resolve() in resolved:
             raise UsageError(f"{resolved[Path(name).resolve()]} {name} is the input file; give another output path")
-
-
-def _check_output(args: argparse.Namespace) -> None:
-    """Refuse to overwrite an existing recording silently, before any work is done."""
-    rrd = getattr(args, "rrd", None)
-    if rrd and Path(rrd).exists() and not args.force:
-        raise UsageError(f"--rrd {rrd} exists; pass --force to overwrite it")
-    hz = getattr(args, "rrd_hz", None)
-    if hz is not None and not 1.0 <= hz <= 1000.0:
-        raise UsageError(f"--rrd-hz must be in [1, 1000] Hz, got {hz:g}")
 
 
 def _spawn(args: argparse.Namespace) -> None:
@@ -409,7 +404,6 @@ def cmd_eha_bench(args: argparse.Namespace) -> int:
     from .eha import preset
     from .eha.bench import sine_test, step_test
 
-    _check_output(args)
     names = _eha_variants(args.variants)
     if args.test == "step":
         amp = (args.amplitude_mm if args.amplitude_mm is not None else 20.0) / 1000

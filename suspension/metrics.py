@@ -303,11 +303,9 @@ class MetricsAccumulator:
             out["pitch_accel_rms"] = math.sqrt(car.pitch_accel_sq / steps)
             out["pitch_accel_wd_rms"] = p["pitch_accel_wd_rms"]
         out["comfort_label"] = comfort_label(out["body_accel_wk_rms"])  # type: ignore[assignment]
-        energy = sum(c["energy_electrical_j"] for c in corners) if motors else 0.0
-        out["energy_electrical_j"] = energy
-        out["power_mean_w"] = energy / duration_s
+        out.update({k: sum(c[k] for c in corners) if motors else 0.0 for k in CORNER_SUMMED})
+        out["power_mean_w"] = out["energy_electrical_j"] / duration_s
         out["power_peak_w"] = car.power_peak if motors else 0.0
-        out["energy_regenerated_j"] = sum(c["energy_regenerated_j"] for c in corners) if motors else 0.0
         if motors:
             out["eha_energy_residual_fraction"] = max(c["eha_energy_residual_fraction"] for c in corners)
         if len(corners) > 1:
