@@ -72,10 +72,10 @@ def floor_compiled(duration: float) -> dict:
     import mujoco
     import numba
 
-    from suspension.kernel import mujoco_steps
+    from suspension.engine import c_calls
 
     model, data, _, _ = _floor_model()
-    step1, step2 = mujoco_steps()
+    step1, step2, _ = c_calls()
 
     @numba.njit(nogil=True)
     def loop(f1, f2, m_ptr, d_ptr, n):
@@ -116,12 +116,12 @@ def ours(model: str, variant: str, duration: float, record: bool = False, engine
     ``setup_s`` covers loading the scenario and, for the compiled loop, a 10 ms warm-up run that
     imports numba and loads the compiled code from its cache (``warmup_s``); ``wall_s`` is the run."""
     from suspension import scenario as sc
-    from suspension.sim import auto_compiles, simulate
+    from suspension.sim import simulate
 
     t_start = time.perf_counter()
     spec, text, cfg = _default_config(model, duration, physics_dt)
     v = sc.build_variant(spec, variant)
-    compiled = engine == "compiled" or (engine == "auto" and auto_compiles(cfg, v))
+    compiled = engine in ("compiled", "auto")
     t_warm = time.perf_counter()
     if compiled:
         simulate(_default_config(model, 0.01, physics_dt)[2], v, keep_traces=False, engine="compiled")

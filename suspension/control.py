@@ -4,10 +4,11 @@ Every controller maps one corner's measured state to an active force u (N, + = e
 the actuated variants deliver F = u − c·v_rel, the damper's law plus u (see ``sim``).
 Sensors are ideal; the controller runs at its own rate.
 
-The interface (``ForceLaw``): any object with ``force(state: CornerState) -> float``. The compiled
-loop runs the four shipped laws below (exactly these classes); any other object — a user's law,
-or a subclass that overrides ``force`` — runs on the interpreted loop, with the reason in the
-result's ``info["engine_note"]`` and a warning.
+The interface (``ForceLaw``): any object with ``force(state: CornerState) -> float``, called per
+corner at ``controller_hz``. The compiled run (``step.shipped_force``) runs the four shipped laws
+below (exactly these classes); any other object — a user's law, or a subclass that overrides
+``force`` — runs on the interpreted copy of the same step source, which calls its ``force``, with
+the reason in the result's ``info["engine_note"]`` and a warning. It never crashes.
 """
 
 from __future__ import annotations

@@ -89,7 +89,7 @@ def monolithic_quarter_car(cfg: SimConfig, variant: Variant, *, rtol: float = 1e
             tyre_now = kt * (defl0 + road.height(speed * t0) - zw)
             demand = controller.force(CornerState(zs - zw, vs - vw, vs, vw, (tyre_now - (ms + mu) * g) / kt))
         if eha is not None:
-            u_volt = eha.drive.update(demand - c_bypass * (vs - vw), y[4], y[5], y[6], zs - zw, vs - vw)
+            u_volt = eha.drive_voltage(demand - c_bypass * (vs - vw), y[4], y[5], y[6], zs - zw, vs - vw)
         elif variant.kind == "ideal":
             f_ideal = demand
         sol = solve_ivp(rhs, (t0, t0 + dt), y, method=method, rtol=rtol, atol=atol, args=(u_volt, f_ideal))

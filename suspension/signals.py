@@ -1,7 +1,7 @@
-"""The names of the traces a run logs, in the order the compiled loop's log buffer holds them
-(``kernel``) — one list for the Python loop, the compiled loop and the readers of both."""
+"""The names of the traces a run logs, in the order of the rows of the log that ``step`` writes —
+one list for the step source, the engine that reads the log, and the recording."""
 
-# Whole-body rows of the compiled loop's buffer (pitch rows are zero on the quarter car).
+# Whole-body rows of the log (pitch rows are zero on the quarter car).
 BODY_SIGNALS = ("heave_accel", "body_height", "pitch_accel", "pitch")
 # Per corner (suffixed _front/_rear on the half car): the vehicle's, then the EHA's.
 VEHICLE_CORNER_SIGNALS = ("road_height", "suspension_travel", "suspension_velocity", "tyre_load", "wheel_height",

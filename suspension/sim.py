@@ -26,14 +26,16 @@ from typing import Callable
 
 import numpy as np
 
-from .control import LQR, Controller, CornerState, design_lqr
+from .control import LQR, Controller, design_lqr
 from .eha import EHA, EHAParams
 from .eha.drive import CascadeDrive
-from .metrics import END_STOP_FRACTION, CarTotals, MetricsAccumulator, Motor, Result, StrutTotals
-from .road import RoadProfile
-from .signals import EHA_CORNER_SIGNALS, VEHICLE_CORNER_SIGNALS
+from .engine import CarSetup, FleetRun
 from .limits import check_bytes
-from .vehicle import MODELS, WHEEL_DROP_M, Vehicle, VehicleParams
+from .metrics import END_STOP_FRACTION, CarTotals, MetricsAccumulator, Motor, Result, StrutTotals
+from .records import CAR_TOTALS, STRUT_TOTALS
+from .road import RoadProfile
+from .signals import BODY_SIGNALS, CORNER_SIGNALS
+from .vehicle import MODELS, Fleet, VehicleParams
 
 
 class DivergenceError(RuntimeError):
@@ -44,11 +46,11 @@ class DivergenceError(RuntimeError):
 DIVERGED_TRAVEL_FACTOR = 1.5
 
 
-def divergence_message(name: str, time_s: float, veh: Vehicle) -> str:
+def divergence_message(name: str, time_s: float, fleet: Fleet, k: int, layout: dict) -> str:
     """One line: the variant, the time of the log sample that caught it, MuJoCo's warnings, the state."""
-    warned = veh.mujoco_warnings()
+    warned = fleet.mujoco_warnings(k)
     mujoco_part = f"MuJoCo: {'; '.join(warned)}; " if warned else ""
-    return f"{name}: simulation diverged at t = {time_s:.4f} s ({mujoco_part}{veh.state_summary()})"
+    return f"{name}: simulation diverged at t = {time_s:.4f} s ({mujoco_part}{fleet.state_summary(k, layout)})"
 
 
 @dataclass(frozen=True)
@@ -162,6 +164,26 @@ def check_memory(cfg: SimConfig, variant: Variant, *, keep_traces: bool) -> None
                     "shorten the run or lower log_hz (or run without --rrd: the metrics need no traces)")
 
 
+def car_setup(cfg: SimConfig, variant: Variant) -> CarSetup:
+    """The controller (LQR designed on the car's linear model), the fresh EHAs (the variant's
+    parameters on this strut) and the step counts of one car."""
+    p = cfg.vehicle
+    controller = cfg.controller
+    if isinstance(controller, LQR):
+        controller = design_lqr(controller, p.sprung_mass_kg, p.unsprung_mass_kg, p.spring_stiffness_n_per_m,
+                                p.damping_n_s_per_m, p.tyre_stiffness_n_per_m)
+    ehas: tuple = ()
+    c_bypass, n_sub = 0.0, 1
+    if variant.kind == "eha":
+        eha_params = eha_for_vehicle(variant.eha, p, cfg.size_bypass_to_damper)
+        n_sub = eha_substeps(eha_params, cfg.physics_dt)
+        ehas = tuple(EHA(eha_params, cfg.physics_dt / n_sub, mode="force") for _ in MODELS[cfg.model])
+        h = eha_params.hydraulic
+        c_bypass = h.piston_area_m2 ** 2 / h.bypass_m3_per_s_pa if h.bypass_m3_per_s_pa > 0 else 0.0
+    return CarSetup(variant.kind, controller, steps_per("controller_hz", cfg.controller_hz, cfg.physics_dt), ehas,
+                    n_sub, c_bypass)
+
+
 def simulate(cfg: SimConfig, variant: Variant, *, keep_traces: bool = True, engine: str = "auto",
              on_block: Callable[[int, np.ndarray, dict[str, np.ndarray]], None] | None = None) -> Result:
     """Run one variant. The result holds the metrics, accumulated as the run goes, and — with
@@ -169,361 +191,173 @@ def simulate(cfg: SimConfig, variant: Variant, *, keep_traces: bool = True, engi
     signals)`` receives the traces as the run goes, a simulated second at a time (samples ``first``
     …; the arrays are reused afterwards), so a consumer such as a recording needs no ``keep_traces``.
 
-    ``engine``: ``"python"`` (the loop below), ``"compiled"`` (the same loop in ``kernel``, same
-    numbers bit for bit) or ``"auto"`` (compiled when numba is installed and the run is at least
-    ``COMPILED_MIN_STEPS`` EHA steps long, so short runs do not pay numba's import)."""
+    ``engine``: ``"compiled"`` (``step`` compiled by numba), ``"python"`` (the same source
+    interpreted: same numbers bit for bit, about 50× slower) or ``"auto"`` (compiled when numba
+    is installed and the controller is a shipped one; a user's force law runs interpreted, with
+    the reason in ``info["engine_note"]`` and a warning)."""
+    return simulate_fleet([cfg], [variant], keep_traces=keep_traces, engine=engine, on_block=on_block,
+                          full_log=True)[0]
+
+
+def fleet_key(cfg: SimConfig) -> tuple:
+    """What the cars of one fleet must share: model, physics step, duration, log rate, impact sub-steps."""
+    return cfg.model, cfg.physics_dt, cfg.duration_s, cfg.log_hz, cfg.impact_substeps
+
+
+def simulate_fleet(cfgs: list[SimConfig], variants: list[Variant], *, keep_traces: bool = False,
+                   engine: str = "auto", on_block=None, full_log: bool = False) -> list[Result]:
+    """Run N cars in lockstep in one MuJoCo model; car k is ``cfgs[k]`` with ``variants[k]`` (its own
+    vehicle, controller, actuator, road and speed; ``fleet_key`` shared). Each car's result equals
+    its run alone. ``full_log`` False logs only the body rows the comfort metrics need."""
     if engine not in ("auto", "python", "compiled"):
         raise ValueError(f"engine must be 'auto', 'python' or 'compiled', got {engine!r}")
-    check_memory(cfg, variant, keep_traces=keep_traces)
+    if not cfgs or len(cfgs) != len(variants):
+        raise ValueError(f"a fleet needs one variant per car, got {len(cfgs)} configs and {len(variants)} variants")
+    if len({fleet_key(c) for c in cfgs}) != 1:
+        raise ValueError("the cars of one fleet must share model, physics_dt_s, duration_s, log_hz and "
+                         "impact_substeps")
+    cfg = cfgs[0]
+    for c, v in zip(cfgs, variants):
+        check_memory(c, v, keep_traces=keep_traces)
     dt = cfg.physics_dt
-    n_ctrl = steps_per("controller_hz", cfg.controller_hz, dt)
     n_log = steps_per("log_hz", cfg.log_hz, dt)
     if cfg.log_hz < 1000.0:
         raise ValueError(f"log_hz must be at least 1000 Hz for the ISO 2631-1 filters, got {cfg.log_hz:g}")
     n_steps = int(round(cfg.duration_s / dt))
-    p = cfg.vehicle
-    veh = Vehicle(cfg.model, p, timestep=dt, strut_damping=variant.kind != "eha", impact_substeps=cfg.impact_substeps)
-    nc = len(veh.corners)
-    controller = cfg.controller
-    if isinstance(controller, LQR):
-        controller = design_lqr(controller, p.sprung_mass_kg, p.unsprung_mass_kg, p.spring_stiffness_n_per_m,
-                                p.damping_n_s_per_m, p.tyre_stiffness_n_per_m)
-    ehas: list[EHA] = []
-    c_bypass = 0.0
-    n_sub = 1
-    if variant.kind == "eha":
-        eha_params = eha_for_vehicle(variant.eha, p, cfg.size_bypass_to_damper)
-        n_sub = eha_substeps(eha_params, dt)
-        ehas = [EHA(eha_params, dt / n_sub, mode="force") for _ in range(nc)]
-        h = eha_params.hydraulic
-        c_bypass = h.piston_area_m2 ** 2 / h.bypass_m3_per_s_pa if h.bypass_m3_per_s_pa > 0 else 0.0
-
-    offsets = [0.0] if nc == 1 else [0.0, p.wheelbase_m]
     n_log_samples = n_steps // n_log
-    info = {"tyre_load_static_n": float(sum(veh.tyre_static)), "stroke_half_m": p.stroke_half_m,
-            "physics_dt_s": dt, "duration_s": n_log_samples * n_log * dt, "eha_substeps": n_sub}
+    setups = [car_setup(c, v) for c, v in zip(cfgs, variants)]
+    functions, note = _functions(engine, [s.controller for s in setups])
+    fleet = Fleet(cfg.model, [c.vehicle for c in cfgs], timestep=dt, strut_damping=[v.kind != "eha" for v in variants],
+                  impact_substeps=cfg.impact_substeps)
+    n_cars, nc = len(cfgs), len(fleet.corners)
+    suffixes = ["_front", "_rear"] if nc == 2 else [""]
     block = max(1, int(round(cfg.log_hz)))  # metrics are fed one simulated second at a time
-    kernel = None
-    if engine == "compiled" or (engine == "auto" and auto_compiles(cfg, variant)):
-        kernel = _kernel()
-        if kernel is None and engine == "compiled":
-            raise RuntimeError("the compiled engine needs numba (pip install numba) and a loadable libmujoco")
-        if kernel is not None and not kernel.compiles(controller):
-            note = (f"the compiled loop runs the shipped controllers only; {type(controller).__name__} runs on the "
-                    f"interpreted loop (same numbers, about 10× slower)")
-            if engine == "compiled":
-                raise ValueError(note)
-            info["engine_note"] = note
-            warnings.warn(note, stacklevel=2)
-            kernel = None
-    # The compiled loop hands back to the interpreter every COMPILED_CHUNK_BLOCKS seconds rather than
-    # every second: fewer waits for the GIL while a recording's Rerun import runs. Memory stays flat.
-    chunk = block * (COMPILED_CHUNK_BLOCKS if kernel is not None else 1)
-    log = _Log(chunk, nc, variant.kind == "eha", half=nc == 2, interval_s=n_log * dt)
-    for suffix, load in zip(log.suffix, veh.tyre_static):
-        info["tyre_load_static_corner_n" + suffix] = float(load)
-    accumulator = MetricsAccumulator(cfg.log_hz)
-    struts = [StrutTotals() for _ in range(nc)]
-    car = CarTotals()
-    kept: list[dict[str, np.ndarray]] = []
-    demand = [0.0] * nc
-    forces = [0.0] * nc
-    bar = progress_bar(cfg.progress, n_log_samples * n_log, variant.name)
-    stroke = p.stroke_half_m
-    fast = (_CompiledLoop(kernel, veh, controller, variant, ehas, n_sub, c_bypass, n_ctrl, n_log, chunk, stroke)
-            if kernel is not None else None)
-    info["engine"] = "compiled" if fast is not None else "python"
+    # A single compiled run hands back every COMPILED_CHUNK_BLOCKS seconds (fewer waits for the GIL
+    # while a recording's sender runs); a fleet every second, so its road and log arrays stay small.
+    chunk = block * (COMPILED_CHUNK_BLOCKS if n_cars == 1 and functions is _compiled() else 1)
+    check_bytes(8 * n_cars * chunk * (n_log * 2 * nc + len(BODY_SIGNALS) + len(CORNER_SIGNALS) * nc),
+                f"a fleet of {n_cars} cars at physics_dt_s = {dt:g} s", "run fewer cars at once")
+    run = FleetRun(functions, fleet, setups, n_log=n_log, chunk_samples=chunk, full_log=full_log,
+                   travel_bound_factor=DIVERGED_TRAVEL_FACTOR, end_stop_fraction=END_STOP_FRACTION)
+    accumulators = [MetricsAccumulator(cfg.log_hz) for _ in range(n_cars)]
+    kept: list[list[dict[str, np.ndarray]]] = [[] for _ in range(n_cars)]
+    bar = progress_bar(cfg.progress, n_log_samples * n_log, variants[0].name)
     step0 = 0
     for chunk0 in range(0, n_log_samples, chunk):
         m_chunk = min(chunk, n_log_samples - chunk0)
         n_chunk = m_chunk * n_log
         # The road under each wheel for this chunk (the rear wheel runs the wheelbase behind).
         t_chunk = (step0 + np.arange(n_chunk)) * dt
-        road = [cfg.road.sample(t_chunk, cfg.speed_m_s, offset_m=o) for o in offsets]
-        if fast is not None:
-            fast.run(road, step0, n_chunk, m_chunk, log, variant.name, struts, car)
-        else:
-            _python_block(veh, road, step0, n_chunk, n_ctrl, n_log, controller, variant, ehas, n_sub, c_bypass,
-                          demand, forces, log, stroke, struts, car)
+        road_z = np.zeros((n_cars, nc, n_chunk))
+        road_v = np.zeros((n_cars, nc, n_chunk))
+        for k, c in enumerate(cfgs):
+            for corner, offset in enumerate([0.0] if nc == 1 else [0.0, c.vehicle.wheelbase_m]):
+                road_z[k, corner], road_v[k, corner] = c.road.sample(t_chunk, c.speed_m_s, offset_m=offset)
+        stop = run.run(road_z, road_v, step0, n_chunk)
+        if stop >= 0:
+            k = run.diverged_car()
+            raise DivergenceError(divergence_message(variants[k].name, (step0 + stop + 1) * dt, fleet, k,
+                                                     run.layouts[k]))
         for sub0 in range(0, m_chunk, block):
             m_block = min(block, m_chunk - sub0)
-            signals = log.signals(sub0, m_block)
-            accumulator.update(signals)
-            signals["body_accel_wk"] = accumulator.body.last_weighted
-            if keep_traces:
-                kept.append({k: v.copy() for k, v in signals.items()})
-            if on_block is not None:
-                first = chunk0 + sub0
-                on_block(first, (first + np.arange(m_block) + 1) * n_log * dt, signals)
+            first = chunk0 + sub0
+            for k in range(n_cars):
+                signals = whole_vehicle_signals(run.signals(k, sub0, m_block, suffixes, variants[k].kind == "eha"),
+                                                half=nc == 2)
+                accumulators[k].update(signals)
+                signals["body_accel_wk"] = accumulators[k].body.last_weighted
+                if keep_traces:
+                    kept[k].append({name: v.copy() for name, v in signals.items()})
+                if on_block is not None:
+                    on_block(first, (first + np.arange(m_block) + 1) * n_log * dt, signals)
         step0 += n_chunk
         if bar is not None:
             bar.update(n_chunk)
     if bar is not None:
         bar.close()
-    if ehas:
-        info["eha_energy_residual_fraction"] = max(e.energy.residual_fraction for e in ehas)
-        info["eha_bypass_m3_per_s_pa"] = ehas[0].params.hydraulic.bypass_m3_per_s_pa
-        for key in ehas[0].energy.as_dict():
-            if key != "residual_fraction":
-                info[f"eha_energy_{key}"] = float(sum(e.energy.as_dict()[key] for e in ehas))
-    motors = [Motor(e.duty, e.energy, e.params.motor.torque_constant_nm_per_a) for e in ehas]
-    metrics = accumulator.finish(struts, veh.tyre_static, car, info["duration_s"], motors, log.suffix)
-    time = (np.arange(n_log_samples) + 1) * n_log * dt if keep_traces else np.zeros(0)
-    traces = {k: np.concatenate([b[k] for b in kept]) for k in kept[0]} if kept else {}
-    return Result(time=time, signals=traces, info=info, metrics=metrics)
+    run.write_back()
+    duration = n_log_samples * n_log * dt
+    results = []
+    for k, (c, v, setup) in enumerate(zip(cfgs, variants, setups)):
+        tyre_static = fleet.tyre_static(k)
+        info: dict = {"tyre_load_static_n": float(sum(tyre_static)), "stroke_half_m": c.vehicle.stroke_half_m,
+                      "physics_dt_s": dt, "duration_s": duration, "eha_substeps": setup.n_sub}
+        for suffix, load in zip(suffixes, tyre_static):
+            info["tyre_load_static_corner_n" + suffix] = float(load)
+        info["engine"] = "compiled" if functions is _compiled() else "python"
+        if note:
+            info["engine_note"] = note
+        ehas = setup.ehas
+        if ehas:
+            info["eha_energy_residual_fraction"] = max(e.energy.residual_fraction for e in ehas)
+            info["eha_bypass_m3_per_s_pa"] = ehas[0].params.hydraulic.bypass_m3_per_s_pa
+            for key in ehas[0].energy.as_dict():
+                if key != "residual_fraction":
+                    info[f"eha_energy_{key}"] = float(sum(e.energy.as_dict()[key] for e in ehas))
+        cs = run.state[k]
+        struts = [StrutTotals(*(float(cs[f][corner]) for f in STRUT_TOTALS)) for corner in range(nc)]
+        car = CarTotals(*(float(cs[f]) for f in CAR_TOTALS))
+        motors = [Motor(e.duty, e.energy, e.params.motor.torque_constant_nm_per_a) for e in ehas]
+        metrics = accumulators[k].finish(struts, tyre_static, car, duration, motors, suffixes)
+        time = (np.arange(n_log_samples) + 1) * n_log * dt if keep_traces else np.zeros(0)
+        traces = {name: np.concatenate([b[name] for b in kept[k]]) for name in kept[k][0]} if kept[k] else {}
+        results.append(Result(time=time, signals=traces, info=info, metrics=metrics))
+    return results
 
 
-def _python_block(veh: Vehicle, road, step0: int, n_block: int, n_ctrl: int, n_log: int, controller, variant: Variant,
-                  ehas: list[EHA], n_sub: int, c_bypass: float, demand: list[float], forces: list[float], log: "_Log",
-                  stroke: float, struts: list[StrutTotals], car: CarTotals) -> None:
-    """``n_block`` physics steps of the coupled loop; ``demand``, ``forces`` and the totals carry over
-    (updated in place)."""
-    nc = len(veh.corners)
-    kt = veh.params.tyre_stiffness_n_per_m
-    road_z = [z.tolist() for z, _ in road]
-    road_v = [v.tolist() for _, v in road]
-    h = ehas[0].dt if ehas else 0.0  # the EHA step: physics_dt / n_sub
-    at_stop = END_STOP_FRACTION * stroke
-    diverged_travel = DIVERGED_TRAVEL_FACTOR * stroke
-    dt = veh.timestep
-    for j in range(n_block):
-        near = veh.near_end_stop()  # decided on the state at the step's start, as in the kernel
-        heave_v, pitch_v = veh.body_velocity_at_cg(), veh.pitch_rate()
-        veh.begin_step()
-        zr = [road_z[k][j] for k in range(nc)]
-        vr = [road_v[k][j] for k in range(nc)]
-        veh.apply_tyres(zr, vr)
-        if (step0 + j) % n_ctrl == 0:
-            for k in range(nc):
-                state = CornerState(veh.suspension_travel(k), veh.suspension_velocity(k), veh.body_velocity(k),
-                                    veh.wheel_velocity(k), (veh.tyre_load[k] - veh.tyre_static[k]) / kt)
-                demand[k] = controller.force(state)
-        if variant.kind == "ideal":
-            forces[:] = demand
-        elif variant.kind == "eha":
-            motion = [(veh.suspension_velocity(k), veh.suspension_travel(k), veh.suspension_acceleration(k))
-                      for k in range(nc)]
-            totals = [0.0] * nc
-            for sub in range(n_sub):  # one pass unless multirate; then the rod force is the step's mean
-                ts = sub * h
-                bus = 0.0
-                for k in range(nc):
-                    v, x, a = motion[k]
-                    vs = v + a * ts
-                    # The drive tracks the damper's law plus the demand; the bypass supplies −c_b·v itself.
-                    totals[k] += ehas[k].step(demand[k] - c_bypass * vs, piston_velocity=vs,
-                                              piston_position=x + (v + 0.5 * a * ts) * ts)
-                    bus += ehas[k].step_power
-                if bus > car.power_peak:
-                    car.power_peak = bus
-            for k in range(nc):
-                forces[k] = totals[k] / n_sub
-        veh.set_strut_forces(forces)
-        veh.end_step(fine=near)
-        if near:
-            for _ in range(veh.impact_substeps - 1):
-                veh.impact_substep(zr, vr)
-        heave = (veh.body_velocity_at_cg() - heave_v) / dt  # the step's mean acceleration
-        car.body_accel_sq += heave * heave
-        heave = abs(heave)
-        if heave > car.body_accel_peak:
-            car.body_accel_peak = heave
-        if nc > 1:
-            pitch = (veh.pitch_rate() - pitch_v) / dt
-            car.pitch_accel_sq += pitch * pitch
-        for k in range(nc):
-            t = struts[k]
-            x = veh.suspension_travel(k)
-            t.steps += 1.0
-            t.travel_sq += x * x
-            x = abs(x)
-            if x > t.travel_peak:
-                t.travel_peak = x
-            if x >= at_stop:
-                t.end_stop_steps += 1.0
-            load = veh.tyre_load[k]
-            dyn = load - veh.tyre_static[k]
-            t.tyre_dynamic_sq += dyn * dyn
-            if load <= 0.0:
-                t.liftoff_steps += 1.0
-        if (j + 1) % n_log == 0:
-            log.record((j + 1) // n_log - 1, veh, zr, demand, forces, ehas)
-            # The peaks cover every step since the last sample; MuJoCo's warnings (and its reset of
-            # an unstable state) are counted in data.warning.
-            if not math.isfinite(veh.heave_acceleration()) or veh.mujoco_warnings() or any(
-                    t.travel_peak > diverged_travel for t in struts):
-                raise DivergenceError(divergence_message(variant.name, (step0 + j + 1) * dt, veh))
+def _compiled():
+    from . import engine
+
+    return engine.compiled()
 
 
-COMPILED_MIN_STEPS = 50_000  # 10 s at the default step: below this numba's import costs more than it saves
-COMPILED_CHUNK_BLOCKS = 10  # seconds of simulated time per call of the compiled loop
+def _functions(engine: str, laws: list) -> tuple[object, str]:
+    """The ``step`` module to run (compiled or interpreted) and a note when a law forces the latter."""
+    from . import engine as engines
+
+    custom = [law for law in laws if engines.shipped_gains(law) is None]
+    note = ""
+    if custom:
+        note = (f"the compiled loop runs the shipped controllers only; {type(custom[0]).__name__} runs on the "
+                f"interpreted loop (same source, about 50× slower)")
+        if engine == "compiled":
+            raise ValueError(note)
+        if engine == "auto":
+            warnings.warn(note, stacklevel=4)
+        return engines.interpreted_with_laws(laws), note
+    if engine == "python":
+        return engines.interpreted(), note
+    functions = engines.compiled()
+    if functions is None:
+        if engine == "compiled":
+            raise RuntimeError("the compiled engine needs numba (pip install numba) and a loadable libmujoco")
+        return engines.interpreted(), note
+    return functions, note
 
 
-def auto_compiles(cfg: SimConfig, variant: Variant) -> bool:
-    """Whether ``engine="auto"`` takes the compiled loop: the run's EHA steps (physics steps when
-    there is no EHA) reach ``COMPILED_MIN_STEPS``."""
-    steps = int(round(cfg.duration_s / cfg.physics_dt))
-    if variant.kind == "eha":
-        steps *= eha_substeps(variant.eha, cfg.physics_dt)
-    return steps >= COMPILED_MIN_STEPS
+COMPILED_CHUNK_BLOCKS = 10  # seconds of simulated time per call of a single compiled run
 
 
-def _kernel():
-    """The compiled loop's module, or None without numba or a loadable libmujoco."""
-    try:
-        from . import kernel
-    except ImportError:
-        return None
-    return kernel if kernel.mujoco_steps() is not None else None
-
-
-class _CompiledLoop:
-    """Runs blocks of the loop above in ``kernel``; state goes back to the Python objects after each."""
-
-    def __init__(self, kernel, veh: Vehicle, controller, variant: Variant, ehas: list[EHA], n_sub: int,
-                 c_bypass: float, n_ctrl: int, n_log: int, block: int, stroke: float) -> None:
-        self.kernel, self.veh, self.ehas = kernel, veh, ehas
-        self.steps = kernel.mujoco_steps()
-        nc = len(veh.corners)
-        self.geometry = np.array(veh.layout(), np.int64)
-        self.arm = np.array(veh.arm + [0.0] * (2 - nc), float)
-        self.deflection0 = np.array(veh.tyre_static_deflection, float)
-        self.tyre_static = np.array(veh.tyre_static, float)
-        self.ctrl_kind, self.gains = kernel.controller_gains(controller)
-        self.kind = kernel.VARIANT_KINDS[variant.kind]
-        self.c_bypass, self.n_sub = c_bypass, n_sub
-        self.n_ctrl, self.n_log, self.stroke = n_ctrl, n_log, stroke
-        self.demand, self.forces = np.zeros(nc), np.zeros(nc)
-        self.tyre_load = np.array(veh.tyre_load, float)
-        self.buffer = np.zeros((4 + kernel.N_CORNER_ROWS * nc, block))
-        self.coef = (np.array([kernel.eha_coefficients(e) for e in ehas]) if ehas
-                     else np.zeros((nc, len(kernel._COEF))))
-
-    def run(self, road, step0: int, n_block: int, m: int, log: "_Log", name: str, struts: list[StrutTotals],
-            car: CarTotals) -> None:
-        k, veh, d = self.kernel, self.veh, self.veh.data
-        if self.ehas:
-            packed = [k.pack_eha(e) for e in self.ehas]
-            state = np.array([s for s, _ in packed])
-            ticks = np.array([t for _, t in packed], np.int64)
-        else:
-            state, ticks = np.zeros((len(veh.corners), len(k._STATE))), np.zeros(len(veh.corners), np.int64)
-        road_z = np.array([z for z, _ in road])
-        road_v = np.array([v for _, v in road])
-        p = veh.params
-        strut_rows = np.array([[getattr(t, f) for f in k.STRUT_TOTALS] for t in struts])
-        car_row = np.array([getattr(car, f) for f in k.CAR_TOTALS])
-        velocity = np.array(log.velocity)
-        stop = k.run_block(*self.steps, veh.model._address, veh.fine_model._address, d._address, d.qpos, d.qvel,
-                           d.qacc, d.xfrc_applied, d.ctrl, self.geometry, self.arm, self.deflection0, self.tyre_static,
-                           p.tyre_stiffness_n_per_m, p.tyre_damping_n_s_per_m, WHEEL_DROP_M, road_z, road_v, step0,
-                           n_block, self.n_ctrl, self.n_log, self.ctrl_kind, self.gains, self.kind, self.n_sub,
-                           veh.impact_substeps, 2.0 * veh.timestep, p.stroke_half_m, self.c_bypass, self.coef, state,
-                           ticks, self.demand, self.forces, self.tyre_load, self.buffer,
-                           DIVERGED_TRAVEL_FACTOR * self.stroke, d.warning.number,
-                           END_STOP_FRACTION * self.stroke, log.interval_s, velocity, strut_rows, car_row,
-                           veh.timestep)
-        for t, row in zip(struts, strut_rows.tolist()):
-            for f, value in zip(k.STRUT_TOTALS, row):
-                setattr(t, f, value)
-        for f, value in zip(k.CAR_TOTALS, car_row.tolist()):
-            setattr(car, f, value)
-        log.velocity = velocity.tolist()
-        for e, s, t in zip(self.ehas, state, ticks):
-            k.unpack_eha(e, s, int(t))
-        veh.tyre_load = self.tyre_load.tolist()
-        veh.refresh()
-        buf, a = self.buffer, log.arrays
-        for row, name_ in enumerate(k.BODY_SIGNALS):
-            if name_ in a:
-                a[name_][:m] = buf[row, :m]
-        for corner, suffix in enumerate(log.suffix):
-            for row, name_ in enumerate(k.CORNER_SIGNALS):
-                if name_ + suffix in a:
-                    a[name_ + suffix][:m] = buf[4 + k.N_CORNER_ROWS * corner + row, :m]
-        if stop >= 0:
-            raise DivergenceError(divergence_message(name, (step0 + stop + 1) * veh.timestep, veh))
-
-
-class _Log:
-    """Preallocated traces; corner signals carry a ``_front``/``_rear`` suffix on the half car.
-
-    Accelerations are the mean over each log interval (velocity change over the interval divided by
-    its length ``interval_s``): anti-aliased and exact, so comfort figures do not depend on where
-    the samples fall. The other traces are point samples at the end of each interval."""
-
-    def __init__(self, n: int, nc: int, eha: bool, half: bool, interval_s: float) -> None:
-        self.n, self.nc, self.eha, self.half = n, nc, eha, half
-        self.interval_s = interval_s
-        # Heave velocity, pitch rate and each mount's vertical velocity at the last sample (at rest at t = 0).
-        self.velocity = [0.0] * (2 + nc)
-        self.suffix = ["_front", "_rear"] if half else [""]
-        names = ["body_accel", "heave_accel", "body_height"]
-        if half:
-            names += ["pitch_accel", "pitch"]
-        corner = list(VEHICLE_CORNER_SIGNALS + (EHA_CORNER_SIGNALS if eha else ()))
-        self.arrays = {k: np.zeros(n) for k in names}
-        for c in corner:
-            for s in self.suffix:
-                self.arrays[c + s] = np.zeros(n)
-        self.corner_names = corner
-
-    def record(self, i: int, veh: Vehicle, zr: list[float], demand: list[float], forces: list[float],
-               ehas: list[EHA]) -> None:
-        a, last, span = self.arrays, self.velocity, self.interval_s
-        heave_v, pitch_v = veh.body_velocity_at_cg(), veh.pitch_rate()
-        a["heave_accel"][i] = (heave_v - last[0]) / span
-        a["body_height"][i] = veh.body_height()
-        last[0] = heave_v
-        if self.half:
-            a["pitch_accel"][i] = (pitch_v - last[1]) / span
-            a["pitch"][i] = veh.pitch()
-            last[1] = pitch_v
-        for k, s in enumerate(self.suffix):
-            mount_v = veh.body_velocity(k)
-            a["road_height" + s][i] = zr[k]
-            a["suspension_travel" + s][i] = veh.suspension_travel(k)
-            a["suspension_velocity" + s][i] = veh.suspension_velocity(k)
-            a["tyre_load" + s][i] = veh.tyre_load[k]
-            a["wheel_height" + s][i] = veh.wheel_height(k)
-            a["body_accel_corner" + s][i] = (mount_v - last[2 + k]) / span
-            last[2 + k] = mount_v
-            a["force_demand" + s][i] = demand[k]
-            a["force_delivered" + s][i] = forces[k]
-            if self.eha:
-                e = ehas[k]
-                a["eha_current" + s][i] = e.current
-                a["eha_voltage" + s][i] = e.voltage
-                a["eha_speed" + s][i] = e.speed
-                a["eha_torque" + s][i] = e.motor_torque
-                a["eha_torque_limit" + s][i] = e.torque_limit
-                a["eha_pressure" + s][i] = e.pressure
-                a["eha_pump_flow" + s][i] = e.pump_flow
-                a["eha_power" + s][i] = e.electrical_power
-                a["eha_temperature" + s][i] = e.winding_temperature_c
-                a["eha_relief_flow" + s][i] = e.relief_flow
-                a["eha_at_current_limit" + s][i] = e.drive.saturated_current
-                a["eha_at_speed_limit" + s][i] = e.at_speed_limit
-                a["eha_speed_reference_clamped" + s][i] = e.drive.saturated_speed
-
-    def signals(self, start: int, m: int) -> dict[str, np.ndarray]:
-        """Samples ``start`` to ``start + m`` of every trace (views), plus the whole-vehicle signals."""
-        a = {k: v[start:start + m] for k, v in self.arrays.items()}
-        # The comfort signal is the body's vertical acceleration: at the CG for the half car.
-        a["body_accel"] = a["heave_accel"]
-        if self.half:
-            # Whole-vehicle figures from the two corners: summed tyre load and power, front travel.
-            for name in ("tyre_load", "eha_power"):
-                if name + "_front" in a:
-                    a[name] = a[name + "_front"] + a[name + "_rear"]
-            a["suspension_travel"] = np.where(np.abs(a["suspension_travel_front"]) >= np.abs(a["suspension_travel_rear"]),
-                                              a["suspension_travel_front"], a["suspension_travel_rear"])
-            for name in ("eha_torque", "eha_current", "eha_pressure", "eha_temperature", "eha_relief_flow",
-                         "eha_at_current_limit", "eha_at_speed_limit", "eha_speed_reference_clamped"):
-                if name + "_front" in a:
-                    pick = np.maximum if name.startswith("eha_at") or name == "eha_temperature" else _absmax
-                    a[name] = pick(a[name + "_front"], a[name + "_rear"])
-        return a
+def whole_vehicle_signals(a: dict[str, np.ndarray], half: bool) -> dict[str, np.ndarray]:
+    """The logged traces plus the whole-vehicle ones: ``body_accel`` (the body's vertical
+    acceleration at the CG) and, on the half car, the corners' totals and worst values."""
+    a["body_accel"] = a["heave_accel"]
+    if half:
+        # Whole-vehicle figures from the two corners: summed tyre load and power, front travel.
+        for name in ("tyre_load", "eha_power"):
+            if name + "_front" in a:
+                a[name] = a[name + "_front"] + a[name + "_rear"]
+        if "suspension_travel_front" in a:
+            a["suspension_travel"] = _absmax(a["suspension_travel_front"], a["suspension_travel_rear"])
+        for name in ("eha_torque", "eha_current", "eha_pressure", "eha_temperature", "eha_relief_flow",
+                     "eha_at_current_limit", "eha_at_speed_limit", "eha_speed_reference_clamped"):
+            if name + "_front" in a:
+                pick = np.maximum if name.startswith("eha_at") or name == "eha_temperature" else _absmax
+                a[name] = pick(a[name + "_front"], a[name + "_rear"])
+    else:
+        for name in ("pitch_accel", "pitch"):
+            a.pop(name, None)
+    return a
 
 
 def _absmax(x: np.ndarray, y: np.ndarray) -> np.ndarray:

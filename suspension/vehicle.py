@@ -1,12 +1,8 @@
-"""MuJoCo vehicle models (``mjcf/``) with parameters applied through ``mujoco.MjSpec``.
+"""MuJoCo vehicle models (``mjcf/``) with parameters applied through ``mujoco.MjSpec``, and fleets
+of them in one model (``Fleet``) — a single run is a fleet of one.
 
-``Vehicle`` is the thin layer over ``MjModel``/``MjData``: it names every readout (body
-acceleration and velocity, suspension travel and velocity, wheel motion, tyre load, pitch), so
-controllers, the EHA coupling and the metrics never touch raw ``qpos`` indices.
-
-Conventions: z up; suspension travel = strut extension from static mid-stroke (m, + = wheel
-moves away from the body); strut force + = extension; pitch + = nose down; the front wheel sits
-at +x. The tyre is a point-follower spring-damper on the road that can only push.
+The readouts (wheel height and velocity, mount velocity, tyre force) are in ``step``, which
+reads the state through the named layout that ``Fleet.layout`` gives.
 """
 
 from __future__ import annotations
@@ -131,22 +127,6 @@ def body_pitch_inertia(params: VehicleParams) -> float:
     return own
 
 
-def build_fleet(params: VehicleParams, n: int, *, timestep: float, strut_damping: bool) -> mujoco.MjModel:
-    """``n`` independent quarter cars in one model (prefixes ``v0_``, ``v1_``, …), side by side."""
-    if n < 1:
-        raise VehicleError(f"a fleet needs at least one vehicle, got {n}")
-    parent = mujoco.MjSpec()
-    template = configured_spec("quarter_car", params, timestep=timestep, strut_damping=strut_damping)
-    parent.option.timestep = timestep
-    parent.option.integrator = template.option.integrator
-    parent.option.gravity = template.option.gravity
-    parent.option.disableflags = template.option.disableflags
-    for k in range(n):
-        child = configured_spec("quarter_car", params, timestep=timestep, strut_damping=strut_damping)
-        parent.worldbody.add_frame(pos=[0.0, 3.0 * k, 0.0]).attach_body(child.body("body"), f"v{k}_", "")
-    return parent.compile()
-
-
 def corner_static_loads(model: str, params: VehicleParams) -> tuple[float, ...]:
     """Sprung weight each strut carries at rest (N), front first."""
     if model == "quarter_car":
@@ -171,184 +151,95 @@ def silence_mujoco_warnings() -> None:
     mujoco.set_mju_user_warning(lambda message: None)
 
 
-class Vehicle:
-    """A compiled vehicle with named readouts and the tyre model.
+class Fleet:
+    """N cars of one model in one ``MjModel`` (prefixes ``v0_``, ``v1_``, …, side by side), each with
+    its own parameters, and each car's own model with its end stops for the steps it starts near one.
 
-    Call ``begin_step()`` (kinematics of the current state), read, ``set_strut_forces``,
-    ``apply_tyres``, then ``end_step()`` (integrate) — MuJoCo's mj_step1 / mj_step2 split.
+    The fleet model has no end stops (its strut joints are unlimited): a step with no stop engaged
+    is the same arithmetic for a car in any fleet, so a car's numbers never depend on its
+    neighbours; ``step.run_fleet`` moves a car that starts a step near a stop to its own model,
+    where the stop's contact is integrated in ``impact_substeps`` fine steps of ``timestep``/k.
 
-    ``impact_substeps`` k > 1: a step that starts at, or within two steps' travel of, an end stop is
-    integrated as k MuJoCo steps of ``timestep``/k (``near_end_stop``, ``end_step(fine=True)``,
-    ``impact_substep``): the stops' 5 ms contact converges at first order in the step, the rest of
-    the car does not need it.
+    Conventions: z up; suspension travel = strut extension from static mid-stroke (m, + = wheel
+    moves away from the body); strut force + = extension; pitch + = nose down; the front wheel
+    sits at +x. The tyre is a point-follower spring-damper on the road that can only push.
     """
 
-    def __init__(self, model: str, params: VehicleParams, *, timestep: float, strut_damping: bool,
+    def __init__(self, model: str, params: list[VehicleParams], *, timestep: float, strut_damping: list[bool],
                  impact_substeps: int = 1) -> None:
+        if not params:
+            raise VehicleError("a fleet needs at least one vehicle")
         if not (isinstance(impact_substeps, int) and impact_substeps >= 1):
             raise VehicleError(f"impact_substeps must be an integer >= 1, got {impact_substeps!r}")
         silence_mujoco_warnings()
         self.name = model
-        self.params = params
+        self.params = list(params)
         self.corners = MODELS[model]
-        self.model = compiled_model(model, params, timestep, strut_damping)
-        self.impact_substeps = impact_substeps
-        self.fine_model = (compiled_model(model, params, timestep / impact_substeps, strut_damping)
-                           if impact_substeps > 1 else self.model)
-        self.data = mujoco.MjData(self.model)
-        m = self.model
-        jid = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)  # noqa: E731
-        self._qz = m.jnt_qposadr[jid("body_z")]
-        self._vz = m.jnt_dofadr[jid("body_z")]
-        pitch = jid("body_pitch")
-        self._qp = m.jnt_qposadr[pitch] if pitch >= 0 else -1
-        self._vp = m.jnt_dofadr[pitch] if pitch >= 0 else -1
-        self._qs = [m.jnt_qposadr[jid(f"strut_{c}")] for c in self.corners]
-        self._vs = [m.jnt_dofadr[jid(f"strut_{c}")] for c in self.corners]
-        self._wheel = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"wheel_{c}") for c in self.corners]
-        self._act = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"eha_{c}") for c in self.corners]
-        a = params.front_arm_m
-        self.arm = [0.0] if model == "quarter_car" else [a, -(params.wheelbase_m - a)]
-        self.static_loads = corner_static_loads(model, params)
-        unsprung_w = params.unsprung_mass_kg * GRAVITY
-        self.tyre_static = [s + unsprung_w for s in self.static_loads]
-        self._deflection0 = [f / params.tyre_stiffness_n_per_m for f in self.tyre_static]
-        self.tyre_load = [f for f in self.tyre_static]
         self.timestep = timestep
-        self.refresh()
+        self.impact_substeps = impact_substeps
+        parent = mujoco.MjSpec()
+        template = configured_spec(model, params[0], timestep=timestep, strut_damping=strut_damping[0])
+        for key in ("timestep", "integrator", "gravity", "disableflags"):
+            setattr(parent.option, key, getattr(template.option, key))
+        for k, (p, damped) in enumerate(zip(params, strut_damping)):
+            child = configured_spec(model, p, timestep=timestep, strut_damping=damped)
+            for c in self.corners:
+                child.joint(f"strut_{c}").limited = mujoco.mjtLimited.mjLIMITED_FALSE
+            parent.worldbody.add_frame(pos=[0.0, 3.0 * k, 0.0]).attach_body(child.body("body"), f"v{k}_", "")
+        self.model = parent.compile()
+        self.data = mujoco.MjData(self.model)
+        # Each car's own model: end stops on, the fine step of an impact.
+        self.own_models = [compiled_model(model, p, timestep / impact_substeps, damped)
+                           for p, damped in zip(params, strut_damping)]
+        self.own_data = [mujoco.MjData(m) for m in self.own_models]
 
-    # -- stepping ----------------------------------------------------------------------------------
-    def begin_step(self, fine: bool = False) -> None:
-        """Kinematics of the current state; ``fine`` on an impact sub-step."""
-        mujoco.mj_step1(self.fine_model if fine else self.model, self.data)
-        self.refresh()
-
-    def end_step(self, fine: bool = False) -> None:
-        """Integrate one step, or (``fine``) the first of ``impact_substeps`` steps."""
-        mujoco.mj_step2(self.fine_model if fine else self.model, self.data)
-        self.refresh()
-
-    def near_end_stop(self) -> bool:
-        """Whether a strut is at its end stop, or within two steps' travel at its present speed (m, m/s)."""
-        if self.impact_substeps == 1:
-            return False
-        stroke, reach = self.params.stroke_half_m, 2.0 * self.timestep
-        q, v = self._q, self._v
-        for a, b in zip(self._qs, self._vs):  # a plain loop: this runs every physics step
-            if abs(q[a]) + reach * abs(v[b]) > stroke:
-                return True
-        return False
-
-    def impact_substep(self, road_z: list[float], road_v: list[float]) -> None:
-        """One further fine step: kinematics, tyres on the step's road, integration; strut forces held."""
-        self.begin_step(fine=True)
-        self.apply_tyres(road_z, road_v)
-        self.end_step(fine=True)
-
-    def layout(self) -> list[int]:
-        """Where the state lives, for code that reads ``data`` directly (the compiled loop): qpos and
-        dof addresses of heave and pitch (−1 on the quarter car), then per corner of two (zeros for a
-        missing one) the strut's qpos and dof addresses, then the wheel body ids and strut actuator ids."""
-        out = [self._qz, self._vz, self._qp, self._vp] + [0] * 8
-        for k in range(len(self.corners)):
-            out[4 + 2 * k], out[5 + 2 * k] = self._qs[k], self._vs[k]
-            out[8 + k], out[10 + k] = self._wheel[k], self._act[k]
+    def layout(self, k: int) -> dict[str, object]:
+        """Car k's entries of ``records.CAR`` that say where its state lives: indices in its own
+        model, and the offsets of its block in the fleet model (checked to be one contiguous block)."""
+        own, fleet = self.own_models[k], self.model
+        joint = lambda m, name: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)  # noqa: E731
+        local = lambda name: joint(own, name)  # noqa: E731
+        prefixed = lambda name: joint(fleet, f"v{k}_{name}")  # noqa: E731
+        out: dict[str, object] = {"n_corners": len(self.corners), "nq": own.nq, "nv": own.nv, "nu": own.nu,
+                                  "nb": own.nbody - 1}
+        out["q0"] = int(fleet.jnt_qposadr[prefixed("body_z")] - own.jnt_qposadr[local("body_z")])
+        out["v0"] = int(fleet.jnt_dofadr[prefixed("body_z")] - own.jnt_dofadr[local("body_z")])
+        body = lambda m, name: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)  # noqa: E731
+        out["b0"] = body(fleet, f"v{k}_body") - body(own, "body")
+        act = lambda m, name: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, name)  # noqa: E731
+        out["u0"] = act(fleet, f"v{k}_eha_{self.corners[0]}") - act(own, f"eha_{self.corners[0]}")
+        out["q_heave"], out["v_heave"] = int(own.jnt_qposadr[local("body_z")]), int(own.jnt_dofadr[local("body_z")])
+        pitch = local("body_pitch")
+        out["q_pitch"] = int(own.jnt_qposadr[pitch]) if pitch >= 0 else -1
+        out["v_pitch"] = int(own.jnt_dofadr[pitch]) if pitch >= 0 else -1
+        out["q_strut"] = [int(own.jnt_qposadr[local(f"strut_{c}")]) for c in self.corners]
+        out["v_strut"] = [int(own.jnt_dofadr[local(f"strut_{c}")]) for c in self.corners]
+        out["wheel"] = [body(own, f"wheel_{c}") for c in self.corners]
+        out["actuator"] = [act(own, f"eha_{c}") for c in self.corners]
+        for name, n in (("q", own.nq), ("v", own.nv), ("u", own.nu), ("b", own.nbody - 1)):
+            first = out[name + "0"] + (1 if name == "b" else 0)
+            if not 0 <= first <= {"q": fleet.nq, "v": fleet.nv, "u": fleet.nu, "b": fleet.nbody}[name] - n:
+                raise VehicleError(f"car {k}'s {name} block is not contiguous in the fleet model")
         return out
 
-    @property
-    def tyre_static_deflection(self) -> list[float]:
-        """Each tyre's static deflection under its corner's weight (m)."""
-        return list(self._deflection0)
+    def arms(self, k: int) -> list[float]:
+        """Each strut's distance ahead of the CG (m): 0 on the quarter car."""
+        p = self.params[k]
+        return [0.0] if self.name == "quarter_car" else [p.front_arm_m, -(p.wheelbase_m - p.front_arm_m)]
 
-    def refresh(self) -> None:
-        """Re-read the state (also after ``data`` was advanced from outside ``begin_step``/``end_step``).
+    def tyre_static(self, k: int) -> list[float]:
+        """Each tyre's load at rest (N): its corner's sprung weight and its wheel's."""
+        p = self.params[k]
+        return [s + p.unsprung_mass_kg * GRAVITY for s in corner_static_loads(self.name, p)]
 
-        Readouts use Python copies of the state: one conversion per step instead of one per read."""
-        self._q = self.data.qpos.tolist()
-        self._v = self.data.qvel.tolist()
-
-    def set_strut_forces(self, forces: list[float]) -> None:
-        ctrl = self.data.ctrl
-        for k, f in zip(self._act, forces):
-            ctrl[k] = f
-
-    def apply_tyres(self, road_z: list[float], road_v: list[float]) -> None:
-        """Tyre forces from road height (m) and velocity (m/s) under each wheel; lift-off allowed."""
-        p = self.params
-        xfrc = self.data.xfrc_applied
-        for k, (zr, vr) in enumerate(zip(road_z, road_v)):
-            zw, vw = self.wheel_height(k), self.wheel_velocity(k)
-            f = p.tyre_stiffness_n_per_m * (self._deflection0[k] + zr - zw) + p.tyre_damping_n_s_per_m * (vr - vw)
-            f = f if f > 0.0 else 0.0
-            self.tyre_load[k] = f
-            xfrc[self._wheel[k], 2] = f
-
-    # -- readouts ----------------------------------------------------------------------------------
-    def pitch(self) -> float:
-        return self._q[self._qp] if self._qp >= 0 else 0.0
-
-    def pitch_rate(self) -> float:
-        return self._v[self._vp] if self._vp >= 0 else 0.0
-
-    def pitch_acceleration(self) -> float:
-        return float(self.data.qacc[self._vp]) if self._vp >= 0 else 0.0
-
-    def body_height(self) -> float:
-        """Heave of the body's centre of mass from static equilibrium (m)."""
-        return self._q[self._qz]
-
-    def heave_acceleration(self) -> float:
-        """Vertical acceleration of the body's centre of mass (m/s²), valid after ``end_step``."""
-        return float(self.data.qacc[self._vz])
-
-    def body_velocity_at_cg(self) -> float:
-        """Vertical velocity of the body's centre of mass (m/s)."""
-        return self._v[self._vz]
-
-    def body_velocity(self, k: int) -> float:
-        """Absolute vertical velocity of the body above strut k (m/s)."""
-        if self._qp < 0:
-            return self._v[self._vz]
-        return self._v[self._vz] - self.arm[k] * math.cos(self.pitch()) * self.pitch_rate()
-
-    def body_acceleration(self, k: int) -> float:
-        """Vertical acceleration of the body above strut k (m/s²), valid after ``end_step``."""
-        th, w = self.pitch(), self.pitch_rate()
-        return self.heave_acceleration() - self.arm[k] * (math.cos(th) * self.pitch_acceleration() - math.sin(th) * w * w)
-
-    def suspension_travel(self, k: int) -> float:
-        return self._q[self._qs[k]]
-
-    def suspension_velocity(self, k: int) -> float:
-        return self._v[self._vs[k]]
-
-    def suspension_acceleration(self, k: int) -> float:
-        """Strut k's extension acceleration (m/s²) of the last step: valid from ``end_step`` until the next."""
-        return float(self.data.qacc[self._vs[k]])
-
-    def wheel_height(self, k: int) -> float:
-        """Wheel centre height from its static position (m)."""
-        q = self._q
-        if self._qp < 0:
-            return q[self._qz] - q[self._qs[k]]
-        th, s = q[self._qp], q[self._qs[k]]
-        return q[self._qz] - self.arm[k] * math.sin(th) - (WHEEL_DROP_M + s) * math.cos(th) + WHEEL_DROP_M
-
-    def wheel_velocity(self, k: int) -> float:
-        q, v = self._q, self._v
-        if self._qp < 0:
-            return v[self._vz] - v[self._vs[k]]
-        th, w = q[self._qp], v[self._vp]
-        s, sd = q[self._qs[k]], v[self._vs[k]]
-        return v[self._vz] - self.arm[k] * math.cos(th) * w + (WHEEL_DROP_M + s) * math.sin(th) * w - sd * math.cos(th)
-
-    def mujoco_warnings(self) -> list[str]:
-        """MuJoCo's warnings raised so far in this run (each names what went wrong), or []."""
-        counts = self.data.warning.number
-        if not counts.any():
-            return []
+    def mujoco_warnings(self, k: int) -> list[str]:
+        """MuJoCo's warnings raised so far in car k's run (the fleet's and its own model's), or []."""
+        counts = self.data.warning.number + self.own_data[k].warning.number
         return [f"{mujoco.mjtWarning(w).name} ×{int(n)}" for w, n in enumerate(counts) if n > 0]
 
-    def state_summary(self) -> str:
-        return (f"body_z={self.data.qpos[self._qz]:.4g} m, pitch={self.pitch():.4g} rad, "
-                + ", ".join(f"travel_{c}={self.suspension_travel(k):.4g} m" for k, c in enumerate(self.corners)))
+    def state_summary(self, k: int, layout: dict[str, object]) -> str:
+        q = self.data.qpos
+        q0 = layout["q0"]
+        pitch = q[q0 + layout["q_pitch"]] if layout["q_pitch"] >= 0 else 0.0
+        return (f"body_z={q[q0 + layout['q_heave']]:.4g} m, pitch={pitch:.4g} rad, "
+                + ", ".join(f"travel_{c}={q[q0 + a]:.4g} m" for c, a in zip(self.corners, layout["q_strut"])))

@@ -1,49 +1,86 @@
-"""Lockstep batches give each vehicle exactly the result of its own run."""
+"""A fleet of cars in lockstep gives each car exactly the result of its own run, and the compiled
+and interpreted runs of the one step source agree to the last bit."""
 
+from dataclasses import replace
+
+import numpy as np
 import pytest
 
 from suspension import scenario as sc
 from suspension.batch import simulate_batch
+from suspension.control import Groundhook, Hybrid, LQR, Skyhook
 from suspension.eha import preset
-from suspension.sim import Variant, simulate
+from suspension.sim import Variant, simulate, simulate_fleet
 
 
-@pytest.mark.parametrize("physics_dt_s", [2e-4, 1e-3])  # single-rate, and five EHA steps per physics step
-def test_batch_equals_single_runs_with_different_actuators_and_roads(physics_dt_s):
-    spec, _ = sc.load("iso8608_c_72kmh", ["duration_s=1.5", f"physics_dt_s={physics_dt_s}"])
+def _floats(metrics):
+    return {k: v for k, v in metrics.items() if isinstance(v, float)}
+
+
+def _mixed_fleet(name, sets):
+    """Cars that differ in every per-car input: vehicle, controller type and gains, actuator, road, speed."""
+    spec, _ = sc.load(name, sets)
     cfg = sc.build_config(spec)
-    other_road = sc.build_road(sc.load("iso8608_c_72kmh", ["duration_s=1.5", "road.seed=9"])[0])
-    assert simulate(cfg, Variant("improved", "eha", preset("improved")), keep_traces=False).info["eha_substeps"] == (
-        1 if physics_dt_s == 2e-4 else 5)
-    variants = [Variant("baseline", "eha", preset("baseline")), Variant("improved", "eha", preset("improved")),
-                Variant("mid", "eha", preset("baseline", inertia_scale=0.7, peak_torque_nm=15.0))]
-    roads = [cfg.road, cfg.road, other_road]
-    batch = simulate_batch(cfg, variants, roads)
-    for v, road, got in zip(variants, roads, batch):
-        alone = simulate(type(cfg)(**{**cfg.__dict__, "road": road}), v, keep_traces=False).metrics
-        for key, value in alone.items():
-            if isinstance(value, float):
-                assert got[key] == pytest.approx(value, rel=1e-9, abs=1e-12), (v.name, key)
+    other_road = sc.build_road(sc.load(name, [*sets, "road.seed=9"])[0]) if spec.road.type != "bump" else cfg.road
+    p = cfg.vehicle
+    cars = [
+        (cfg, Variant("baseline", "eha", preset("baseline"))),
+        (replace(cfg, road=other_road, controller=Groundhook(7e3)), Variant("improved", "eha", preset("improved"))),
+        (replace(cfg, vehicle=replace(p, sprung_mass_kg=1600.0, spring_stiffness_n_per_m=1.3e5),
+                 controller=Hybrid(1.5e4, 8e3, 0.6)),
+         Variant("mid", "eha", preset("baseline", inertia_scale=0.7, peak_torque_nm=15.0))),
+        (replace(cfg, controller=LQR(), speed_m_s=cfg.speed_m_s * 0.8), Variant("ideal", "ideal")),
+        (replace(cfg, vehicle=replace(p, damping_n_s_per_m=6e3), controller=Skyhook(1e4)),
+         Variant("passive", "passive")),
+    ]
+    return [c for c, _ in cars], [v for _, v in cars]
+
+
+FLEETS = [("iso8608_c_72kmh", ["duration_s=1.5"]),
+          ("iso8608_c_72kmh", ["duration_s=1.5", "physics_dt_s=1e-3"]),  # five EHA steps per physics step
+          ("speed_bump_20kmh", ["road.x_m=5", "duration_s=2", "log_hz=1000"]),  # end-stop impacts, sub-stepped
+          ("half_car_iso8608_c_72kmh", ["duration_s=1.2"]),
+          ("half_car_speed_bump_20kmh", ["road.x_m=5", "duration_s=2", "log_hz=1000"])]
+
+
+@pytest.mark.parametrize("name,sets", FLEETS, ids=lambda x: x if isinstance(x, str) else "-".join(x))
+def test_each_car_of_a_mixed_fleet_gets_its_own_run(name, sets):
+    cfgs, variants = _mixed_fleet(name, sets)
+    fleet = simulate_fleet(cfgs, variants)
+    hits = 0
+    for cfg, v, got in zip(cfgs, variants, fleet):
+        alone = simulate(cfg, v, keep_traces=False)
+        assert _floats(got.metrics) == _floats(alone.metrics), v.name  # exactly, not merely to 1e-9
+        assert got.info == alone.info
+        hits += alone.metrics["end_stop_time_fraction"] > 0
+    if "bump" in name:
+        assert hits > 0  # some car does go through the sub-stepped end stops
+
+
+def test_fleet_compiled_equals_interpreted_bit_for_bit():
+    cfgs, variants = _mixed_fleet("half_car_speed_bump_20kmh", ["road.x_m=5", "duration_s=1.2", "log_hz=1000"])
+    fast = simulate_fleet(cfgs, variants, engine="compiled", full_log=True, keep_traces=True)
+    slow = simulate_fleet(cfgs, variants, engine="python", full_log=True, keep_traces=True)
+    for a, b in zip(fast, slow):
+        assert a.metrics == b.metrics
+        assert a.signals.keys() == b.signals.keys()
+        for key in a.signals:
+            assert np.array_equal(a.signals[key], b.signals[key]), key
+
+
+def test_batch_of_variants_orders_the_actuators_as_their_own_runs_do():
+    spec, _ = sc.load("iso8608_c_72kmh", ["duration_s=1.5"])
+    cfg = sc.build_config(spec)
+    batch = simulate_batch(cfg, [Variant("baseline", "eha", preset("baseline")),
+                                 Variant("improved", "eha", preset("improved"))])
     assert batch[1]["body_accel_rms"] < batch[0]["body_accel_rms"]
+    assert batch[1]["energy_electrical_j"] < batch[0]["energy_electrical_j"]
 
 
-def test_batch_substeps_end_stop_impacts_as_a_single_run_does():
-    spec, _ = sc.load("speed_bump_20kmh", ["road.x_m=5", "duration_s=2", "physics_dt_s=2e-4", "log_hz=1000"])
-    cfg = sc.build_config(spec)
-    v = Variant("baseline", "eha", preset("baseline"))
-    alone = simulate(cfg, v, keep_traces=False).metrics
-    assert alone["end_stop_time_fraction"] > 0
-    (got,) = simulate_batch(cfg, [v])
-    for key, value in alone.items():
-        if isinstance(value, float):
-            assert got[key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
-
-
-def test_batch_refuses_what_it_does_not_cover():
+def test_a_fleet_refuses_cars_that_cannot_share_a_model_step():
     spec, _ = sc.load("iso8608_c_72kmh", ["duration_s=0.1"])
     cfg = sc.build_config(spec)
-    with pytest.raises(ValueError, match="EHA variants"):
-        simulate_batch(cfg, [Variant("passive", "passive")])
-    half, _ = sc.load("half_car_iso8608_c_72kmh", ["duration_s=0.1"])
-    with pytest.raises(ValueError, match="quarter car"):
-        simulate_batch(sc.build_config(half), [Variant("baseline", "eha", preset("baseline"))])
+    with pytest.raises(ValueError, match="must share model, physics_dt_s"):
+        simulate_fleet([cfg, replace(cfg, physics_dt_s=1e-4)], [Variant("ideal", "ideal")] * 2)
+    with pytest.raises(ValueError, match="one variant per car"):
+        simulate_fleet([cfg, cfg], [Variant("ideal", "ideal")])

@@ -189,7 +189,7 @@ def test_trace_export_has_a_row_per_log_sample_and_json_says_how_it_was_made(tmp
     assert time_s.size == 500 and np.all(np.diff(time_s) > 0)  # 0.5 s at 1 kHz
     assert {"passive/comfort/body_accel", "ideal/suspension/travel", "ideal/force/delivered"} <= set(table)
     payload = json.loads(js.read_text())
-    assert payload["versions"]["suspension"] and payload["variants"]["ideal"]["info"]["engine"] == "python"
+    assert payload["versions"]["suspension"] and payload["variants"]["ideal"]["info"]["engine"] == "compiled"
     assert "name: t" in payload["scenario_text"]
 
 

@@ -1,4 +1,5 @@
-"""The compiled loop is the Python loop: same traces, metrics and EHA state, bit for bit."""
+"""The compiled and the interpreted runs of the one step source: same traces, metrics and EHA
+state, bit for bit."""
 
 import numpy as np
 import pytest
@@ -16,7 +17,7 @@ SCENARIOS = [("iso8608_c_72kmh", []), ("iso8608_c_72kmh_lqr", []),
 
 
 @pytest.mark.parametrize("name,sets", SCENARIOS, ids=lambda x: x if isinstance(x, str) else "-".join(x))
-def test_compiled_loop_equals_python_loop_bit_for_bit(name, sets):
+def test_compiled_run_equals_interpreted_run_bit_for_bit(name, sets):
     spec, _ = sc.load(name, ["duration_s=2.3", *sets])  # blocks of 1 s and a partial one
     cfg = sc.build_config(spec)
     for variant in spec.variants:
@@ -28,29 +29,21 @@ def test_compiled_loop_equals_python_loop_bit_for_bit(name, sets):
             assert np.array_equal(py.signals[key], fast.signals[key]), (variant, key)
         assert py.metrics == fast.metrics
         assert (py.info.pop("engine"), fast.info.pop("engine")) == ("python", "compiled")
-        assert py.info == fast.info  # the EHA energy account came back from the kernel intact
+        assert py.info == fast.info  # the EHA energy accounts came back intact
 
 
-def test_auto_engine_compiles_long_runs_only():
-    from suspension.sim import COMPILED_MIN_STEPS
-
-    def engine_for(duration_s, variant="improved", physics_dt_s=2e-4):
-        spec, _ = sc.load("iso8608_c_72kmh", [f"duration_s={duration_s}", f"physics_dt_s={physics_dt_s}"])
-        return simulate(sc.build_config(spec), sc.build_variant(spec, variant), keep_traces=False).info["engine"]
-
-    threshold_s = COMPILED_MIN_STEPS * 2e-4
-    assert engine_for(1.0) == "python" and engine_for(threshold_s) == "compiled"
-    # The threshold counts EHA steps: five per 1 ms physics step, none on the passive car.
-    assert engine_for(threshold_s, physics_dt_s=1e-3) == "compiled"
-    assert engine_for(threshold_s, "passive", physics_dt_s=1e-3) == "python"
-    spec, _ = sc.load("iso8608_c_72kmh", ["duration_s=1"])
+def test_auto_engine_compiles_every_shipped_law_and_refuses_unknown_engines():
+    spec, _ = sc.load("iso8608_c_72kmh", ["duration_s=0.2"])
+    for variant in ("passive", "improved"):
+        assert simulate(sc.build_config(spec), sc.build_variant(spec, variant), keep_traces=False).info[
+            "engine"] == "compiled"
     with pytest.raises(ValueError, match="engine must be"):
         simulate(sc.build_config(spec), sc.build_variant(spec, "passive"), engine="numba")
 
 
 def test_a_user_force_law_runs_on_the_interpreted_loop_with_a_note():
-    """The compiled loop runs the shipped controllers only; any other force law must still run (it
-    crashed above 10 s before), on the interpreted loop, with the same numbers."""
+    """The compiled loop runs the shipped controllers only; any other force law runs on the
+    interpreted copy of the same source, with the same numbers."""
     from dataclasses import dataclass
 
     from suspension.control import CornerState, Skyhook
@@ -62,7 +55,7 @@ def test_a_user_force_law_runs_on_the_interpreted_loop_with_a_note():
         def force(self, s: CornerState) -> float:
             return -self.c * s.body_velocity
 
-    spec, _ = sc.load("iso8608_c_72kmh", ["duration_s=10.5"])
+    spec, _ = sc.load("iso8608_c_72kmh", ["duration_s=1.5"])
     cfg = sc.build_config(spec)
     v = sc.build_variant(spec, "improved")
     shipped = simulate(type(cfg)(**{**cfg.__dict__, "controller": Skyhook(2.0e4)}), v, keep_traces=False)

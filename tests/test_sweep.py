@@ -69,7 +69,7 @@ def test_local_cluster_and_local_processes_give_identical_rows(tmp_path):
 
 
 def test_interrupted_sweep_keeps_rows_and_resumes(tmp_path):
-    sweep = _sweep_file(tmp_path, "  eha.peak_torque_nm: {linspace: [8, 20, 8]}\n", duration=3.0)
+    sweep = _sweep_file(tmp_path, "  eha.peak_torque_nm: {linspace: [8, 20, 8]}\n", duration=20.0)
     out = tmp_path / "r.parquet"
     parts = out.with_name(out.name + ".parts")
     proc = subprocess.Popen([sys.executable, "-m", "suspension", "sweep", str(sweep), "--workers", "1", "--out",

@@ -43,29 +43,23 @@ class BenchResult:
 def run_bench(params: EHAParams, command: Callable[[float], float], duration_s: float, *,
               dt: float = BENCH_DT_S, load_force: Callable[[float], float] | None = None) -> BenchResult:
     """Simulate the rig in position mode; ``command(t)`` in m, ``load_force(t)`` in N."""
+    from .. import engine, step
+
     eha = EHA(params, dt, mode="position", load_mass_kg=BENCH_LOAD_MASS_KG)
     n = int(round(duration_s / dt))
     t = (np.arange(n) + 1) * dt
-    cols = {k: np.empty(n) for k in ("command", "position", "current", "speed", "torque", "pressure",
-                                     "voltage", "winding_temperature_c")}
-    at_limit = relief = 0
-    for k in range(n):
-        t_start = k * dt
-        ref = command(t_start)
-        eha.step(ref, load_force=load_force(t_start) if load_force else 0.0)
-        s = eha.state
-        cols["command"][k] = ref
-        cols["position"][k] = s[3]
-        cols["current"][k] = s[0]
-        cols["speed"][k] = s[1]
-        cols["torque"][k] = eha.motor_torque
-        cols["pressure"][k] = s[2]
-        cols["voltage"][k] = eha.voltage
-        cols["winding_temperature_c"][k] = eha.winding_temperature_c
-        at_limit += eha.drive.saturated_current
-        relief += eha.relief_flow > 0
-    return BenchResult(time=t, energy=eha.energy.as_dict(), time_at_current_limit_fraction=at_limit / n,
-                       relief_active_fraction=relief / n, **cols)
+    starts = np.arange(n) * dt  # inputs are held over each step from its start
+    commands = np.array([command(ts) for ts in starts], float)
+    loads = np.array([load_force(ts) for ts in starts], float) if load_force else np.zeros(n)
+    out = np.zeros((len(step.BENCH_ROWS), n))
+    # Compiled when numba is there (the same source as the interpreted copy, same numbers).
+    functions = engine.compiled() or engine.interpreted()
+    functions.bench_run(eha.coef, eha.record, commands, loads, out)
+    rows = dict(zip(step.BENCH_ROWS, out))
+    cols = {k: rows[k] for k in ("position", "current", "speed", "pressure", "voltage", "winding_temperature_c")}
+    return BenchResult(time=t, command=commands, torque=eha.drive.kt * rows["current"], energy=eha.energy.as_dict(),
+                       time_at_current_limit_fraction=float(np.mean(rows["at_current_limit"])),
+                       relief_active_fraction=float(np.mean(rows["relief_active"])), **cols)
 
 
 def step_test(params: EHAParams, amplitude_m: float, *, duration_s: float = 4.0, dt: float = BENCH_DT_S,

@@ -12,7 +12,8 @@ and, on the bench (``load_mass_kg`` given), the load mass on the piston (Eq. 3):
 Sign convention: + piston displacement/velocity = extension; + pressure pushes the piston out;
 the force returned to a strut mount is F = A·p − K_vp·v on the rod, + = extension.
 
-Between drive ticks the inputs (phase voltage U and piston velocity or external force) are held,
+The arithmetic of a step lives in ``step`` (shared with the vehicle runs); this module builds the
+coefficients and reads the state. Between drive ticks the inputs (phase voltage U and piston velocity or external force) are held,
 so the linear core is advanced exactly by its zero-order-hold discretisation. Nonlinear limits act
 on top: the drive clamps voltage, current (torque), power and speed references; the cross-port
 relief valve caps |p| and dissipates the excess; the make-up check valves hold the low-pressure
@@ -28,12 +29,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import expm
 
-from .drive import ArrayOps, CascadeDrive, ScalarOps
+from .drive import CascadeDrive
 from .params import EHAParams
 
 SPEED_LIMIT_FRACTION = 0.99  # |ω| at or above this share of the speed limit counts as "at the speed limit"
-END_STOP_STIFFNESS_N_PER_M = 5.0e7  # bench rig end stops: steel-on-steel with an elastomer pad
-END_STOP_DAMPING_N_S_PER_M = 2.0e5
 
 
 def continuous_matrices(params: EHAParams, load_mass_kg: float | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -131,26 +130,21 @@ class DutyAccount:
     temperature_peak: float = -math.inf  # °C
 
 
-def _stack_accounts(cls, accounts: list):
-    """One account whose every field is an array (N,) of ``accounts``' values."""
-    return cls(**{f: np.array([getattr(a, f) for a in accounts]) for f in cls.__dataclass_fields__})
-
-
-def _pick_account(cls, stacked, k: int):
-    """Vehicle k's account of a stacked one."""
-    return cls(**{f: float(getattr(stacked, f)[k]) for f in cls.__dataclass_fields__})
-
-
 class EHA:
     """One electro-hydrostatic actuator with its drive, stepped at a fixed ``dt`` (s).
 
     ``mode``: ``"force"`` (command = force demand on the piston, N) or ``"position"``
     (command = piston position, m). ``load_mass_kg``: None for a strut (piston motion given from
     outside each step), or the bench's load mass (the piston and mass are states here).
+
+    The object holds the actuator's constants and state as named records (``records.EHA_COEF``,
+    ``EHA_STATE``); ``step`` runs ``step.eha_step`` on them, the arithmetic the vehicle runs too.
     """
 
     def __init__(self, params: EHAParams, dt: float, *, mode: str = "force",
                  load_mass_kg: float | None = None) -> None:
+        from .. import records
+
         if not (dt > 0 and math.isfinite(dt)):
             raise ValueError(f"EHA step dt must be > 0 s, got {dt!r}")
         if load_mass_kg is not None and not load_mass_kg > 0:
@@ -161,75 +155,96 @@ class EHA:
         self.load_mass = load_mass_kg
         self.drive = CascadeDrive(params, dt, mode)
         a, b = continuous_matrices(params, load_mass_kg)
-        self._ad, self._bd = zoh(a, b, dt)
-        hyd, mot, th = params.hydraulic, params.motor, params.thermal
-        self._R, self._L, self._J = mot.resistance_ohm, mot.inductance_h, mot.inertia
-        self._kvm, self._kt = mot.viscous_nm_s_per_rad, mot.torque_constant_nm_per_a
-        self._A, self._D, self._C = hyd.piston_area_m2, hyd.displacement_m3_per_rad, hyd.oil_capacitance
-        self._k_pump, self._k_cyl, self._k_byp = (hyd.pump_leakage_m3_per_s_pa, hyd.cylinder_leakage_m3_per_s_pa,
-                                                  hyd.bypass_m3_per_s_pa)
-        self._kvp = hyd.piston_damping_n_s_per_m
-        self._p_relief = hyd.relief_pressure
-        self._p_boost = hyd.reservoir_pressure_pa
-        self._stroke = hyd.stroke_half_m
-        self._th_decay = math.exp(-dt / (th.resistance_k_per_w * th.capacitance_j_per_k))
-        self._th_rth, self._th_amb = th.resistance_k_per_w, th.ambient_c
-        self._w_at_limit = SPEED_LIMIT_FRACTION * mot.max_speed_rad_s
-        self._ops = ScalarOps
+        ad, bd = zoh(a, b, dt)
+        hyd, mot, th, d = params.hydraulic, params.motor, params.thermal, self.drive
+        self.coef = np.zeros(1, records.EHA_COEF)  # one record, kept as an array: numba reads it in place
+        c = self.coef[0]
+        n = ad.shape[0]
+        c["ad"][:n, :n], c["bd_voltage"][:n], c["bd_external"][:n] = ad, bd[:, 0], bd[:, 1]
+        values = dict(
+            n_states=n, bench=int(self.bench), load_mass=load_mass_kg or 0.0, stroke=hyd.stroke_half_m, dt=dt,
+            resistance=mot.resistance_ohm, inductance=mot.inductance_h, inertia=mot.inertia,
+            viscous=mot.viscous_nm_s_per_rad, torque_constant=mot.torque_constant_nm_per_a,
+            back_emf=mot.back_emf_v_s_per_rad, piston_area=hyd.piston_area_m2,
+            displacement=hyd.displacement_m3_per_rad, capacitance=hyd.oil_capacitance,
+            pump_leakage=hyd.pump_leakage_m3_per_s_pa, cylinder_leakage=hyd.cylinder_leakage_m3_per_s_pa,
+            bypass=hyd.bypass_m3_per_s_pa, leak_total=d.leak_total, piston_damping=hyd.piston_damping_n_s_per_m,
+            relief_pressure=hyd.relief_pressure,
+            thermal_decay=math.exp(-dt / (th.resistance_k_per_w * th.capacitance_j_per_k)),
+            thermal_resistance=th.resistance_k_per_w, ambient=th.ambient_c,
+            speed_at_limit=SPEED_LIMIT_FRACTION * mot.max_speed_rad_s,
+            position_mode=int(mode == "position"), ratio_current=d.ratio_current, ratio_speed=d.ratio_speed,
+            ratio_outer=d.ratio_outer, t_current=d.t_current, t_speed=d.t_speed, t_outer=d.t_outer, kp_i=d.kp_i,
+            ki_i=d.ki_i, kp_w=d.kp_w, ki_w=d.ki_w, kx=d.kx, ki_x=d.ki_x, kv_ff=d.kv_ff, kp_p=d.kp_p, ki_p=d.ki_p,
+            ff_inertia=d.ff_inertia, ff_load=d.ff_load, k_pf=d.k_pf, brake_w2_per_m=d.brake_w2_per_m,
+            current_max=d.i_max, power_max=d.p_max, speed_max=d.w_max, voltage_max=d.u_max)
+        for key, value in values.items():
+            c[key] = value
         self.reset()
-
-    @classmethod
-    def stacked(cls, ehas: list["EHA"]) -> "EHA":
-        """N strut EHAs (fresh, same step and drive rates) advanced in lockstep by one object whose
-        coefficients and states are arrays (N,); ``energy_of(k)`` gives vehicle k's account."""
-        if any(e.bench for e in ehas) or len({e.dt for e in ehas}) != 1:
-            raise ValueError("stacking needs strut EHAs with one common step")
-        first = ehas[0]
-        out = cls.__new__(cls)
-        for key, value in first.__dict__.items():
-            if isinstance(value, float):
-                value = np.array([e.__dict__[key] for e in ehas])
-            out.__dict__[key] = value
-        out.dt, out.time, out.params = first.dt, first.time, first.params
-        out._ad_rows = [[np.array([e._ad_rows[r][c] for e in ehas]) for c in range(3)] for r in range(3)]
-        out._bd_u = [np.array([e._bd_u[r] for e in ehas]) for r in range(3)]
-        out._bd_exo = [np.array([e._bd_exo[r] for e in ehas]) for r in range(3)]
-        out.state = [np.array([e.state[r] for e in ehas]) for r in range(3)]
-        out.drive = CascadeDrive.stacked([e.drive for e in ehas])
-        out.energy = _stack_accounts(EnergyAccount, [e.energy for e in ehas])
-        out.duty = _stack_accounts(DutyAccount, [e.duty for e in ehas])
-        out.step_power = np.zeros(len(ehas))
-        out._ops = ArrayOps
-        out.size = len(ehas)
-        return out
-
-    def energy_of(self, k: int) -> EnergyAccount:
-        """Vehicle k's energy account of a stacked EHA."""
-        return _pick_account(EnergyAccount, self.energy, k)
-
-    def duty_of(self, k: int) -> DutyAccount:
-        """Vehicle k's duty account of a stacked EHA."""
-        return _pick_account(DutyAccount, self.duty, k)
 
     # -- state ---------------------------------------------------------------------------------
     def reset(self, position: float = 0.0) -> None:
-        n = 5 if self.bench else 3
-        # Plain floats: per-step numpy calls would cost more than the arithmetic they do.
-        self.state: list[float] = [0.0] * n
+        from .. import records
+
+        self.record = np.zeros(1, records.EHA_STATE)
+        s = self.record[0]
         if self.bench:
-            self.state[3] = position
-        self._ad_rows = [list(map(float, row)) for row in self._ad]
-        self._bd_u = [float(v) for v in self._bd[:, 0]]
-        self._bd_exo = [float(v) for v in self._bd[:, 1]]
-        self.drive.reset()
-        self.time = 0.0
-        self.winding_temperature_c = self.params.thermal.ambient_c
-        self.relief_flow = 0.0  # m³/s, mean over the last step
-        self.energy = EnergyAccount()
-        self.energy.stored_initial = self.energy.stored_final = self._stored(self.state)
-        self.duty = DutyAccount(temperature_peak=self.winding_temperature_c)
-        self.step_power = 0.0  # W, mean electrical power over the last step
-        self.voltage = 0.0
+            s["x"][3] = position
+        s["i_limit"] = self.drive.i_max
+        s["temperature"] = self.params.thermal.ambient_c
+        s["duty_temperature_peak"] = s["temperature"]
+        s["stored_initial"] = s["stored_final"] = _functions().stored_energy(self.coef[0], s)
+
+    @property
+    def state(self) -> list[float]:
+        """[i (A), ω (rad/s), p (Pa)] and on the bench [x (m), v (m/s)]."""
+        return self.record[0]["x"][:5 if self.bench else 3].tolist()
+
+    def _get(self, name: str) -> float:
+        return float(self.record[0][name])
+
+    @property
+    def time(self) -> float:
+        return self._get("time")
+
+    @property
+    def voltage(self) -> float:
+        """Phase voltage U of the last step, V."""
+        return self._get("voltage")
+
+    @property
+    def winding_temperature_c(self) -> float:
+        return self._get("temperature")
+
+    @property
+    def relief_flow(self) -> float:
+        """Oil vented by the relief valve, mean over the last step, m³/s."""
+        return self._get("relief_flow")
+
+    @property
+    def step_power(self) -> float:
+        """Mean electrical power over the last step, W."""
+        return self._get("step_power")
+
+    @property
+    def saturated_current(self) -> bool:
+        """The drive's current reference is clamped (peak torque or power limit)."""
+        return bool(self._get("sat_current"))
+
+    @property
+    def saturated_speed(self) -> bool:
+        """The drive's speed reference is clamped."""
+        return bool(self._get("sat_speed"))
+
+    @property
+    def energy(self) -> EnergyAccount:
+        s = self.record[0]
+        return EnergyAccount(**{f: float(s[f]) for f in EnergyAccount.__dataclass_fields__})
+
+    @property
+    def duty(self) -> DutyAccount:
+        s = self.record[0]
+        return DutyAccount(**{f: float(s["duty_" + f]) for f in DutyAccount.__dataclass_fields__})
 
     @property
     def current(self) -> float:
@@ -246,39 +261,33 @@ class EHA:
     @property
     def motor_torque(self) -> float:
         """Electromagnetic torque K_t·i, N·m."""
-        return self._kt * self.state[0]
+        return self.drive.kt * self.current
 
     @property
     def torque_limit(self) -> float:
         """Torque the drive may command now (peak torque, or less under the power limit), N·m."""
-        return self._kt * self.drive.i_limit
+        return self.drive.kt * self._get("i_limit")
 
     @property
     def at_speed_limit(self) -> bool:
         """|ω| ≥ SPEED_LIMIT_FRACTION · ω_max (the rotor's own state, not its reference)."""
-        return abs(self.state[1]) >= self._w_at_limit
+        return abs(self.speed) >= float(self.coef[0]["speed_at_limit"])
 
     @property
     def pump_flow(self) -> float:
         """Geometric pump flow D·ω, m³/s."""
-        return self._D * self.state[1]
+        return self.drive.disp * self.speed
 
     @property
     def chamber_pressures(self) -> tuple[float, float]:
         """Absolute chamber pressures (Pa): the make-up valves hold the low side at boost pressure."""
-        p = self.state[2]
-        return self._p_boost + max(p, 0.0), self._p_boost + max(-p, 0.0)
+        p, boost = self.pressure, self.params.hydraulic.reservoir_pressure_pa
+        return boost + max(p, 0.0), boost + max(-p, 0.0)
 
     @property
     def electrical_power(self) -> float:
         """U·i, W (negative = regeneration into the bus)."""
-        return self.voltage * self.state[0]
-
-    def _stored(self, s: list[float]) -> float:
-        e = 0.5 * self._L * s[0] ** 2 + 0.5 * self._J * s[1] ** 2 + 0.5 * self._C * s[2] ** 2
-        if self.bench:
-            e += 0.5 * self.load_mass * s[4] ** 2
-        return e
+        return self.voltage * self.current
 
     # -- stepping ------------------------------------------------------------------------------
     def step(self, command: float, *, piston_velocity: float = 0.0, piston_position: float = 0.0,
@@ -288,71 +297,20 @@ class EHA:
         Strut: give ``piston_velocity``/``piston_position`` (m/s, m) measured at the step start.
         Bench: give the external ``load_force`` (N, opposing extension when positive).
         """
-        s = self.state
-        i0, w0, p0 = s[0], s[1], s[2]
-        if self.bench:
-            x, v = s[3], s[4]
-            over = abs(x) - self._stroke
-            f_ext = load_force
-            if over > 0:
-                f_ext += math.copysign(END_STOP_STIFFNESS_N_PER_M * over, x) + END_STOP_DAMPING_N_S_PER_M * v
-            exo = f_ext
-        else:
-            x, v, f_ext = piston_position, piston_velocity, 0.0
-            exo = v
-        u = self.drive.update(command, i0, w0, p0, x, v)
-        self.voltage = u
-        bu, be = self._bd_u, self._bd_exo
-        if self.bench:
-            new = [sum(a * b for a, b in zip(row, s)) + bu[r] * u + be[r] * exo
-                   for r, row in enumerate(self._ad_rows)]
-        else:  # the strut's three states, unrolled: this runs every physics step
-            (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = self._ad_rows
-            new = [a00 * i0 + a01 * w0 + a02 * p0 + bu[0] * u + be[0] * exo,
-                   a10 * i0 + a11 * w0 + a12 * p0 + bu[1] * u + be[1] * exo,
-                   a20 * i0 + a21 * w0 + a22 * p0 + bu[2] * u + be[2] * exo]
-        # Cross-port relief: the oil above the setting is vented, its compression energy lost.
-        p1 = new[2]
-        p_cap = self._ops.clamp(p1, self._p_relief)
-        relief_loss = 0.5 * self._C * (p1 * p1 - p_cap * p_cap)
-        self.relief_flow = self._C * (abs(p1) - abs(p_cap)) / self.dt
-        new[2] = p1 = p_cap
-        i1, w1 = new[0], new[1]
-        v1 = new[4] if self.bench else v
-        # Trapezoidal integrals of each power over the step (inputs held, states at both ends).
-        h = 0.5 * self.dt
-        pp = p0 * p0 + p1 * p1
-        e = self.energy
-        step_energy = h * u * (i0 + i1)
-        e.electrical_in += step_energy
-        copper = h * self._R * (i0 * i0 + i1 * i1)
-        e.copper_loss += copper
-        e.motor_viscous_loss += h * self._kvm * (w0 * w0 + w1 * w1)
-        e.pump_leakage_loss += h * self._k_pump * pp
-        e.cylinder_leakage_loss += h * self._k_cyl * pp
-        e.bypass_loss += h * self._k_byp * pp
-        e.piston_damping_loss += h * self._kvp * (v * v + v1 * v1)
-        if self.bench:
-            e.mechanical_work_out += h * f_ext * (v + v1)
-        else:
-            e.mechanical_work_out += h * ((self._A * p0 - self._kvp * v) * v + (self._A * p1 - self._kvp * v) * v)
-        e.relief_loss += relief_loss
-        self.state = new
-        e.stored_final = self._stored(new)
-        steady = self._th_amb + (copper / self.dt) * self._th_rth
-        self.winding_temperature_c = steady + (self.winding_temperature_c - steady) * self._th_decay
-        self.step_power = step_energy / self.dt
-        ops, d, drive = self._ops, self.duty, self.drive
-        d.steps += 1.0
-        d.current_sq += i1 * i1
-        d.current_peak = ops.maximum(d.current_peak, abs(i1))
-        d.pressure_peak = ops.maximum(d.pressure_peak, abs(p1))
-        d.power_peak = ops.maximum(d.power_peak, self.step_power)
-        d.regenerated -= ops.minimum(step_energy, 0.0)
-        d.current_limit_steps += drive.saturated_current
-        d.speed_limit_steps += self.at_speed_limit
-        d.speed_reference_clamped_steps += drive.saturated_speed
-        d.relief_steps += self.relief_flow > 0.0
-        d.temperature_peak = ops.maximum(d.temperature_peak, self.winding_temperature_c)
-        self.time += self.dt
-        return self._A * p1 - self._kvp * v1
+        return float(_functions().eha_step(self.coef[0], self.record[0], command, piston_velocity, piston_position,
+                                           load_force))
+
+    def drive_voltage(self, command: float, current: float, speed: float, pressure: float, position: float,
+                      velocity: float) -> float:
+        """Run only the drive on measured values (a continuous plant outside, as in ``reference``);
+        returns the phase voltage U (V)."""
+        s = self.record[0]
+        _functions().drive_update(self.coef[0], s, command, current, speed, pressure, position, velocity)
+        return float(s["voltage"])
+
+
+def _functions():
+    """The interpreted copy of ``step`` (one actuator stepped from Python pays no compilation)."""
+    from .. import engine
+
+    return engine.interpreted()

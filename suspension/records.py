@@ -1,0 +1,75 @@
+"""The named records that the per-step arithmetic (``step``) reads and writes: numpy structured
+dtypes, one field per quantity, so the compiled and the interpreted runs of that one source, and
+the Python objects around them, agree on names rather than on slot numbers.
+
+``MAX_CORNERS`` sizes the per-corner fields of a car; a car uses the first ``n_corners``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .eha.model import DutyAccount, EnergyAccount
+
+MAX_CORNERS = 4
+EHA_STATES = 5  # i, ω, p, and on the bench the load's x, v
+
+f8, i8 = np.float64, np.int64
+
+# One EHA's constants: its linear core (exact ZOH over ``dt``), physical constants, and its drive's
+# gains, limits and loop ratios (``CascadeDrive``). SI units.
+EHA_COEF = np.dtype([
+    ("ad", f8, (EHA_STATES, EHA_STATES)), ("bd_voltage", f8, (EHA_STATES,)), ("bd_external", f8, (EHA_STATES,)),
+    ("n_states", i8), ("bench", i8), ("load_mass", f8), ("stroke", f8), ("dt", f8),
+    ("resistance", f8), ("inductance", f8), ("inertia", f8), ("viscous", f8), ("torque_constant", f8),
+    ("back_emf", f8), ("piston_area", f8), ("displacement", f8), ("capacitance", f8), ("pump_leakage", f8),
+    ("cylinder_leakage", f8), ("bypass", f8), ("leak_total", f8), ("piston_damping", f8), ("relief_pressure", f8),
+    ("thermal_decay", f8), ("thermal_resistance", f8), ("ambient", f8), ("speed_at_limit", f8),
+    ("position_mode", i8), ("ratio_current", i8), ("ratio_speed", i8), ("ratio_outer", i8),
+    ("t_current", f8), ("t_speed", f8), ("t_outer", f8), ("kp_i", f8), ("ki_i", f8), ("kp_w", f8), ("ki_w", f8),
+    ("kx", f8), ("ki_x", f8), ("kv_ff", f8), ("kp_p", f8), ("ki_p", f8), ("ff_inertia", f8), ("ff_load", f8),
+    ("k_pf", f8), ("brake_w2_per_m", f8), ("current_max", f8), ("power_max", f8), ("speed_max", f8),
+    ("voltage_max", f8),
+])
+
+ENERGY_FIELDS = tuple(f for f in EnergyAccount.__dataclass_fields__)
+DUTY_FIELDS = tuple("duty_" + f for f in DutyAccount.__dataclass_fields__)
+# One EHA's state, its drive's, and its energy and duty accounts (``EnergyAccount``, ``DutyAccount``).
+EHA_STATE = np.dtype([
+    ("x", f8, (EHA_STATES,)), ("voltage", f8), ("temperature", f8), ("relief_flow", f8), ("time", f8), ("tick", i8),
+    ("int_i", f8), ("int_w", f8), ("int_outer", f8), ("w_ref", f8), ("w_ref_prev", f8), ("w_ref_rate", f8),
+    ("i_ref", f8), ("i_limit", f8), ("pressure_ref", f8), ("command_prev", f8),
+    ("sat_current", f8), ("sat_voltage", f8), ("sat_speed", f8), ("step_power", f8),
+    *((n, f8) for n in ENERGY_FIELDS), *((n, f8) for n in DUTY_FIELDS),
+])
+
+VARIANT_KINDS = {"passive": 0, "ideal": 1, "eha": 2}
+CONTROLLER_KINDS = {"Skyhook": 0, "Groundhook": 1, "Hybrid": 2, "LQR": 3}
+CUSTOM_CONTROLLER = -1  # any other force law: the interpreted run calls its ``force``
+
+C4 = (MAX_CORNERS,)
+# One car of a fleet: where its state lives — indices in the car's own model (its bodies from 1),
+# which in the fleet model sit at the block offsets q0, v0, u0 and b0 (+ local index) — its tyres
+# and geometry, its actuator kind, controller and step counts.
+CAR = np.dtype([
+    ("n_corners", i8), ("q0", i8), ("v0", i8), ("u0", i8), ("b0", i8), ("nq", i8), ("nv", i8), ("nu", i8), ("nb", i8),
+    ("q_heave", i8), ("v_heave", i8), ("q_pitch", i8), ("v_pitch", i8),
+    ("q_strut", i8, C4), ("v_strut", i8, C4), ("wheel", i8, C4), ("actuator", i8, C4),
+    ("arm", f8, C4), ("deflection0", f8, C4), ("tyre_static", f8, C4),
+    ("tyre_k", f8), ("tyre_c", f8), ("wheel_drop", f8), ("stroke", f8), ("reach", f8), ("at_stop", f8),
+    ("travel_bound", f8), ("c_bypass", f8), ("dt", f8), ("interval", f8),
+    ("kind", i8), ("n_sub", i8), ("impact_k", i8), ("controller", i8), ("gains", f8, (4,)), ("n_ctrl", i8),
+])
+
+STRUT_TOTALS = ("steps", "travel_sq", "travel_peak", "end_stop_steps", "tyre_dynamic_sq", "liftoff_steps")
+CAR_TOTALS = ("body_accel_sq", "body_accel_peak", "pitch_accel_sq", "power_peak")
+# One car's running state outside MuJoCo and the EHAs: the held demand and delivered forces, tyre
+# loads, the velocities at the last log sample (for interval-mean accelerations), whether this step
+# starts near an end stop and its starting heave and pitch velocities, its totals
+# (``metrics.StrutTotals`` per corner, ``metrics.CarTotals``) and the step it diverged at (-1).
+CAR_STATE = np.dtype([
+    ("demand", f8, C4), ("forces", f8, C4), ("tyre_load", f8, C4),
+    ("heave_v_logged", f8), ("pitch_v_logged", f8), ("mount_v_logged", f8, C4),
+    ("near", i8), ("heave_v0", f8), ("pitch_v0", f8),
+    *((n, f8, C4) for n in STRUT_TOTALS), *((n, f8) for n in CAR_TOTALS), ("diverged_at", i8),
+])

@@ -1,0 +1,537 @@
+"""The per-step arithmetic of the coupled simulation, written once: the EHA drive's cascade, the
+EHA's linear core with its limits and accounts, the tyres, the controllers, impact sub-steps,
+the multirate step, the per-step totals and the log — for a fleet of N cars stepped in lockstep
+(N = 1 is a single run), and for the bench rig.
+
+The same source runs two ways (``engine``): compiled by numba (``nogil``, so threads use every
+core), and interpreted, a second copy of this module executed with ``INTERPRETED = True``, where
+``jit`` is the identity. The interpreted copy is the readable reference and the loop that runs a
+user's force law (it rebinds ``custom_force``); the equality tests compare the two runs of this
+one source bit for bit. ``reference.py`` (``solve_ivp``) stays the independent outside check.
+
+Everything is read and written through the named records of ``records`` — no numbered slots.
+MuJoCo is called through its C library (``mj_step1``/``mj_step2`` on raw model/data pointers, and
+``memcpy`` to move a car's state to its own end-stop model); the pointers are arguments, never
+constants, so numba's on-disk cache stays valid across processes.
+
+Sign conventions as in ``eha.model`` and ``vehicle``: + travel / force = strut extension.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .signals import BODY_SIGNALS, CORNER_SIGNALS
+
+try:
+    INTERPRETED  # noqa: B018 — set in the module's namespace by engine.interpreted() before it runs
+except NameError:
+    INTERPRETED = False
+
+if INTERPRETED:
+    def jit(function):
+        return function
+else:
+    import numba
+
+    jit = numba.njit(cache=True, nogil=True)
+
+# Log rows: the car's, then CORNER_ROWS per corner, in the order of ``signals``.
+BODY_ROWS = len(BODY_SIGNALS)
+CORNER_ROWS = len(CORNER_SIGNALS)
+(ROW_HEAVE_ACCEL, ROW_BODY_HEIGHT, ROW_PITCH_ACCEL, ROW_PITCH) = (BODY_SIGNALS.index(n) for n in (
+    "heave_accel", "body_height", "pitch_accel", "pitch"))
+(ROW_ROAD, ROW_TRAVEL, ROW_TRAVEL_V, ROW_TYRE, ROW_WHEEL, ROW_MOUNT_ACCEL, ROW_DEMAND, ROW_DELIVERED, ROW_CURRENT,
+ ROW_VOLTAGE, ROW_SPEED, ROW_TORQUE, ROW_TORQUE_LIMIT, ROW_PRESSURE, ROW_PUMP_FLOW, ROW_POWER, ROW_TEMPERATURE,
+ ROW_RELIEF, ROW_AT_CURRENT, ROW_AT_SPEED, ROW_SPEED_CLAMPED) = (CORNER_SIGNALS.index(n) for n in (
+    "road_height", "suspension_travel", "suspension_velocity", "tyre_load", "wheel_height", "body_accel_corner",
+    "force_demand", "force_delivered", "eha_current", "eha_voltage", "eha_speed", "eha_torque", "eha_torque_limit",
+    "eha_pressure", "eha_pump_flow", "eha_power", "eha_temperature", "eha_relief_flow", "eha_at_current_limit",
+    "eha_at_speed_limit", "eha_speed_reference_clamped"))
+KIND_PASSIVE, KIND_IDEAL, KIND_EHA = 0, 1, 2
+SKYHOOK, GROUNDHOOK, HYBRID, LQR, CUSTOM = 0, 1, 2, 3, -1
+DOUBLE = 8  # bytes
+
+
+@jit
+def clamp(value, limit):
+    return limit if value > limit else (-limit if value < -limit else value)
+
+
+# -- the drive (eha.drive.CascadeDrive derives the gains) -----------------------------------------
+@jit
+def drive_update(c, s, command, current, speed, pressure, position, velocity):
+    """Advance the loops due at this tick (outer ⊃ speed ⊃ current, PI with clamping anti-windup)
+    and set ``s["voltage"]``, the phase voltage U (V). ``command``: force demand (N, force mode)
+    or piston position (m, position mode)."""
+    tick = s["tick"]
+    if tick % c["ratio_outer"] == 0:
+        if c["position_mode"]:
+            error = command - position
+            command_rate = (command - s["command_prev"]) / c["t_outer"] if tick else 0.0
+            s["command_prev"] = command
+            flow = (c["piston_area"] * (c["kx"] * error + s["int_outer"] + c["kv_ff"] * command_rate)
+                    + (c["leak_total"] - c["k_pf"]) * pressure)
+            gain_i = c["ki_x"]
+        else:  # force mode: a load-pressure reference with flow feed-forward
+            p_ref = clamp((command + c["piston_damping"] * velocity) / c["piston_area"], c["relief_pressure"])
+            s["pressure_ref"] = p_ref
+            error = p_ref - pressure
+            flow = c["piston_area"] * velocity + c["leak_total"] * p_ref + c["kp_p"] * error + s["int_outer"]
+            gain_i = c["ki_p"]
+        w_unsat = flow / c["displacement"]
+        w_limit = c["speed_max"]
+        if c["position_mode"]:  # the rotor must be able to brake within the remaining travel
+            braking = math.sqrt(c["brake_w2_per_m"] * abs(error)) + c["kx"] * 1e-3 * c["piston_area"] / c["displacement"]
+            w_limit = braking if braking < w_limit else w_limit
+        w_ref = clamp(w_unsat, w_limit)
+        saturated = w_ref != w_unsat
+        s["sat_speed"] = 1.0 if saturated else 0.0
+        free = not (saturated and error * w_unsat > 0)
+        s["int_outer"] += gain_i * error * c["t_outer"] * (1.0 if free else 0.0)
+        s["w_ref_prev"] = s["w_ref"]
+        s["w_ref"] = w_ref
+        s["w_ref_rate"] = (s["w_ref"] - s["w_ref_prev"]) / c["t_outer"]
+    if tick % c["ratio_speed"] == 0:
+        error = s["w_ref"] - speed
+        torque_ff = (c["ff_inertia"] * c["inertia"] * s["w_ref_rate"] + c["ff_load"] * c["displacement"] * pressure
+                     + c["viscous"] * speed)
+        i_unsat = c["kp_w"] * error + s["int_w"] + torque_ff / c["torque_constant"]
+        speed_abs = abs(speed)
+        # the drive's power limit caps the torque at speed
+        power_limit = c["power_max"] / (c["torque_constant"] * (1e-9 if 1e-9 > speed_abs else speed_abs))
+        limit = power_limit if power_limit < c["current_max"] else c["current_max"]
+        s["i_limit"] = limit
+        i_ref = clamp(i_unsat, limit)
+        saturated = i_ref != i_unsat
+        s["sat_current"] = 1.0 if saturated else 0.0
+        free = not (saturated and error * i_unsat > 0)
+        s["int_w"] += c["ki_w"] * error * c["t_speed"] * (1.0 if free else 0.0)
+        s["i_ref"] = i_ref
+    if tick % c["ratio_current"] == 0:
+        error = s["i_ref"] - current
+        u_unsat = c["kp_i"] * error + s["int_i"] + c["back_emf"] * speed
+        u = clamp(u_unsat, c["voltage_max"])
+        saturated = u != u_unsat
+        s["sat_voltage"] = 1.0 if saturated else 0.0
+        free = not (saturated and error * u_unsat > 0)
+        s["int_i"] += c["ki_i"] * error * c["t_current"] * (1.0 if free else 0.0)
+        s["voltage"] = u
+    s["tick"] = tick + 1
+
+
+# -- the EHA (eha.model.EHA derives the coefficients) ---------------------------------------------
+@jit
+def stored_energy(c, s):
+    """Energy in the inductance, the rotor, the oil (and on the bench the load mass), J."""
+    x = s["x"]
+    e = 0.5 * c["inductance"] * x[0] * x[0] + 0.5 * c["inertia"] * x[1] * x[1] + 0.5 * c["capacitance"] * x[2] * x[2]
+    if c["bench"]:
+        e += 0.5 * c["load_mass"] * x[4] * x[4]
+    return e
+
+
+@jit
+def eha_step(c, s, command, piston_velocity, piston_position, load_force):
+    """One EHA step of ``c["dt"]``: the drive, the exact ZOH of the linear core (Eq. 2, 3, 7-9) with
+    the phase voltage and the piston velocity (strut) or external force (bench) held, the relief
+    valve, then the energy (trapezoidal) and duty accounts. Returns the rod force A·p − K_vp·v (N).
+
+    Strut: the piston's motion is given at the step start. Bench: the load mass is a state, pushed
+    back by ``load_force`` (N, opposing extension when positive) and by the end stops."""
+    x = s["x"]
+    i0, w0, p0 = x[0], x[1], x[2]
+    if c["bench"]:
+        position, velocity = x[3], x[4]
+        over = abs(position) - c["stroke"]
+        f_ext = load_force
+        if over > 0:
+            f_ext += math.copysign(END_STOP_STIFFNESS_N_PER_M * over, position) + END_STOP_DAMPING_N_S_PER_M * velocity
+        exo = f_ext
+    else:
+        position, velocity, f_ext = piston_position, piston_velocity, 0.0
+        exo = velocity
+    drive_update(c, s, command, i0, w0, p0, position, velocity)
+    u = s["voltage"]
+    ad, bu, be = c["ad"], c["bd_voltage"], c["bd_external"]
+    n = c["n_states"]
+    new0 = ad[0, 0] * i0 + ad[0, 1] * w0 + ad[0, 2] * p0
+    new1 = ad[1, 0] * i0 + ad[1, 1] * w0 + ad[1, 2] * p0
+    new2 = ad[2, 0] * i0 + ad[2, 1] * w0 + ad[2, 2] * p0
+    new3 = new4 = 0.0
+    if n == 5:
+        new0 += ad[0, 3] * x[3] + ad[0, 4] * x[4]
+        new1 += ad[1, 3] * x[3] + ad[1, 4] * x[4]
+        new2 += ad[2, 3] * x[3] + ad[2, 4] * x[4]
+        new3 = ad[3, 0] * i0 + ad[3, 1] * w0 + ad[3, 2] * p0 + ad[3, 3] * x[3] + ad[3, 4] * x[4] + bu[3] * u + be[3] * exo
+        new4 = ad[4, 0] * i0 + ad[4, 1] * w0 + ad[4, 2] * p0 + ad[4, 3] * x[3] + ad[4, 4] * x[4] + bu[4] * u + be[4] * exo
+    i1 = new0 + bu[0] * u + be[0] * exo
+    w1 = new1 + bu[1] * u + be[1] * exo
+    p1 = new2 + bu[2] * u + be[2] * exo
+    # Cross-port relief: the oil above the setting is vented, its compression energy lost.
+    p_cap = clamp(p1, c["relief_pressure"])
+    relief_loss = 0.5 * c["capacitance"] * (p1 * p1 - p_cap * p_cap)
+    s["relief_flow"] = c["capacitance"] * (abs(p1) - abs(p_cap)) / c["dt"]
+    p1 = p_cap
+    v1 = new4 if c["bench"] else velocity
+    # Trapezoidal integrals of each power over the step (inputs held, states at both ends).
+    h = 0.5 * c["dt"]
+    pp = p0 * p0 + p1 * p1
+    step_energy = h * u * (i0 + i1)
+    s["electrical_in"] += step_energy
+    copper = h * c["resistance"] * (i0 * i0 + i1 * i1)
+    s["copper_loss"] += copper
+    s["motor_viscous_loss"] += h * c["viscous"] * (w0 * w0 + w1 * w1)
+    s["pump_leakage_loss"] += h * c["pump_leakage"] * pp
+    s["cylinder_leakage_loss"] += h * c["cylinder_leakage"] * pp
+    s["bypass_loss"] += h * c["bypass"] * pp
+    s["piston_damping_loss"] += h * c["piston_damping"] * (velocity * velocity + v1 * v1)
+    if c["bench"]:
+        s["mechanical_work_out"] += h * f_ext * (velocity + v1)
+    else:
+        area, kvp = c["piston_area"], c["piston_damping"]
+        s["mechanical_work_out"] += h * ((area * p0 - kvp * velocity) * velocity + (area * p1 - kvp * velocity) * velocity)
+    s["relief_loss"] += relief_loss
+    x[0], x[1], x[2] = i1, w1, p1
+    if n == 5:
+        x[3], x[4] = new3, new4
+    s["stored_final"] = stored_energy(c, s)
+    steady = c["ambient"] + (copper / c["dt"]) * c["thermal_resistance"]
+    s["temperature"] = steady + (s["temperature"] - steady) * c["thermal_decay"]
+    s["step_power"] = step_energy / c["dt"]
+    s["duty_steps"] += 1.0
+    s["duty_current_sq"] += i1 * i1
+    s["duty_current_peak"] = max(s["duty_current_peak"], abs(i1))
+    s["duty_pressure_peak"] = max(s["duty_pressure_peak"], abs(p1))
+    s["duty_power_peak"] = max(s["duty_power_peak"], s["step_power"])
+    s["duty_regenerated"] -= min(step_energy, 0.0)
+    s["duty_current_limit_steps"] += s["sat_current"]
+    s["duty_speed_limit_steps"] += 1.0 if abs(w1) >= c["speed_at_limit"] else 0.0
+    s["duty_speed_reference_clamped_steps"] += s["sat_speed"]
+    s["duty_relief_steps"] += 1.0 if s["relief_flow"] > 0.0 else 0.0
+    s["duty_temperature_peak"] = max(s["duty_temperature_peak"], s["temperature"])
+    s["time"] += c["dt"]
+    return c["piston_area"] * p1 - c["piston_damping"] * v1
+
+
+BENCH_ROWS = ("position", "current", "speed", "pressure", "voltage", "winding_temperature_c", "at_current_limit",
+              "relief_active")
+END_STOP_STIFFNESS_N_PER_M = 5.0e7  # bench rig end stops: steel-on-steel with an elastomer pad
+END_STOP_DAMPING_N_S_PER_M = 2.0e5
+
+
+@jit
+def bench_run(coef, state, command, load_force, out):
+    """The bench rig: one EHA (``coef[0]``, ``state[0]``) with ``command[k]`` (m) and
+    ``load_force[k]`` (N) held over step k; ``out`` rows (BENCH_ROWS) get the state at the end of
+    every step."""
+    c, s = coef[0], state[0]
+    for k in range(command.shape[0]):
+        eha_step(c, s, command[k], 0.0, 0.0, load_force[k])
+        x = s["x"]
+        out[0, k] = x[3]
+        out[1, k] = x[0]
+        out[2, k] = x[1]
+        out[3, k] = x[2]
+        out[4, k] = s["voltage"]
+        out[5, k] = s["temperature"]
+        out[6, k] = s["sat_current"]
+        out[7, k] = 1.0 if s["relief_flow"] > 0.0 else 0.0
+
+
+# -- the car: readouts of one corner (vehicle.Vehicle's conventions) --------------------------------
+@jit
+def wheel_height(q, car, k):
+    """Wheel centre height from its static position (m)."""
+    q0 = car["q0"]
+    if car["q_pitch"] < 0:
+        return q[q0 + car["q_heave"]] - q[q0 + car["q_strut"][k]]
+    th, st = q[q0 + car["q_pitch"]], q[q0 + car["q_strut"][k]]
+    drop = car["wheel_drop"]
+    return q[q0 + car["q_heave"]] - car["arm"][k] * math.sin(th) - (drop + st) * math.cos(th) + drop
+
+
+@jit
+def wheel_velocity(q, v, car, k):
+    """Absolute vertical velocity of wheel k (m/s)."""
+    q0, v0 = car["q0"], car["v0"]
+    if car["q_pitch"] < 0:
+        return v[v0 + car["v_heave"]] - v[v0 + car["v_strut"][k]]
+    th, w = q[q0 + car["q_pitch"]], v[v0 + car["v_pitch"]]
+    st, sd = q[q0 + car["q_strut"][k]], v[v0 + car["v_strut"][k]]
+    return (v[v0 + car["v_heave"]] - car["arm"][k] * math.cos(th) * w + (car["wheel_drop"] + st) * math.sin(th) * w
+            - sd * math.cos(th))
+
+
+@jit
+def mount_velocity(q, v, car, k):
+    """Absolute vertical velocity of the body above strut k (m/s)."""
+    if car["q_pitch"] < 0:
+        return v[car["v0"] + car["v_heave"]]
+    return v[car["v0"] + car["v_heave"]] - car["arm"][k] * math.cos(q[car["q0"] + car["q_pitch"]]) * v[
+        car["v0"] + car["v_pitch"]]
+
+
+@jit
+def apply_tyres(q, v, xfrc, car, cs, road_z, road_v, j):
+    """Point-follower tyres that can only push: F = k·(static deflection + z_road − z_wheel) +
+    c·(ż_road − ż_wheel), floored at 0, on each wheel body (N)."""
+    for k in range(car["n_corners"]):
+        zw = wheel_height(q, car, k)
+        vw = wheel_velocity(q, v, car, k)
+        f = car["tyre_k"] * (car["deflection0"][k] + road_z[k, j] - zw) + car["tyre_c"] * (road_v[k, j] - vw)
+        f = f if f > 0.0 else 0.0
+        cs["tyre_load"][k] = f
+        xfrc[car["b0"] + car["wheel"][k], 2] = f
+
+
+@jit
+def shipped_force(car, travel, travel_velocity, body_velocity, wheel_velocity_, tyre_deflection):
+    """The active force u (N) of the shipped laws (``control``): skyhook −c·ż_body, groundhook
+    +c·ż_wheel, their α-blend, and LQR −K·[travel, ż_body, −deflection, ż_wheel]."""
+    g, kind = car["gains"], car["controller"]
+    if kind == SKYHOOK:
+        return -g[0] * body_velocity
+    if kind == GROUNDHOOK:
+        return g[0] * wheel_velocity_
+    if kind == HYBRID:
+        return -g[2] * g[0] * body_velocity + (1 - g[2]) * g[1] * wheel_velocity_
+    return -(g[0] * travel + g[1] * body_velocity - g[2] * tyre_deflection + g[3] * wheel_velocity_)
+
+
+@jit
+def custom_force(car_index, corner, travel, travel_velocity, body_velocity, wheel_velocity_, tyre_deflection):
+    """A user's force law: never compiled (``engine`` runs such a car on the interpreted copy, which
+    binds this name to the law's ``force``)."""
+    return math.nan
+
+
+@jit
+def actuate(qpos, qvel, qacc, car, cs, coef, eha):
+    """Each strut's force (N): none (passive: the MJCF damper acts), the demand exactly (ideal), or
+    the EHA stepped ``n_sub`` times in the physics step with the strut motion extrapolated from
+    MuJoCo's last strut acceleration, its rod force averaged. The drive tracks the demand plus the
+    damper's law; the bypass orifice supplies −c_b·v itself."""
+    kind, n = car["kind"], car["n_corners"]
+    forces, demand = cs["forces"], cs["demand"]
+    if kind == KIND_IDEAL:
+        for k in range(n):
+            forces[k] = demand[k]
+    elif kind == KIND_EHA:
+        for k in range(n):
+            forces[k] = 0.0
+        for sub in range(car["n_sub"]):
+            bus = 0.0
+            for k in range(n):
+                velocity = qvel[car["v0"] + car["v_strut"][k]]
+                travel = qpos[car["q0"] + car["q_strut"][k]]
+                accel = qacc[car["v0"] + car["v_strut"][k]]
+                ts = sub * coef[k]["dt"]
+                vs = velocity + accel * ts
+                forces[k] += eha_step(coef[k], eha[k], demand[k] - car["c_bypass"] * vs, vs,
+                                      travel + (velocity + 0.5 * accel * ts) * ts, 0.0)
+                bus += eha[k]["step_power"]
+            if bus > cs["power_peak"]:  # the motors share one bus: the car's peak is of their sum
+                cs["power_peak"] = bus
+        for k in range(n):
+            forces[k] = forces[k] / car["n_sub"]
+
+
+@jit
+def near_end_stop(qpos, qvel, car):
+    """Whether a strut is at its end stop, or within ``reach`` (s) of it at its present speed."""
+    for k in range(car["n_corners"]):
+        if (abs(qpos[car["q0"] + car["q_strut"][k]]) + car["reach"] * abs(qvel[car["v0"] + car["v_strut"][k]])
+                > car["stroke"]):
+            return True
+    return False
+
+
+# Rows of ``aux_addr`` / ``fleet_addr``: the data arrays moved between a car's block of the fleet and
+# its own model.
+A_QPOS, A_QVEL, A_QACC, A_WARMSTART, A_CTRL, A_XFRC, A_WARNING = range(7)
+
+
+@jit
+def move_state(memcpy, to_addr, from_addr, to_own, car, fields):
+    """Copy the listed arrays of car's block between the fleet data and its own data."""
+    for f in fields:
+        if f == A_QPOS or f == A_QVEL or f == A_QACC or f == A_WARMSTART:
+            first = car["q0"] if f == A_QPOS else car["v0"]
+            size = car["nq"] if f == A_QPOS else car["nv"]
+            own, fleet = 0, first
+        elif f == A_CTRL:
+            own, fleet, size = 0, car["u0"], car["nu"]
+        else:  # xfrc_applied: 6 per body, the own model's bodies from 1
+            own, fleet, size = 6, 6 * (car["b0"] + 1), 6 * car["nb"]
+        # int(): the interpreted run hands ctypes plain ints, not numpy's
+        if to_own:
+            memcpy(int(to_addr[f] + DOUBLE * own), int(from_addr[f] + DOUBLE * fleet), int(DOUBLE * size))
+        else:
+            memcpy(int(to_addr[f] + DOUBLE * fleet), int(from_addr[f] + DOUBLE * own), int(DOUBLE * size))
+
+
+@jit
+def impact_steps(mj_step1, mj_step2, memcpy, own_m, own_d, own_addr, fleet_addr, qpos, qvel, xfrc, car, cs, road_z,
+                 road_v, j, own_warning):
+    """Integrate a car that starts near an end stop on its own model (end stops on, step dt/impact_k)
+    in ``impact_k`` steps, its strut forces held and its tyres recomputed on the step's road; its
+    state was moved there (``move_state``) before the fleet's integration, and goes back after."""
+    own_m, own_d = int(own_m), int(own_d)
+    mj_step1(own_m, own_d)
+    mj_step2(own_m, own_d)
+    for _ in range(car["impact_k"] - 1):
+        move_state(memcpy, fleet_addr, own_addr, False, car, (A_QPOS, A_QVEL))
+        apply_tyres(qpos, qvel, xfrc, car, cs, road_z, road_v, j)
+        move_state(memcpy, own_addr, fleet_addr, True, car, (A_XFRC,))
+        mj_step1(own_m, own_d)
+        mj_step2(own_m, own_d)
+    move_state(memcpy, fleet_addr, own_addr, False, car, (A_QPOS, A_QVEL, A_QACC, A_WARMSTART))
+    memcpy(own_warning.ctypes.data, int(own_addr[A_WARNING]), int(4 * own_warning.shape[0]))
+
+
+@jit
+def count_step(qpos, qvel, car, cs):
+    """The car's totals of every physics step (metrics.StrutTotals, CarTotals); an acceleration is
+    the step's mean, its velocity change over the step."""
+    heave = (qvel[car["v0"] + car["v_heave"]] - cs["heave_v0"]) / car["dt"]
+    cs["body_accel_sq"] += heave * heave
+    heave = abs(heave)
+    if heave > cs["body_accel_peak"]:
+        cs["body_accel_peak"] = heave
+    if car["v_pitch"] >= 0:
+        pitch = (qvel[car["v0"] + car["v_pitch"]] - cs["pitch_v0"]) / car["dt"]
+        cs["pitch_accel_sq"] += pitch * pitch
+    for k in range(car["n_corners"]):
+        x = qpos[car["q0"] + car["q_strut"][k]]
+        cs["steps"][k] += 1.0
+        cs["travel_sq"][k] += x * x
+        x = abs(x)
+        if x > cs["travel_peak"][k]:
+            cs["travel_peak"][k] = x
+        if x >= car["at_stop"]:
+            cs["end_stop_steps"][k] += 1.0
+        load = cs["tyre_load"][k]
+        dyn = load - car["tyre_static"][k]
+        cs["tyre_dynamic_sq"][k] += dyn * dyn
+        if load <= 0.0:
+            cs["liftoff_steps"][k] += 1.0
+
+
+@jit
+def log_sample(qpos, qvel, car, cs, coef, eha, road_z, j, log, i, full_log):
+    """Log column i: accelerations as the mean over the log interval (velocity change over it), the
+    rest sampled now; with ``full_log`` every corner's traces, else the car's rows only."""
+    interval = car["interval"]
+    heave_v = qvel[car["v0"] + car["v_heave"]]
+    log[ROW_HEAVE_ACCEL, i] = (heave_v - cs["heave_v_logged"]) / interval
+    log[ROW_BODY_HEIGHT, i] = qpos[car["q0"] + car["q_heave"]]
+    cs["heave_v_logged"] = heave_v
+    if car["v_pitch"] >= 0:
+        pitch_v = qvel[car["v0"] + car["v_pitch"]]
+        log[ROW_PITCH_ACCEL, i] = (pitch_v - cs["pitch_v_logged"]) / interval
+        log[ROW_PITCH, i] = qpos[car["q0"] + car["q_pitch"]]
+        cs["pitch_v_logged"] = pitch_v
+    if not full_log:
+        return
+    for k in range(car["n_corners"]):
+        r = BODY_ROWS + CORNER_ROWS * k
+        mount_v = mount_velocity(qpos, qvel, car, k)
+        log[r + ROW_ROAD, i] = road_z[k, j]
+        log[r + ROW_TRAVEL, i] = qpos[car["q0"] + car["q_strut"][k]]
+        log[r + ROW_TRAVEL_V, i] = qvel[car["v0"] + car["v_strut"][k]]
+        log[r + ROW_TYRE, i] = cs["tyre_load"][k]
+        log[r + ROW_WHEEL, i] = wheel_height(qpos, car, k)
+        log[r + ROW_MOUNT_ACCEL, i] = (mount_v - cs["mount_v_logged"][k]) / interval
+        cs["mount_v_logged"][k] = mount_v
+        log[r + ROW_DEMAND, i] = cs["demand"][k]
+        log[r + ROW_DELIVERED, i] = cs["forces"][k]
+        if car["kind"] == KIND_EHA:
+            c, s = coef[k], eha[k]
+            x = s["x"]
+            log[r + ROW_CURRENT, i] = x[0]
+            log[r + ROW_VOLTAGE, i] = s["voltage"]
+            log[r + ROW_SPEED, i] = x[1]
+            log[r + ROW_TORQUE, i] = c["torque_constant"] * x[0]
+            log[r + ROW_TORQUE_LIMIT, i] = c["torque_constant"] * s["i_limit"]
+            log[r + ROW_PRESSURE, i] = x[2]
+            log[r + ROW_PUMP_FLOW, i] = c["displacement"] * x[1]
+            log[r + ROW_POWER, i] = s["voltage"] * x[0]
+            log[r + ROW_TEMPERATURE, i] = s["temperature"]
+            log[r + ROW_RELIEF, i] = s["relief_flow"]
+            log[r + ROW_AT_CURRENT, i] = s["sat_current"]
+            log[r + ROW_AT_SPEED, i] = 1.0 if abs(x[1]) >= c["speed_at_limit"] else 0.0
+            log[r + ROW_SPEED_CLAMPED, i] = s["sat_speed"]
+
+
+@jit
+def diverged(qacc, car, cs, warnings, own_warning):
+    """Non-finite acceleration, a MuJoCo instability warning (it resets the state), or a strut past
+    its end stop by far (its peak covers every step since the last check)."""
+    if not math.isfinite(qacc[car["v0"] + car["v_heave"]]):
+        return True
+    for w in range(warnings.shape[0]):
+        if warnings[w] > 0:
+            return True
+    for w in range(own_warning.shape[0] // 2):
+        if own_warning[2 * w + 1] > 0:
+            return True
+    for k in range(car["n_corners"]):
+        if cs["travel_peak"][k] > car["travel_bound"]:
+            return True
+    return False
+
+
+@jit
+def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, xfrc, ctrl, warnings, fleet_addr, cars,
+              car_state, coef, eha, own_model, own_data, own_addr, own_warning, road_z, road_v, step0, n_block, n_log,
+              log, full_log):
+    """Advance every car of the fleet ``n_block`` physics steps in lockstep; return -1, or the step
+    j at which a car diverged (its ``car_state["diverged_at"]`` says which).
+
+    Each step: the fleet's kinematics (mj_step1); per car its tyres on its road (``road_z[n]``,
+    ``road_v[n]``: corner × step), its controller at its rate, its actuators; the fleet's
+    integration (mj_step2). The fleet model has no end stops: a car that starts a step near one is
+    integrated on its own model instead (``impact_steps``), so a car's numbers do not depend on the
+    fleet it is in. Then each car's totals, and every ``n_log`` steps its log column and checks."""
+    n_cars = cars.shape[0]
+    for j in range(n_block):
+        for n in range(n_cars):
+            car, cs = cars[n], car_state[n]
+            cs["near"] = 1 if near_end_stop(qpos, qvel, car) else 0
+            cs["heave_v0"] = qvel[car["v0"] + car["v_heave"]]
+            cs["pitch_v0"] = qvel[car["v0"] + car["v_pitch"]] if car["v_pitch"] >= 0 else 0.0
+        mj_step1(m_ptr, d_ptr)
+        for n in range(n_cars):
+            car, cs = cars[n], car_state[n]
+            apply_tyres(qpos, qvel, xfrc, car, cs, road_z[n], road_v[n], j)
+            if (step0 + j) % car["n_ctrl"] == 0:
+                for k in range(car["n_corners"]):
+                    travel = qpos[car["q0"] + car["q_strut"][k]]
+                    travel_v = qvel[car["v0"] + car["v_strut"][k]]
+                    body_v = mount_velocity(qpos, qvel, car, k)
+                    wheel_v = wheel_velocity(qpos, qvel, car, k)
+                    deflection = (cs["tyre_load"][k] - car["tyre_static"][k]) / car["tyre_k"]
+                    if car["controller"] == CUSTOM:
+                        cs["demand"][k] = custom_force(n, k, travel, travel_v, body_v, wheel_v, deflection)
+                    else:
+                        cs["demand"][k] = shipped_force(car, travel, travel_v, body_v, wheel_v, deflection)
+            actuate(qpos, qvel, qacc, car, cs, coef[n], eha[n])
+            for k in range(car["n_corners"]):
+                ctrl[car["u0"] + car["actuator"][k]] = cs["forces"][k]
+            if cs["near"]:
+                move_state(memcpy, own_addr[n], fleet_addr, True, car, (A_QPOS, A_QVEL, A_WARMSTART, A_CTRL, A_XFRC))
+        mj_step2(m_ptr, d_ptr)
+        for n in range(n_cars):
+            if car_state[n]["near"]:
+                impact_steps(mj_step1, mj_step2, memcpy, own_model[n], own_data[n], own_addr[n], fleet_addr, qpos,
+                             qvel, xfrc, cars[n], car_state[n], road_z[n], road_v[n], j, own_warning[n])
+        for n in range(n_cars):
+            car, cs = cars[n], car_state[n]
+            count_step(qpos, qvel, car, cs)
+            if (j + 1) % n_log == 0:
+                log_sample(qpos, qvel, car, cs, coef[n], eha[n], road_z[n], j, log[n], (j + 1) // n_log - 1, full_log)
+                if diverged(qacc, car, cs, warnings, own_warning[n]):
+                    cs["diverged_at"] = j
+                    return j
+    return -1
