@@ -105,19 +105,16 @@ def _bilinear_biquad(poly_s: list[float], fs_hz: float) -> list[float]:
 
 def sosfilt(sos: np.ndarray, x: np.ndarray, zi: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Cascade of biquads, transposed direct form II — the recursion of ``scipy.signal.sosfilt``,
-    bit for bit — in plain Python: a 1 kHz block costs about a millisecond, and the run does not
-    pay the 0.8 s import of ``scipy.signal``. Returns the output and the final state (n_sections, 2)."""
-    y = np.asarray(x, float).tolist()
+    bit for bit (``step.biquad_cascade``, compiled when numba is there), without the 0.8 s import
+    of ``scipy.signal``. Returns the output and the final state (n_sections, 2)."""
+    from . import engine
+
+    x = np.ascontiguousarray(x, float)
     state = np.zeros((len(sos), 2)) if zi is None else np.array(zi, float)
-    for k, (b0, b1, b2, _, a1, a2) in enumerate(np.asarray(sos, float).tolist()):
-        z1, z2 = float(state[k, 0]), float(state[k, 1])
-        for i, xi in enumerate(y):
-            yi = b0 * xi + z1
-            z1 = b1 * xi - a1 * yi + z2
-            z2 = b2 * xi - a2 * yi
-            y[i] = yi
-        state[k] = z1, z2
-    return np.array(y), state
+    y = np.empty_like(x)
+    functions = engine.compiled() or engine.interpreted()
+    functions.biquad_cascade(np.ascontiguousarray(sos, float), x, state, y)
+    return y, state
 
 
 def weighted(accel: np.ndarray, fs_hz: float, weighting: str = "Wk") -> np.ndarray:

@@ -58,6 +58,25 @@ def clamp(value, limit):
     return limit if value > limit else (-limit if value < -limit else value)
 
 
+@jit
+def biquad_cascade(sos, x, state, y):
+    """y = x through a cascade of biquads, transposed direct form II (the recursion of
+    ``scipy.signal.sosfilt``, bit for bit); ``sos`` rows (b0, b1, b2, 1, a1, a2), ``state``
+    (sections × 2) carried from the last block and updated. The ISO 2631-1 weightings."""
+    for i in range(x.shape[0]):
+        y[i] = x[i]
+    for k in range(sos.shape[0]):
+        b0, b1, b2, a1, a2 = sos[k, 0], sos[k, 1], sos[k, 2], sos[k, 4], sos[k, 5]
+        z1, z2 = state[k, 0], state[k, 1]
+        for i in range(y.shape[0]):
+            xi = y[i]
+            yi = b0 * xi + z1
+            z1 = b1 * xi - a1 * yi + z2
+            z2 = b2 * xi - a2 * yi
+            y[i] = yi
+        state[k, 0], state[k, 1] = z1, z2
+
+
 # -- the drive (eha.drive.CascadeDrive derives the gains) -----------------------------------------
 @jit
 def drive_update(c, s, command, current, speed, pressure, position, velocity):
