@@ -2,9 +2,11 @@
 
 Measures, in one run on this machine, each case in a fresh process (so peak RSS is its own; the
 short cases three times, keeping the median):
-floor (bare mj_step loop, mujoco.rollout), ours (coupled default scenario: quarter and half car,
+floor (bare mj_step loop, mujoco.rollout, and MuJoCo's own cost for fleets of 1 and 256 cars), ours (coupled default scenario: quarter and half car,
 baseline and improved; and the improved EHA with a 1 ms multirate physics step), peer (solve_ivp
-LSODA/Radau on a smoothed ODE of the same system, and solve_ivp between the discrete drive's ticks), recording (--rrd on), start-up of the CLI, and with
+LSODA/Radau on a smoothed ODE of the same system, and solve_ivp between the discrete drive's ticks),
+batches (fleets of 1, 16 and 256 cars), the throughput sweep (roads/sweeps/throughput_256.yaml at
+the 1 ms and the 0.2 ms step) and a sweep's fixed cost, recording (--rrd on), start-up of the CLI, and with
 ``--long`` a one-hour drive for the memory target. Prints a table and writes JSON.
 """
 
@@ -60,6 +62,10 @@ def main(argv: list[str] | None = None) -> int:
              ("hybrid_peer_improved", dp)]
     cases += [(f"peer_{m}_{r}_improved", dp) for m in ("lsoda", "radau") for r in PEER_RTOLS]
     cases += [(f"batch_{n}", s) for n, s in batch_s.items()]
+    cases += [("fleet_floor_1", dp), ("fleet_floor_256", dp / 4)]
+    sweep_s = min(20.0, d)  # simulated seconds per case of the throughput sweep (its file says 20)
+    cases += [("sweep_throughput_multirate", sweep_s), ("sweep_throughput_default_step", sweep_s),
+              ("sweep_fixed_cost", 0.01)]
     if args.long:
         cases.append(("ours_quarter_improved", 3600.0))
         cases.append(("recording_quarter_improved", 600.0))  # memory of a streamed recording, flat in duration
@@ -67,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
     for name, dur in cases:
         # The short cases run three times and keep the median: one stray process on a 2-core machine
         # moves a 1 s case by 10-30 %, and the ratios quoted are between such cases.
-        reps = 3 if dur <= 60.0 and not name.startswith(("ours_python", "peer", "hybrid", "batch")) else 1
+        reps = 3 if dur <= 60.0 and not name.startswith(("ours_python", "peer", "hybrid", "batch", "sweep_through")) else 1
         runs = sorted((run_case(name, dur) for _ in range(reps)), key=lambda x: x["wall_s"])
         r = runs[len(runs) // 2]
         r["wall_s_runs"] = [x["wall_s"] for x in runs]
@@ -115,6 +121,17 @@ def main(argv: list[str] | None = None) -> int:
     ratios["batch_256_cheaper_than_1"] = (ratios["batch_us_per_vehicle_step"][1]
                                           / ratios["batch_us_per_vehicle_step"][256])
     ratios["batch_256_cheaper_than_single_run"] = ours_p["us_per_step"] / ratios["batch_us_per_vehicle_step"][256]
+    floor_256 = by[("fleet_floor_256", dp / 4 * 256)]["us_per_step"]
+    ratios["fleet_floor_us_per_vehicle_step"] = {1: by[("fleet_floor_1", dp)]["us_per_step"], 256: floor_256}
+    ratios["batch_256_over_mujoco_floor_256"] = ratios["batch_us_per_vehicle_step"][256] / floor_256
+    cpus = os.cpu_count() or 1
+    # MuJoCo's own floor for the throughput sweep's cars at 0.2 ms: every core stepping fleets of 256.
+    ratios["mujoco_floor_car_s_per_wall_s_default_step"] = cpus / (floor_256 * 1e-6 * 5000.0)
+    for step in ("multirate", "default_step"):
+        ratios[f"sweep_car_s_per_wall_s_{step}"] = by[(f"sweep_throughput_{step}", 256 * sweep_s)]["car_s_per_wall_s"]
+    ratios["sweep_default_step_over_mujoco_floor"] = (ratios["sweep_car_s_per_wall_s_default_step"]
+                                                      / ratios["mujoco_floor_car_s_per_wall_s_default_step"])
+    ratios["sweep_fixed_cost_s"] = by[("sweep_fixed_cost", 0.02)]["wall_s"]
     start = startup_s()
     payload = {"machine": {"platform": platform.platform(), "python": platform.python_version(),
                            "cpus": os.cpu_count()},
@@ -143,6 +160,15 @@ def main(argv: list[str] | None = None) -> int:
         print(f"batch of {n:3d}: {us:6.2f} µs per vehicle-step")
     print(f"batch 256 vs batch 1: {ratios['batch_256_cheaper_than_1']:.1f}× cheaper per vehicle-step (target ≥ 5×); "
           f"vs a single run: {ratios['batch_256_cheaper_than_single_run']:.1f}×")
+    print(f"batch 256 vs MuJoCo's own floor for 256 cars ({floor_256:.2f} µs/car-step): "
+          f"{ratios['batch_256_over_mujoco_floor_256']:.2f}× (target ≤ 1.3×); vs a single run "
+          f"{ratios['batch_256_cheaper_than_single_run']:.1f}× cheaper (target ≥ 3×)")
+    print(f"sweep throughput_256, 1 ms multirate step: {ratios['sweep_car_s_per_wall_s_multirate']:.0f} car-s per "
+          f"wall-s (target ≥ 1000)")
+    print(f"sweep throughput_256, 0.2 ms step: {ratios['sweep_car_s_per_wall_s_default_step']:.0f} car-s per wall-s, "
+          f"{ratios['sweep_default_step_over_mujoco_floor'] * 100:.0f} % of MuJoCo's own floor "
+          f"({ratios['mujoco_floor_car_s_per_wall_s_default_step']:.0f} on {cpus} cores; target ≥ 80 %)")
+    print(f"sweep fixed cost (2 cases of 10 ms, whole command): {ratios['sweep_fixed_cost_s']:.2f} s (target ≤ 1 s)")
     print(f"start-up, `suspension run` of 1 s: {start:.2f} s wall (target < 2 s)")
     print(f"wrote {args.json}")
     return 0

@@ -179,7 +179,7 @@ def hybrid_peer(variant: str, duration: float) -> dict:
 
 
 def batch(n: int, duration: float) -> dict:
-    """N baseline-to-improved EHA quarter cars stepped in lockstep in one MjData."""
+    """N baseline-to-improved EHA quarter cars stepped in lockstep as one fleet (``simulate_batch``)."""
     from suspension.batch import simulate_batch
     from suspension.eha import preset
     from suspension.sim import Variant
@@ -194,7 +194,77 @@ def batch(n: int, duration: float) -> dict:
     return {"wall_s": wall, "sim_s": duration * n, "steps": steps * n, "vehicles": n}
 
 
+def fleet_floor(n: int, duration: float, physics_dt: float = 2e-4) -> dict:
+    """MuJoCo's own floor for a fleet: N quarter cars in one model (``vehicle.Fleet``), resting at
+    mid-stroke on a constant wheel force equal to their weight, stepped by ``mj_step1`` +
+    ``mj_step2`` from a numba loop and nothing else."""
+    import mujoco
+    import numba
+
+    from suspension.engine import c_calls
+    from suspension.vehicle import GRAVITY, Fleet, VehicleParams
+
+    p = VehicleParams()
+    fleet = Fleet("quarter_car", [p] * n, timestep=physics_dt, strut_damping=[False] * n)
+    data = fleet.data
+    for k in range(n):
+        wheel = mujoco.mj_name2id(fleet.model, mujoco.mjtObj.mjOBJ_BODY, f"v{k}_wheel_corner")
+        data.xfrc_applied[wheel, 2] = (p.sprung_mass_kg + p.unsprung_mass_kg) * GRAVITY
+    step1, step2, _ = c_calls()
+
+    @numba.njit(nogil=True)
+    def loop(f1, f2, m_ptr, d_ptr, steps):
+        for _ in range(steps):
+            f1(m_ptr, d_ptr)
+            f2(m_ptr, d_ptr)
+
+    steps = int(round(duration / physics_dt))
+    loop(step1, step2, fleet.model._address, data._address, 1)  # compiles; not timed
+    t0 = time.perf_counter()
+    loop(step1, step2, fleet.model._address, data._address, steps)
+    wall = time.perf_counter() - t0
+    return {"wall_s": wall, "sim_s": duration * n, "steps": steps * n, "vehicles": n,
+            "constraints_active": int(data.nefc)}
+
+
+def sweep_throughput(duration: float, physics_dt: float) -> dict:
+    """``suspension sweep throughput_256`` (256 EHA quarter cars, batched into fleets, on local
+    worker threads), the whole command in a fresh process; the cases' duration is ``duration``."""
+    import subprocess
+
+    root = Path(__file__).resolve().parent.parent
+    with tempfile.TemporaryDirectory() as d:
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "suspension", "sweep", "throughput_256", "--out", str(Path(d) / "t.parquet"),
+                        "--set", f"duration_s={duration}", "--set", f"physics_dt_s={physics_dt}"], check=True,
+                       capture_output=True, cwd=root)
+        wall = time.perf_counter() - t0
+    return {"wall_s": wall, "sim_s": 256 * duration, "vehicles": 256,
+            "car_s_per_wall_s": 256 * duration / wall}
+
+
+def sweep_fixed_cost(duration: float) -> dict:
+    """A sweep of two cases of 10 ms, the whole command in a fresh process: start-up, imports, the
+    local workers and the compiled code's load — what every sweep pays before its cases."""
+    import subprocess
+
+    root = Path(__file__).resolve().parent.parent
+    with tempfile.TemporaryDirectory() as d:
+        sweep = Path(d) / "tiny.yaml"
+        sweep.write_text(f"base: {root / 'roads' / 'iso8608_c_72kmh.yaml'}\nvariants: [baseline]\n"
+                         "set: {duration_s: 0.01}\naxes:\n  eha.inertia_scale: [1.0, 0.5]\n")
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "suspension", "sweep", str(sweep), "--out", str(Path(d) / "t.parquet")],
+                       check=True, capture_output=True, cwd=root)
+        wall = time.perf_counter() - t0
+    return {"wall_s": wall, "sim_s": 0.02}
+
+
 CASES = {
+    **{f"fleet_floor_{n}": (lambda d, n=n: fleet_floor(n, d)) for n in (1, 256)},
+    "sweep_throughput_multirate": lambda d: sweep_throughput(d, MULTIRATE_DT_S),
+    "sweep_throughput_default_step": lambda d: sweep_throughput(d, 2e-4),
+    "sweep_fixed_cost": lambda d: sweep_fixed_cost(d),
     **{f"batch_{n}": (lambda d, n=n: batch(n, d)) for n in (1, 16, 256)},
     "floor_python": lambda d: floor_python(d),
     "floor_rollout": lambda d: floor_rollout(d),

@@ -535,7 +535,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             raise UsageError(str(exc)) from None
         return EXIT_OK
     if len(args.target) != 1:
-        raise UsageError("usage: suspension sweep SWEEP.yaml [--workers N | --dask ADDRESS] [--out RESULTS.parquet]")
+        raise UsageError("usage: suspension sweep SWEEP.yaml [--workers N | --dask ADDRESS] [--batch-size N] "
+                         "[--out RESULTS.parquet]")
     if args.workers is not None and args.dask:
         raise UsageError("--workers and --dask exclude each other")
     if args.workers is not None and args.workers < 1:
@@ -552,6 +553,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path(sweep_file.stem + ".parquet")
     try:
         rows = run_sweep(sweep_file, out, workers=args.workers, dask_address=args.dask, fresh=args.fresh,
+                         batch_size=args.batch_size,
                          sets=args.set or [])
     except SweepError as exc:
         raise UsageError(str(exc)) from None
@@ -660,14 +662,17 @@ def build_parser() -> argparse.ArgumentParser:
     road.set_defaults(func=cmd_road)
 
     sw = sub.add_parser("sweep", help="run a sweep file, or `sweep report RESULTS.parquet`",
-                        usage="suspension sweep SWEEP [--workers N | --dask ADDRESS] [--out RESULTS.parquet] "
-                              "[--set KEY=VALUE …] [--fresh]\n       suspension sweep report RESULTS.parquet "
+                        usage="suspension sweep SWEEP [--workers N | --dask ADDRESS] [--batch-size N] "
+                              "[--out RESULTS.parquet] [--set KEY=VALUE …] [--fresh]\n       suspension sweep report RESULTS.parquet "
                               "[--plot DIR] [--metric NAME]")
     sw.add_argument("target", nargs="+", metavar="SWEEP",
                     help="a sweep file's path or the stem of a shipped one (roads/sweeps/), or: report RESULTS.parquet")
     sw.add_argument("--set", action="append", metavar="KEY=VALUE",
                     help="a fixed override of every case (added to the sweep file's set:)")
-    sw.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
+    sw.add_argument("--workers", type=int, help="local worker threads (default: all cores)")
+    sw.add_argument("--batch-size", type=int, metavar="N",
+                    help="cars per fleet run in lockstep (default: each group shared evenly among the workers, "
+                         "at most 256); the rows do not depend on it")
     sw.add_argument("--dask", metavar="ADDRESS", help="a dask.distributed scheduler, e.g. tcp://host:8786")
     sw.add_argument("--out", metavar="RESULTS.parquet", help="results file (its rows also go to RESULTS.parquet.parts/)")
     sw.add_argument("--fresh", action="store_true",

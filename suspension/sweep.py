@@ -1,11 +1,15 @@
-"""Design-space sweeps over scenario fields, on local processes or a Dask cluster, resumable.
+"""Design-space sweeps over scenario fields, on local threads or a Dask cluster, resumable.
 
 A sweep file (``roads/sweeps/*.yaml``) names a base scenario, fixed overrides and axes of dotted
-scenario paths. Every case × variant is one task on a ``dask.distributed`` client — a
-``LocalCluster`` of worker processes by default, or the scheduler given by ``--dask`` — so one
-code path serves a laptop and a cluster. Each finished row is written at once to
-``RESULTS.parquet.parts/`` and the Parquet file is rebuilt from those parts as the sweep runs, so
-an interrupted sweep keeps every finished case and a rerun computes only the missing ones.
+scenario paths. Cases × variants that share model, physics step, duration, log rate and impact
+sub-steps (``sim.fleet_key``) are grouped into batches; a batch is one task on a
+``dask.distributed`` client and runs as one fleet of cars in lockstep (``sim.simulate_fleet``),
+each car's metrics those of its run alone. Locally the client is an in-process ``LocalCluster``
+whose worker threads run the compiled loop without the GIL (warm: no process start, no second
+numba import); ``--dask`` sends the same tasks to a real scheduler. Each finished row is written
+at once to ``RESULTS.parquet.parts/`` and the Parquet file is rebuilt from those parts as the
+sweep runs, so an interrupted sweep keeps every finished batch and a rerun computes only the
+missing cases; a batch lost with its worker loses only its own cases.
 """
 
 from __future__ import annotations
@@ -289,18 +293,78 @@ def run_case(base: str, assignments: list[str], variant: str) -> dict[str, Any]:
 
     t0 = time.perf_counter()
     try:
-        spec, _ = sc.load(base, assignments)
-        if variant not in spec.variants:
-            spec = spec.model_copy(update={"variants": [variant], "expect": []})
-        road = _road(json.dumps(spec.road.model_dump(by_alias=True), sort_keys=True), spec.model, spec.duration_s,
-                     spec.vehicle.wheelbase_m)
-        cfg = sc.build_config(spec, road=road)
-        res = simulate(cfg, sc.build_variant(spec, variant), keep_traces=False)
+        res = simulate(*_case_inputs(base, assignments, variant), keep_traces=False)
         metrics = {k: v for k, v in res.metrics.items() if isinstance(v, float)}
         return {"status": "ok", "error": "", "wall_s": time.perf_counter() - t0, **metrics}
     except Exception as exc:  # a failed case is a result too
-        return {"status": "error", "error": f"{type(exc).__name__}: {exc}".splitlines()[0],
-                "wall_s": time.perf_counter() - t0}
+        return _error_row(exc, time.perf_counter() - t0)
+
+
+def _case_inputs(base: str, assignments: list[str], variant: str):
+    """The run inputs of one case: its config and variant (raises what the case's faults raise)."""
+    spec, _ = sc.load(base, assignments)
+    if variant not in spec.variants:
+        spec = spec.model_copy(update={"variants": [variant], "expect": []})
+    road = _road(json.dumps(spec.road.model_dump(by_alias=True), sort_keys=True), spec.model, spec.duration_s,
+                 spec.vehicle.wheelbase_m)
+    return sc.build_config(spec, road=road), sc.build_variant(spec, variant)
+
+
+def run_batch(base: str, cases: list[tuple[list[str], str]]) -> list[dict[str, Any]]:
+    """Run cases (assignments, variant) of one fleet key as one fleet; a result per case, as
+    ``run_case`` gives. A case that cannot be built is an error row; if the fleet fails (a car
+    diverges), every case runs alone, so each gets its own row or its own error."""
+    from .sim import simulate_fleet
+
+    t0 = time.perf_counter()
+    built, results = [], [None] * len(cases)
+    for k, (assignments, variant) in enumerate(cases):
+        try:
+            built.append((k, *_case_inputs(base, assignments, variant)))
+        except Exception as exc:
+            results[k] = _error_row(exc, 0.0)
+    if built:
+        try:
+            runs = simulate_fleet([c for _, c, _ in built], [v for _, _, v in built])
+        except Exception:
+            runs = None
+        wall = (time.perf_counter() - t0) / len(built)
+        for i, (k, _, _) in enumerate(built):
+            if runs is None:
+                results[k] = run_case(base, *cases[k])
+            else:
+                metrics = {key: v for key, v in runs[i].metrics.items() if isinstance(v, float)}
+                results[k] = {"status": "ok", "error": "", "wall_s": wall, **metrics}
+    return results
+
+
+def _error_row(exc: Exception, wall_s: float) -> dict[str, Any]:
+    return {"status": "error", "error": f"{type(exc).__name__}: {exc}".splitlines()[0], "wall_s": wall_s}
+
+
+def fleet_group(resolved: str) -> str:
+    """The batch group of a resolved case (``sim.fleet_key``'s fields), or "" for an invalid one."""
+    doc = json.loads(resolved)
+    if "invalid" in doc:
+        return ""
+    return json.dumps([doc.get(k) for k in ("model", "physics_dt_s", "duration_s", "log_hz", "impact_substeps")])
+
+
+def batches(tasks: list[tuple], batch_size: int | None, workers: int) -> list[list[tuple]]:
+    """``tasks`` (case id, index, case, variant, group) cut into batches of one group each: at most
+    ``batch_size`` tasks, or by default an even share of each group per worker (at most
+    MAX_BATCH). Invalid cases run one by one."""
+    groups: dict[str, list[tuple]] = {}
+    for t in tasks:
+        groups.setdefault(t[4], []).append(t)
+    out = []
+    for group, members in groups.items():
+        size = 1 if not group else batch_size or min(MAX_BATCH, max(1, math.ceil(len(members) / max(workers, 1))))
+        out += [members[i:i + size] for i in range(0, len(members), size)]
+    return out
+
+
+MAX_BATCH = 256  # cars per fleet by default: past about 64 the cost per car-step no longer falls
 
 
 # -- the sweep -------------------------------------------------------------------------------------------
@@ -387,10 +451,14 @@ def read_table(path: str | Path) -> list[dict[str, Any]]:
 
 
 def run_sweep(sweep_path: str | Path, out: str | Path, *, workers: int | None = None, dask_address: str | None = None,
-              progress: bool = True, log=print, fresh: bool = False, sets: list[str] | None = None) -> list[dict[str, Any]]:
+              progress: bool = True, log=print, fresh: bool = False, sets: list[str] | None = None,
+              batch_size: int | None = None) -> list[dict[str, Any]]:
     """Run (or finish) a sweep; returns every row. Rows already on disk are not recomputed; a
     results folder of another sweep is refused unless ``fresh``. ``sets``: ``--set`` overrides
-    added to the file's ``set:``."""
+    added to the file's ``set:``. ``batch_size``: cars per fleet (default: see ``batches``); the
+    rows do not depend on it, nor on ``workers``."""
+    if batch_size is not None and not (isinstance(batch_size, int) and batch_size >= 1):
+        raise SweepError(f"--batch-size must be an integer >= 1, got {batch_size!r}")
     spec, base = load_sweep(sweep_path, sets or [])
     out = Path(out)
     if out.is_dir():
@@ -403,7 +471,7 @@ def run_sweep(sweep_path: str | Path, out: str | Path, *, workers: int | None = 
     for index, case in enumerate(cases):
         resolved = resolve_case(base_raw, _assignments({**spec.set, **case}))
         for v in variants:
-            tasks.append((case_id(resolved, v), index, case, v))
+            tasks.append((case_id(resolved, v), index, case, v, fleet_group(resolved)))
     sweep_id = hashlib.sha256("".join(sorted(t[0] for t in tasks)).encode()).hexdigest()[:20]
     out.parent.mkdir(parents=True, exist_ok=True)
     _claim_folder(out, sweep_id, str(Path(sweep_path).resolve()), fresh)
@@ -415,33 +483,37 @@ def run_sweep(sweep_path: str | Path, out: str | Path, *, workers: int | None = 
         from dask.distributed import Client, LocalCluster, as_completed
 
         cluster = None
+        n = workers or os.cpu_count() or 1
         if dask_address:
             client = _connect(dask_address)
+            n = max(1, len(client.scheduler_info().get("workers", {})))
         else:
-            n = workers or os.cpu_count() or 1
-            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
+            # Threads in this process: the compiled loop releases the GIL, and the code is warm.
+            cluster = LocalCluster(n_workers=1, threads_per_worker=n, processes=False, dashboard_address=None)
             client = Client(cluster)
         try:
             futures = {}
-            for cid, index, case, v in todo:
-                fut = client.submit(run_case, str(base), _assignments({**spec.set, **case}), v, key=f"case-{cid}",
+            for batch in batches(todo, batch_size, n):
+                cases_in = [(_assignments({**spec.set, **case}), v) for _, _, case, v, _ in batch]
+                fut = client.submit(run_batch, str(base), cases_in, key=f"batch-{batch[0][0]}-{len(batch)}",
                                     pure=False)
-                futures[fut] = (cid, index, case, v)
+                futures[fut] = batch
             bar = _bar(progress, len(todo))
             last_write = time.monotonic()
             lost = 0
             for fut in as_completed(futures):
-                cid, index, case, v = futures[fut]
+                batch = futures[fut]
                 try:
-                    result = fut.result()
-                except Exception:  # the worker died under this run: not the case's fault, so not a row
-                    lost += 1
+                    results = fut.result()
+                except Exception:  # the worker died under this batch: not the cases' fault, so not rows
+                    lost += len(batch)
                     continue
-                row = {"case_id": cid, "case_index": index, "variant": v, **case, **result}
-                _write_part(out, row)
-                rows[cid] = row
+                for (cid, index, case, v, _), result in zip(batch, results):
+                    row = {"case_id": cid, "case_index": index, "variant": v, **case, **result}
+                    _write_part(out, row)
+                    rows[cid] = row
                 if bar is not None:
-                    bar.update(1)
+                    bar.update(len(batch))
                 if time.monotonic() - last_write > 2.0:
                     write_table(out, list(rows.values()))
                     last_write = time.monotonic()

@@ -81,6 +81,6 @@ def test_a_fleet_refuses_cars_that_cannot_share_a_model_step():
     spec, _ = sc.load("iso8608_c_72kmh", ["duration_s=0.1"])
     cfg = sc.build_config(spec)
     with pytest.raises(ValueError, match="must share model, physics_dt_s"):
-        simulate_fleet([cfg, replace(cfg, physics_dt_s=1e-4)], [Variant("ideal", "ideal")] * 2)
+        simulate_fleet([cfg, replace(cfg, physics_dt=1e-4)], [Variant("ideal", "ideal")] * 2)
     with pytest.raises(ValueError, match="one variant per car"):
         simulate_fleet([cfg, cfg], [Variant("ideal", "ideal")])

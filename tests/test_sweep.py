@@ -1,4 +1,5 @@
-"""Sweeps: same rows on a LocalCluster and local processes, loss-free interruption, failures, design."""
+"""Sweeps: same rows on local threads and a cluster, for any batch size, loss-free interruption,
+failures, design."""
 
 import os
 import signal
@@ -68,12 +69,36 @@ def test_local_cluster_and_local_processes_give_identical_rows(tmp_path):
     assert by[(0.46, 20.0)] < by[(1.0, 10.0)]
 
 
+def test_batched_rows_equal_single_runs_whatever_the_workers_and_batch_size(tmp_path):
+    """Cases batched into fleets give each row the metrics of its case run alone, and the same rows
+    for 1 or 2 workers and batch sizes 1, 7 and 64."""
+    axes = ("  eha.inertia_scale: [1.0, 0.7, 0.46]\n  eha.peak_torque_nm: [10, 20]\n  road.seed: [1, 2]\n"
+            "  vehicle.sprung_mass_kg: [1800, 2200]\n")
+    sweep = _sweep_file(tmp_path, axes, duration=1.0)
+    runs = {}
+    for workers, size in ((1, 1), (2, 7), (2, 64), (1, None)):
+        runs[(workers, size)] = _strip(run_sweep(sweep, tmp_path / f"w{workers}b{size}.parquet", workers=workers,
+                                                 batch_size=size, progress=False, log=lambda *_: None))
+    first = runs[(1, 1)]
+    assert len(first) == 24 and all(r["status"] == "ok" for r in first)
+    for rows in runs.values():
+        assert rows == first
+    spec, base = load_sweep(sweep)
+    for row in first[::5]:
+        case = {k: row[k] for k in ("eha.inertia_scale", "eha.peak_torque_nm", "road.seed", "vehicle.sprung_mass_kg")}
+        alone = run_case(str(base), [f"{k}={v}" for k, v in {**spec.set, **case}.items()], row["variant"])
+        for key, value in alone.items():
+            if isinstance(value, float) and key != "wall_s":
+                assert row[key] == value, key  # exactly: the issue asks 1e-9
+
+
 def test_interrupted_sweep_keeps_rows_and_resumes(tmp_path):
     sweep = _sweep_file(tmp_path, "  eha.peak_torque_nm: {linspace: [8, 20, 8]}\n", duration=20.0)
     out = tmp_path / "r.parquet"
     parts = out.with_name(out.name + ".parts")
-    proc = subprocess.Popen([sys.executable, "-m", "suspension", "sweep", str(sweep), "--workers", "1", "--out",
-                             str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    proc = subprocess.Popen([sys.executable, "-m", "suspension", "sweep", str(sweep), "--workers", "1", "--batch-size",
+                             "1", "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            start_new_session=True)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and (not parts.is_dir() or len(list(parts.glob("*.json"))) < 2):
         time.sleep(0.2)
