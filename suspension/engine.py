@@ -180,6 +180,15 @@ class FleetRun:
     def diverged_car(self) -> int:
         return int(np.flatnonzero(self.state["diverged_at"] >= 0)[0])
 
+    def comfort_signals(self, k: int, start: int, m: int, pitch: bool) -> dict[str, np.ndarray]:
+        """What ``metrics.MetricsAccumulator.update`` reads of car k: its interval-mean body (and
+        pitch) acceleration, samples ``start`` … ``start + m`` of the chunk (views)."""
+        log = self.log[k]
+        out = {"body_accel": log[BODY_SIGNALS.index("heave_accel"), start:start + m]}
+        if pitch:
+            out["pitch_accel"] = log[BODY_SIGNALS.index("pitch_accel"), start:start + m]
+        return out
+
     def signals(self, k: int, start: int, m: int, suffixes: list[str], eha: bool) -> dict[str, np.ndarray]:
         """Car k's traces, samples ``start`` … ``start + m`` of the chunk (views)."""
         log = self.log[k]

@@ -37,6 +37,7 @@ DUTY_FIELDS = tuple("duty_" + f for f in DutyAccount.__dataclass_fields__)
 # One EHA's state, its drive's, and its energy and duty accounts (``EnergyAccount``, ``DutyAccount``).
 EHA_STATE = np.dtype([
     ("x", f8, (EHA_STATES,)), ("voltage", f8), ("temperature", f8), ("relief_flow", f8), ("time", f8), ("tick", i8),
+    ("next_outer", i8), ("next_speed", i8), ("next_current", i8),  # the ticks at which each loop runs next
     ("int_i", f8), ("int_w", f8), ("int_outer", f8), ("w_ref", f8), ("w_ref_prev", f8), ("w_ref_rate", f8),
     ("i_ref", f8), ("i_limit", f8), ("pressure_ref", f8), ("command_prev", f8),
     ("sat_current", f8), ("sat_voltage", f8), ("sat_speed", f8), ("step_power", f8),
@@ -70,6 +71,6 @@ CAR_TOTALS = ("body_accel_sq", "body_accel_peak", "pitch_accel_sq", "power_peak"
 CAR_STATE = np.dtype([
     ("demand", f8, C4), ("forces", f8, C4), ("tyre_load", f8, C4),
     ("heave_v_logged", f8), ("pitch_v_logged", f8), ("mount_v_logged", f8, C4),
-    ("near", i8), ("heave_v0", f8), ("pitch_v0", f8),
+    ("near", i8), ("heave_v0", f8), ("pitch_v0", f8), ("next_control", i8),
     *((n, f8, C4) for n in STRUT_TOTALS), *((n, f8) for n in CAR_TOTALS), ("diverged_at", i8),
 ])

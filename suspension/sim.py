@@ -250,9 +250,13 @@ def simulate_fleet(cfgs: list[SimConfig], variants: list[Variant], *, keep_trace
         t_chunk = (step0 + np.arange(n_chunk)) * dt
         road_z = np.zeros((n_cars, nc, n_chunk))
         road_v = np.zeros((n_cars, nc, n_chunk))
+        sampled: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}  # cars of a sweep often share a road
         for k, c in enumerate(cfgs):
             for corner, offset in enumerate([0.0] if nc == 1 else [0.0, c.vehicle.wheelbase_m]):
-                road_z[k, corner], road_v[k, corner] = c.road.sample(t_chunk, c.speed_m_s, offset_m=offset)
+                key = (id(c.road), c.speed_m_s, offset)
+                if key not in sampled:
+                    sampled[key] = c.road.sample(t_chunk, c.speed_m_s, offset_m=offset)
+                road_z[k, corner], road_v[k, corner] = sampled[key]
         stop = run.run(road_z, road_v, step0, n_chunk)
         if stop >= 0:
             k = run.diverged_car()
@@ -262,6 +266,9 @@ def simulate_fleet(cfgs: list[SimConfig], variants: list[Variant], *, keep_trace
             m_block = min(block, m_chunk - sub0)
             first = chunk0 + sub0
             for k in range(n_cars):
+                if not (keep_traces or on_block or full_log):  # metrics only: the comfort channels
+                    accumulators[k].update(run.comfort_signals(k, sub0, m_block, pitch=nc == 2))
+                    continue
                 signals = whole_vehicle_signals(run.signals(k, sub0, m_block, suffixes, variants[k].kind == "eha"),
                                                 half=nc == 2)
                 accumulators[k].update(signals)

@@ -72,9 +72,17 @@ def mjcf_path(model: str) -> Path:
 
 
 @functools.lru_cache(maxsize=16)
-def compiled_model(model: str, params: VehicleParams, timestep: float, strut_damping: bool) -> mujoco.MjModel:
-    """``build_model``, compiled once per parameter set in a process (an MjModel is never modified here)."""
-    return build_model(model, params, timestep=timestep, strut_damping=strut_damping)
+def compiled_model(model: str, params: VehicleParams, timestep: float, strut_damping: bool,
+                   arena_bytes: int | None = None) -> mujoco.MjModel:
+    """``build_model``, compiled once per parameter set in a process (an MjModel is never modified
+    here); ``arena_bytes`` sets the size of its MjData's arena (None: MuJoCo's default)."""
+    spec = configured_spec(model, params, timestep=timestep, strut_damping=strut_damping)
+    if arena_bytes is not None:
+        spec.memory = arena_bytes
+    return spec.compile()
+
+
+OWN_MODEL_ARENA_BYTES = 1 << 18
 
 
 def build_model(model: str, params: VehicleParams, *, timestep: float, strut_damping: bool) -> mujoco.MjModel:
@@ -84,7 +92,7 @@ def build_model(model: str, params: VehicleParams, *, timestep: float, strut_dam
 
 def configured_spec(model: str, params: VehicleParams, *, timestep: float, strut_damping: bool) -> mujoco.MjSpec:
     """The model's MjSpec with ``params`` applied, not yet compiled."""
-    spec = mujoco.MjSpec.from_file(str(mjcf_path(model)))
+    spec = _parsed_spec(model).copy()
     corners = MODELS[model]
     spec.option.timestep = timestep
     body = _find(spec.body, "body", "body")
@@ -107,6 +115,12 @@ def configured_spec(model: str, params: VehicleParams, *, timestep: float, strut
         strut.damping[0] = params.damping_n_s_per_m if strut_damping else 0.0
         strut.range = np.array([-params.stroke_half_m, params.stroke_half_m])
     return spec
+
+
+@functools.lru_cache(maxsize=8)
+def _parsed_spec(model: str) -> mujoco.MjSpec:
+    """The shipped MJCF parsed once per process (``configured_spec`` works on copies)."""
+    return mujoco.MjSpec.from_file(str(mjcf_path(model)))
 
 
 # The wheels are point masses on their struts: a rotational inertia would pitch with the body and
@@ -188,8 +202,9 @@ class Fleet:
             parent.worldbody.add_frame(pos=[0.0, 3.0 * k, 0.0]).attach_body(child.body("body"), f"v{k}_", "")
         self.model = parent.compile()
         self.data = mujoco.MjData(self.model)
-        # Each car's own model: end stops on, the fine step of an impact.
-        self.own_models = [compiled_model(model, p, timestep / impact_substeps, damped)
+        # Each car's own model: end stops on, the fine step of an impact; its arena is small (its
+        # MjData holds one car for a step at a time, with at most a few end-stop constraints).
+        self.own_models = [compiled_model(model, p, timestep / impact_substeps, damped, OWN_MODEL_ARENA_BYTES)
                            for p, damped in zip(params, strut_damping)]
         self.own_data = [mujoco.MjData(m) for m in self.own_models]
 
