@@ -2,11 +2,11 @@
 
 A sweep file (``roads/sweeps/*.yaml``) names a base scenario, fixed overrides and axes of dotted
 scenario paths. Cases × variants that share model, physics step, duration, log rate and impact
-sub-steps (``sim.fleet_key``) are grouped into batches; a batch is one task on a
-``dask.distributed`` client and runs as one fleet of cars in lockstep (``sim.simulate_fleet``),
-each car's metrics those of its run alone. Locally the client is an in-process ``LocalCluster``
-whose worker threads run the compiled loop without the GIL (warm: no process start, no second
-numba import); ``--dask`` sends the same tasks to a real scheduler. Each finished row is written
+sub-steps (``sim.fleet_key``) are grouped into batches; a batch is one task and runs as one fleet
+of cars in lockstep (``sim.simulate_fleet``), each car's metrics those of its run alone. Locally
+the tasks go to worker threads of this process, which run the compiled loop without the GIL (warm:
+no process start, no second numba import, no Dask); ``--dask`` sends the same tasks to a
+``dask.distributed`` scheduler (``submit`` and ``as_completed`` are the same calls there). Each finished row is written
 at once to ``RESULTS.parquet.parts/`` and the Parquet file is rebuilt from those parts as the
 sweep runs, so an interrupted sweep keeps every finished batch and a rerun computes only the
 missing cases; a batch lost with its worker loses only its own cases.
@@ -480,23 +480,25 @@ def run_sweep(sweep_path: str | Path, out: str | Path, *, workers: int | None = 
     log(f"sweep {Path(sweep_path).name}: {len(cases)} cases × {len(variants)} variants = {len(tasks)} runs; "
         f"{len(tasks) - len(todo)} on disk, {len(todo)} to run")
     if todo:
-        from dask.distributed import Client, LocalCluster, as_completed
-
-        cluster = None
         n = workers or os.cpu_count() or 1
         if dask_address:
+            from dask.distributed import as_completed
+
             client = _connect(dask_address)
             n = max(1, len(client.scheduler_info().get("workers", {})))
+            submit = lambda fn, *a, key: client.submit(fn, *a, key=key, pure=False)  # noqa: E731
         else:
-            # Threads in this process: the compiled loop releases the GIL, and the code is warm.
-            cluster = LocalCluster(n_workers=1, threads_per_worker=n, processes=False, dashboard_address=None)
-            client = Client(cluster)
+            # Threads in this process: the compiled loop releases the GIL, the code is already warm,
+            # and nothing starts (no cluster, no worker processes, no second numba import).
+            from concurrent.futures import ThreadPoolExecutor, as_completed
+
+            client = ThreadPoolExecutor(max_workers=n, thread_name_prefix="sweep")
+            submit = lambda fn, *a, key: client.submit(fn, *a)  # noqa: E731
         try:
             futures = {}
             for batch in batches(todo, batch_size, n):
                 cases_in = [(_assignments({**spec.set, **case}), v) for _, _, case, v, _ in batch]
-                fut = client.submit(run_batch, str(base), cases_in, key=f"batch-{batch[0][0]}-{len(batch)}",
-                                    pure=False)
+                fut = submit(run_batch, str(base), cases_in, key=f"batch-{batch[0][0]}-{len(batch)}")
                 futures[fut] = batch
             bar = _bar(progress, len(todo))
             last_write = time.monotonic()
@@ -524,9 +526,10 @@ def run_sweep(sweep_path: str | Path, out: str | Path, *, workers: int | None = 
         finally:
             if rows:
                 write_table(out, list(rows.values()))
-            client.close()
-            if cluster is not None:
-                cluster.close()
+            if dask_address:
+                client.close()
+            else:  # Ctrl-C: drop the batches not started; those running finish (compiled code cannot be stopped)
+                client.shutdown(wait=True, cancel_futures=True)
     else:
         write_table(out, list(rows.values()))
     final = [rows[t[0]] for t in tasks if t[0] in rows]

@@ -53,7 +53,7 @@ def test_bad_sweep_files_fail_clearly(tmp_path):
     assert main(["sweep", str(tmp_path / "missing.yaml"), "--workers", "1"]) == 2
 
 
-def test_local_cluster_and_local_processes_give_identical_rows(tmp_path):
+def test_local_threads_and_a_dask_cluster_give_identical_rows(tmp_path):
     from dask.distributed import LocalCluster
 
     sweep = _sweep_file(tmp_path, AXES)
