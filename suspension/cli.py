@@ -125,11 +125,13 @@ def _run_and_write(args: argparse.Namespace, sc, spec, text: str, cfg, variants)
                            variants=[v.name for v in variants], eha_variants=eha_names,
                            stroke_half_m=cfg.vehicle.stroke_half_m, relief_pa=relief, speed_m_s=cfg.speed_m_s,
                            wheelbase_m=cfg.vehicle.wheelbase_m, scalar_hz=args.rrd_hz)
-        metrics, infos, traces = {}, {}, {}
+        metrics, infos, traces, kept = {}, {}, {}, {}
         for v in variants:
             stream = (lambda first, t, sig, name=v.name: recorder.block(name, first, t, sig)) if recorder else None
-            result = simulate(cfg, v, keep_traces=bool(args.traces), on_block=stream)
+            result = simulate(cfg, v, keep_traces=bool(args.traces or args.report), on_block=stream)
             metrics[v.name], infos[v.name] = result.metrics, result.info
+            if args.report:
+                kept[v.name] = result
             if args.traces:
                 from .api import trace_names
 
@@ -148,6 +150,13 @@ def _run_and_write(args: argparse.Namespace, sc, spec, text: str, cfg, variants)
             _write_json(args.json, payload)
         if args.traces:
             _atomic_write(args.traces, lambda p: _write_traces(p, Path(args.traces).suffix, traces))
+        if args.report:
+            from .report import write_report
+
+            facts = (f"{spec.model}, {spec.duration_s:g} s at {cfg.speed_m_s * 3.6:g} km/h, physics step "
+                     f"{cfg.physics_dt:g} s, log {cfg.log_hz:g} Hz; {payload['versions']}")
+            _atomic_write(args.report, lambda p: write_report(p, f"suspension: {spec.name}", kept, text,
+                                                              cfg.vehicle.stroke_half_m, spec.model, facts))
         if recorder is not None:
             try:
                 recorder.finish(metrics)
@@ -192,8 +201,10 @@ def _run_variants(args: argparse.Namespace, names: list[str] | None) -> int:
     variants = [sc.build_variant(spec, n) for n in spec.variants]
     if args.traces and Path(args.traces).suffix not in (".parquet", ".csv"):
         raise UsageError(f"--traces {args.traces}: give a .parquet or a .csv path")
+    if args.report and Path(args.report).suffix.lower() not in (".html", ".htm"):
+        raise UsageError(f"--report {args.report}: give an .html path")
     for v in variants:  # every variant's memory before the first step (a recording streams: no traces)
-        check_memory(cfg, v, keep_traces=bool(args.traces))
+        check_memory(cfg, v, keep_traces=bool(args.traces or args.report))
     try:
         metrics, expect = _run_and_write(args, sc, spec, text, cfg, variants)
     except DivergenceError as exc:  # raised inside the outputs' context: no file is left
@@ -238,7 +249,7 @@ def _check_outputs(args: argparse.Namespace) -> None:
     distinct from each other and from the input file."""
     command = getattr(args, "command", None)
     files = [(flag, getattr(args, attr, None)) for flag, attr in (("--json", "json"), ("--rrd", "rrd"),
-                                                                     ("--traces", "traces"))]
+                                                                     ("--traces", "traces"), ("--report", "report"))]
     if command in ("road", "sweep"):
         files.append(("--out", getattr(args, "out", None)))
     plot = getattr(args, "plot", None)
@@ -637,6 +648,9 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("--seed", type=int, help="road seed (overrides road.seed)")
         sp.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario field by dotted path")
         sp.add_argument("--json", metavar="PATH", help="write metrics and expectations as JSON")
+        sp.add_argument("--report", metavar="REPORT.html",
+                        help="one self-contained HTML comparison report: metric table (%% against passive), "
+                             "traces, PSD with the Wk curve, actuator panels, time at each limit, the scenario")
         sp.add_argument("--traces", metavar="PATH",
                         help="write every variant's traces: .parquet or .csv, columns time_s and <variant>/<signal> (SI)")
         sp.add_argument("--skip-expect", action="store_true",

@@ -166,3 +166,102 @@ def plot_load_characteristics(directory: Path, variants: dict) -> None:
     fig.tight_layout()
     fig.savefig(directory / "load_characteristics.png", dpi=120)
     plt.close(fig)
+
+
+def report_figures(results: dict, stroke_half_m: float, corners: list[str]) -> dict[str, bytes]:
+    """The comparison report's figures as PNG bytes, by title. ``results``: variant → a result with
+    traces (``sim.simulate(..., keep_traces=True)``); ``corners``: the signal suffixes ("" or
+    "_front"/"_rear")."""
+    import io
+
+    from scipy.signal import welch  # the report's only scipy.signal use
+
+    from .metrics import weighting_gain
+
+    plt = _plt()
+    out: dict[str, bytes] = {}
+
+    def save(title: str, fig) -> None:
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=90, bbox_inches="tight")
+        plt.close(fig)
+        out[title] = buf.getvalue()
+
+    def legend(ax) -> None:  # outside the axes, so no trace is hidden under it
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
+
+    names = list(results)
+    eha = [n for n in names if "eha_current" + corners[0] in results[n].signals]
+    fig, ax = plt.subplots(figsize=(9, 3))
+    for n in names:
+        r = results[n]
+        ax.plot(r.time, r.signals["body_accel"], lw=0.7, label=n)
+    ax.set(xlabel="time (s)", ylabel="m/s²", title="Body vertical acceleration (CG)")
+    legend(ax)
+    save("Body acceleration", fig)
+
+    fig, ax = plt.subplots(figsize=(9, 3.2))
+    for n in names:
+        r = results[n]
+        fs = 1.0 / r.dt
+        f, p = welch(r.signals["body_accel"], fs=fs, nperseg=min(4096, r.time.size))
+        ax.loglog(f[1:], p[1:], lw=0.9, label=n)
+    f_w = np.logspace(np.log10(0.5), np.log10(80.0), 200)
+    ax2 = ax.twinx()
+    ax2.semilogx(f_w, weighting_gain(f_w, "Wk"), "k--", lw=1.0, label="ISO 2631-1 Wk |W(f)|")
+    ax2.set_ylabel("Wk gain")
+    ax.set(xlabel="frequency (Hz)", ylabel="(m/s²)²/Hz", title="Body acceleration PSD with the Wk weighting",
+           xlim=(0.3, 100))
+    lines = ax.get_legend_handles_labels()
+    wk = ax2.get_legend_handles_labels()
+    ax.legend(lines[0] + wk[0], lines[1] + wk[1], loc="upper left", bbox_to_anchor=(1.12, 1.0), fontsize=8,
+              frameon=False)
+    save("Body acceleration PSD", fig)
+
+    for title, signal, unit, limits in (("Suspension travel", "suspension_travel", "m", stroke_half_m),
+                                        ("Tyre load", "tyre_load", "N", None)):
+        fig, axes = plt.subplots(len(corners), 1, figsize=(9, 2.6 * len(corners)), squeeze=False)
+        for ax, c in zip(axes[:, 0], corners):
+            for n in names:
+                r = results[n]
+                ax.plot(r.time, r.signals[signal + c], lw=0.7, label=n)
+            if limits is not None:
+                for y in (limits, -limits):
+                    ax.axhline(y, color="k", ls="--", lw=0.8)
+            ax.set(ylabel=unit, title=f"{title}{' ' + c.strip('_') if c else ''}"
+                   + (" (dashed: the end stops)" if limits is not None else ""))
+            legend(ax)
+        axes[-1, 0].set_xlabel("time (s)")
+        save(title, fig)
+
+    for n in eha:
+        r = results[n]
+        panels = (("eha_torque", "motor torque (N·m)"), ("eha_current", "current (A)"),
+                  ("eha_pressure", "load pressure (Pa)"), ("eha_power", "electrical power (W)"),
+                  ("eha_temperature", "winding temperature (°C)"))
+        fig, axes = plt.subplots(len(panels), 1, figsize=(9, 1.9 * len(panels)), sharex=True)
+        for ax, (signal, label) in zip(axes, panels):
+            for c in corners:
+                ax.plot(r.time, r.signals[signal + c], lw=0.7, label=signal.removeprefix("eha_") + c)
+                if signal == "eha_torque":
+                    ax.plot(r.time, r.signals["eha_torque_limit" + c], "k--", lw=0.7, label="limit" + c)
+                    ax.plot(r.time, -r.signals["eha_torque_limit" + c], "k--", lw=0.7)
+            ax.set_ylabel(label, fontsize=8)
+            legend(ax)
+        axes[0].set_title(f"{n}: the actuator")
+        axes[-1].set_xlabel("time (s)")
+        save(f"Actuator: {n}", fig)
+
+    if eha:
+        keys = (("current_limit_time_fraction", "current limit"), ("speed_limit_time_fraction", "speed limit"),
+                ("relief_active_fraction", "relief valve"), ("end_stop_time_fraction", "end stop"))
+        fig, ax = plt.subplots(figsize=(9, 3))
+        width = 0.8 / len(names)
+        for i, n in enumerate(names):
+            m = results[n].metrics
+            ax.bar(np.arange(len(keys)) + i * width, [100 * m.get(k, 0.0) for k, _ in keys], width, label=n)
+        ax.set_xticks(np.arange(len(keys)) + 0.4 - width / 2, [label for _, label in keys])
+        ax.set(ylabel="% of the run", title="Time at each limit")
+        legend(ax)
+        save("Time at each limit", fig)
+    return out
