@@ -201,11 +201,14 @@ def report_figures(results: dict, stroke_half_m: float, corners: list[str]) -> d
     save("Body acceleration", fig)
 
     fig, ax = plt.subplots(figsize=(9, 3.2))
+    peak = 0.0
     for n in names:
         r = results[n]
         fs = 1.0 / r.dt
         f, p = welch(r.signals["body_accel"], fs=fs, nperseg=min(4096, r.time.size))
         ax.loglog(f[1:], p[1:], lw=0.9, label=n)
+        peak = max(peak, float(np.max(p[1:])))
+    ax.set_ylim(peak * 1e-6, peak * 3)  # six decades: the band that matters, not the filter's floor
     f_w = np.logspace(np.log10(0.5), np.log10(80.0), 200)
     ax2 = ax.twinx()
     ax2.semilogx(f_w, weighting_gain(f_w, "Wk"), "k--", lw=1.0, label="ISO 2631-1 Wk |W(f)|")
@@ -220,7 +223,8 @@ def report_figures(results: dict, stroke_half_m: float, corners: list[str]) -> d
 
     for title, signal, unit, limits in (("Suspension travel", "suspension_travel", "m", stroke_half_m),
                                         ("Tyre load", "tyre_load", "N", None)):
-        fig, axes = plt.subplots(len(corners), 1, figsize=(9, 2.6 * len(corners)), squeeze=False)
+        fig, axes = plt.subplots(len(corners), 1, figsize=(9, 2.6 * len(corners)), squeeze=False, sharex=True,
+                                 layout="constrained")
         for ax, c in zip(axes[:, 0], corners):
             for n in names:
                 r = results[n]
@@ -239,7 +243,7 @@ def report_figures(results: dict, stroke_half_m: float, corners: list[str]) -> d
         panels = (("eha_torque", "motor torque (N·m)"), ("eha_current", "current (A)"),
                   ("eha_pressure", "load pressure (Pa)"), ("eha_power", "electrical power (W)"),
                   ("eha_temperature", "winding temperature (°C)"))
-        fig, axes = plt.subplots(len(panels), 1, figsize=(9, 1.9 * len(panels)), sharex=True)
+        fig, axes = plt.subplots(len(panels), 1, figsize=(9, 1.9 * len(panels)), sharex=True, layout="constrained")
         for ax, (signal, label) in zip(axes, panels):
             for c in corners:
                 ax.plot(r.time, r.signals[signal + c], lw=0.7, label=signal.removeprefix("eha_") + c)
