@@ -135,7 +135,7 @@ def ours(model: str, variant: str, duration: float, record: bool = False, engine
             recorder.begin(path, scenario_name=spec.name, scenario_text=text, model=spec.model, variants=[variant],
                            eha_variants=[variant], stroke_half_m=cfg.vehicle.stroke_half_m,
                            relief_pa=v.eha.hydraulic.relief_pressure, speed_m_s=cfg.speed_m_s,
-                           wheelbase_m=cfg.vehicle.wheelbase_m)
+                           wheelbase_m=cfg.vehicle.wheelbase_m, front_arm_m=cfg.vehicle.front_arm_m)
 
             def on_block(first, t, signals):
                 recorder.block(variant, first, t, signals)

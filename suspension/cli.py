@@ -124,7 +124,7 @@ def _run_and_write(args: argparse.Namespace, sc, spec, text: str, cfg, variants)
             recorder.begin(rrd_tmp, scenario_name=spec.name, scenario_text=text, model=spec.model,
                            variants=[v.name for v in variants], eha_variants=eha_names,
                            stroke_half_m=cfg.vehicle.stroke_half_m, relief_pa=relief, speed_m_s=cfg.speed_m_s,
-                           wheelbase_m=cfg.vehicle.wheelbase_m, scalar_hz=args.rrd_hz)
+                           wheelbase_m=cfg.vehicle.wheelbase_m, front_arm_m=cfg.vehicle.front_arm_m, scalar_hz=args.rrd_hz)
         metrics, infos, traces, kept = {}, {}, {}, {}
         for v in variants:
             stream = (lambda first, t, sig, name=v.name: recorder.block(name, first, t, sig)) if recorder else None

@@ -315,15 +315,19 @@ class VehicleRecording:
 
     def __init__(self, path: Path, *, scenario_name: str, scenario_text: str, model: str, variants: list[str],
                  eha_variants: Iterable[str], stroke_half_m: float, relief_pa: float | None, speed_m_s: float,
-                 wheelbase_m: float, scalar_hz: float = 250.0, view_hz: float = 60.0) -> None:
+                 wheelbase_m: float, front_arm_m: float | None = None, scalar_hz: float = 250.0,
+                 view_hz: float = 60.0) -> None:
+        """``front_arm_m``: the CG to the front axle (m; default mid-wheelbase), where the wheels are drawn."""
         import rerun as rr
 
         self.model, self.variants, self.eha = model, list(variants), set(eha_variants)
         self.stroke, self.relief, self.speed, self.wheelbase = stroke_half_m, relief_pa, speed_m_s, wheelbase_m
         self.scalar_hz, self.view_hz = scalar_hz, view_hz
-        self.arms = [0.0] if model == "quarter_car" else [wheelbase_m / 2, -wheelbase_m / 2]
+        front = wheelbase_m / 2 if front_arm_m is None else front_arm_m
+        self.arms = [0.0] if model == "quarter_car" else [front, -(wheelbase_m - front)]
         self.rec = rr.RecordingStream(application_id="suspension", recording_id=scenario_name)
-        self.rec.save(str(path), default_blueprint=blueprint(self.variants, self.eha, model == "half_car"))
+        self.rec.save(str(path), default_blueprint=blueprint(self.variants, self.eha, model == "half_car",
+                                                             wheelbase_m=0.0 if model == "quarter_car" else wheelbase_m))
         self.rec.log("/scenario", rr.TextDocument(f"```yaml\n{scenario_text}\n```", media_type=rr.MediaType.MARKDOWN),
                      static=True)
         self.state: dict[str, dict] = {}
@@ -346,8 +350,10 @@ class VehicleRecording:
                     _style(self.rec, path, f"{name} {label.format(c=c.replace('_', ' '))} [{unit}]", colour)
         st["series"].append(("body_accel_wk", f"{base}/comfort/body_accel_wk"))
         _style(self.rec, f"{base}/comfort/body_accel_wk", f"{name} body acceleration Wk [m/s²]", colour)
-        body_len = 1.0 if self.model == "quarter_car" else self.wheelbase + 1.0
-        self.rec.log(f"{base}/scene/body", rr.Boxes3D(half_sizes=[[body_len / 2, 0.5, 0.15]], colors=[colour]),
+        # The body box spans the wheels (the CG, its origin, need not be mid-wheelbase).
+        front, rear = max(self.arms), min(self.arms)
+        self.rec.log(f"{base}/scene/body", rr.Boxes3D(centers=[[(front + rear) / 2, 0.0, 0.0]],
+                                                      half_sizes=[[(front - rear + 1.0) / 2, 0.5, 0.15]], colors=[colour]),
                      static=True)
         for c in suffixes:
             self.rec.log(f"{base}/scene/wheel{c}", rr.Ellipsoids3D(half_sizes=[[0.5, 0.15, 0.5]], colors=[(30, 30, 30)],
@@ -448,21 +454,37 @@ def view_contents(variants: Iterable[str], eha_variants: Iterable[str], half_car
     }
 
 
-def blueprint(variants: Iterable[str], eha_variants: Iterable[str], half_car: bool):
-    """3-D view, a comfort panel and an actuator panel; the scenario and metrics as text."""
+def blueprint(variants: Iterable[str], eha_variants: Iterable[str], half_car: bool, wheelbase_m: float = 0.0):
+    """3-D view, a comfort panel and an actuator panel; the scenario and metrics as text.
+
+    The 3-D eye tracks the first variant's body, from the side and a little behind and above, with
+    every variant's car (side by side, ``VARIANT_SPACING_M`` apart) in frame as the road passes. A
+    legend shows in the body-acceleration panel only (the variants' colours are the same in every
+    panel); elsewhere the series are named on hover."""
     import rerun.blueprint as rrb
 
+    variants = list(variants)
     views = view_contents(variants, eha_variants, half_car)
 
     def plot(title: str):
-        return rrb.TimeSeriesView(name=title, origin="/", contents=[f"+ {p}" for p in views[title]])
+        # One legend names the variants' colours (the same in every panel); the others would cover
+        # their traces, which are named on hover.
+        return rrb.TimeSeriesView(name=title, origin="/", contents=[f"+ {p}" for p in views[title]],
+                                  plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.LeftTop,
+                                                             visible=title == "body acceleration"))
 
     comfort = rrb.Vertical(*(plot(t) for t in ("body acceleration", "body acceleration, Wk weighted",
                                                "suspension travel (end stops dashed)", "tyre load")), name="comfort")
     actuator = rrb.Vertical(*(plot(t) for t in ("force: demand vs delivered", "motor torque and limit",
                                                 "motor current", "load pressure (relief dashed)",
                                                 "electrical power", "winding temperature")), name="actuator")
-    scene = rrb.Vertical(rrb.Spatial3DView(name="vehicle", origin="/", contents=[f"+ {p}" for p in views["vehicle"]]),
+    middle = (len(variants) - 1) * VARIANT_SPACING_M / 2
+    distance = 8.0 + wheelbase_m + 3.0 * len(variants)
+    eye = rrb.EyeControls3D(position=[-0.5 * distance, middle - 1.2 * distance, 0.45 * distance],
+                            look_target=[0.0, middle, 0.8],
+                            eye_up=[0.0, 0.0, 1.0], tracking_entity=f"/variants/{variants[0]}/scene/body")
+    scene = rrb.Vertical(rrb.Spatial3DView(name="vehicle", origin="/", contents=[f"+ {p}" for p in views["vehicle"]],
+                                           eye_controls=eye),
                          rrb.Tabs(rrb.TextDocumentView(name="metrics", origin="/metrics"),
                                   rrb.TextDocumentView(name="scenario", origin="/scenario")),
                          row_shares=[3, 1])

@@ -1,0 +1,73 @@
+"""The recording as Rerun's web viewer shows it: served by `rerun --web-viewer` on loopback ports and
+rendered by headless Chromium (software WebGL through SwiftShader), its 3-D view and its plots draw.
+Skipped where Chromium is not installed."""
+
+import shutil
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from suspension.cli import main
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+RERUN = str(Path(sys.executable).with_name("rerun"))
+WIDTH, HEIGHT = 1600, 1000
+
+pytestmark = pytest.mark.skipif(CHROMIUM is None or not Path(RERUN).exists(),
+                                reason="needs Chromium (apt-get install chromium) and the rerun viewer")
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _spread(pixels: np.ndarray) -> float:
+    """How much a region varies: 0 for a blank panel."""
+    return float(np.std(pixels[..., :3]))
+
+
+def test_web_viewer_draws_the_3d_scene_and_the_plots(tmp_path):
+    rrd = tmp_path / "h.rrd"
+    assert main(["compare", "half_car_iso8608_c_72kmh", "--duration", "2", "--skip-expect", "--rrd", str(rrd)]) == 0
+    web, grpc = _free_port(), _free_port()
+    server = subprocess.Popen([RERUN, "--web-viewer", "--web-viewer-port", str(web), "--port", str(grpc), str(rrd)],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env={"RERUN_ANALYTICS": "0",
+                                                                                        "PATH": "/usr/bin:/bin"})
+    try:
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline:
+            try:
+                socket.create_connection(("127.0.0.1", web), timeout=1).close()
+                break
+            except OSError:
+                time.sleep(0.3)
+        url = f"http://127.0.0.1:{web}/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A{grpc}%2Fproxy"
+        import matplotlib.image
+
+        scene = plots = 0.0
+        for attempt, budget in enumerate((30000, 60000)):  # the viewer's bundle loads at its own pace
+            shot = tmp_path / f"viewer{attempt}.png"
+            subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-quic", "--no-first-run",
+                            "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                            f"--user-data-dir={tmp_path / f'profile{attempt}'}", "--use-gl=angle",
+                            "--use-angle=swiftshader", "--enable-unsafe-swiftshader", f"--window-size={WIDTH},{HEIGHT}",
+                            f"--virtual-time-budget={budget}", f"--screenshot={shot}", url],
+                           capture_output=True, timeout=180)
+            pixels = matplotlib.image.imread(shot)
+            # The default blueprint: the 3-D view top left, the comfort plots in the middle column.
+            scene = _spread(pixels[int(0.08 * HEIGHT):int(0.70 * HEIGHT), int(0.01 * WIDTH):int(0.32 * WIDTH)])
+            plots = _spread(pixels[int(0.08 * HEIGHT):int(0.70 * HEIGHT), int(0.36 * WIDTH):int(0.65 * WIDTH)])
+            if scene > 0.05 and plots > 0.05:
+                break
+        assert scene > 0.05, f"the 3-D view is blank (pixel spread {scene:.3f})"
+        assert plots > 0.05, f"the plots are blank (pixel spread {plots:.3f})"
+    finally:
+        server.terminate()
+        server.wait(timeout=10)
