@@ -357,7 +357,7 @@ def cmd_road(args: argparse.Namespace) -> int:
         from .plots import plot_road_psd
 
         _atomic_write(args.plot, lambda p: plot_road_psd(p, x, z, spec.road.road_class if spec.road.type == "iso8608" else None,
-                                                          spec.road.waviness))
+                                                          spec.road.waviness, title=spec.name))
         print(f"wrote {args.plot}")
     return EXIT_OK
 
@@ -450,7 +450,10 @@ def cmd_eha_bench(args: argparse.Namespace) -> int:
     if args.plot:
         from .plots import plot_bench
 
-        plot_bench(Path(args.plot), args.test, amp, traces)
+        from .eha.bench import SINE_SETTLE_CYCLES
+
+        skipped = SINE_SETTLE_CYCLES / freq if args.test == "sine" else 0.0
+        plot_bench(Path(args.plot), args.test, amp, traces, skipped_s=skipped)
         print(f"wrote figures to {args.plot}")
     if args.rrd:
         from .recording import write_bench_recording

@@ -16,8 +16,10 @@ def _plt():
     return plt
 
 
-def plot_road_psd(path: Path, x: np.ndarray, z: np.ndarray, road_class: str | None, waviness: float) -> None:
-    """Welch PSD of the exported profile against the ISO 8608 class boundaries."""
+def plot_road_psd(path: Path, x: np.ndarray, z: np.ndarray, road_class: str | None, waviness: float,
+                  title: str = "") -> None:
+    """Welch PSD of the exported profile against the ISO 8608 class boundaries; ``title`` names the
+    scenario."""
     from scipy import signal
 
     from .road import ISO8608_GD_N0, N0_CYCLES_PER_M
@@ -25,40 +27,52 @@ def plot_road_psd(path: Path, x: np.ndarray, z: np.ndarray, road_class: str | No
     plt = _plt()
     dx = float(x[1] - x[0])
     n, g = signal.welch(z, fs=1 / dx, nperseg=min(z.size, 2 ** 14))
-    fig, ax = plt.subplots(figsize=(7, 5))
-    ax.loglog(n[1:], g[1:], label="profile (Welch)")
+    fig, ax = plt.subplots(figsize=(8, 5), layout="constrained")
+    keep = (n > 0) & (n <= 2.83)
+    ax.loglog(n[keep], g[keep], label="profile (Welch)")
     band = np.logspace(np.log10(0.011), np.log10(2.83), 50)
     for cls, level in ISO8608_GD_N0.items():
         ax.loglog(band, level * 2 * (band / N0_CYCLES_PER_M) ** (-waviness), color="0.8", lw=0.8)
-        ax.text(band[0], level * 2 * (band[0] / N0_CYCLES_PER_M) ** (-waviness), f" {cls}/{chr(ord(cls) + 1)}",
-                fontsize=7, color="0.5")
+        # class labels at the right end of their boundary, where the lines are apart
+        ax.annotate(f"{cls}/{chr(ord(cls) + 1)}", (band[-1], level * 2 * (band[-1] / N0_CYCLES_PER_M) ** (-waviness)),
+                    xytext=(3, 0), textcoords="offset points", fontsize=7, color="0.45", va="center")
     if road_class:
         ax.loglog(band, ISO8608_GD_N0[road_class] * (band / N0_CYCLES_PER_M) ** (-waviness), "k--",
                   label=f"class {road_class} mean")
-    ax.set_xlabel("spatial frequency n (cycle/m)")
-    ax.set_ylabel("Gd(n) (m³)")
-    ax.legend()
+    # The band of the ISO classes A–H over the plotted frequencies, and the profile's own range.
+    levels = [lv * 2 * (band / N0_CYCLES_PER_M) ** (-waviness) for lv in ISO8608_GD_N0.values()]
+    low = min(float(np.min(levels[0])) / 4, float(np.min(g[keep])) if keep.any() else np.inf)
+    ax.set_ylim(max(low, float(np.max(levels[-1])) * 1e-10), float(np.max(levels[-1])) * 2)
+    ax.set_xlim(band[0], band[-1] * 1.6)
+    ax.set(xlabel="spatial frequency n (cycle/m)", ylabel="Gd(n) (m³)",
+           title=f"Road PSD{': ' + title if title else ''} (grey: ISO 8608 class boundaries)")
+    ax.legend(loc="lower left")
     ax.grid(True, which="both", alpha=0.3)
     fig.savefig(path, format="png", dpi=120)
     plt.close(fig)
 
 
-def plot_bench(directory: Path, test: str, amplitude: float, traces: dict) -> None:
-    """Position tracking and tracking error of each variant (Figs. 7-9)."""
+def plot_bench(directory: Path, test: str, amplitude: float, traces: dict, *, skipped_s: float = 0.0) -> None:
+    """Position tracking and tracking error of each variant (Figs. 7-9); ``skipped_s``: the start-up
+    time the KPIs leave out (the sine test's settling cycles), shaded."""
     plt = _plt()
     directory.mkdir(parents=True, exist_ok=True)
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True, layout="constrained")
     first = next(iter(traces.values()))
     ax1.plot(first.time, first.command * 1e3, "k--", label="command")
     for name, r in traces.items():
         ax1.plot(r.time, r.position * 1e3, label=name)
         ax2.plot(r.time, (r.position - r.command) * 1e3, label=name)
+    if skipped_s > 0:
+        for ax in (ax1, ax2):
+            ax.axvspan(0.0, skipped_s, color="0.9", zorder=0, label="not in the KPIs (settling)")
     ax1.set_ylabel("position (mm)")
     ax2.set_ylabel("tracking error (mm)")
     ax2.set_xlabel("time (s)")
+    ax1.set_title(f"Bench {test} test, {amplitude * 1e3:g} mm (Fig. 6 rig)")
     for ax in (ax1, ax2):
         ax.grid(alpha=0.3)
-        ax.legend()
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
     fig.savefig(directory / f"bench_{test}_{amplitude * 1e3:g}mm.png", dpi=120)
     plt.close(fig)
 
@@ -67,27 +81,31 @@ def plot_bode(directory: Path, curves: dict) -> None:
     """Closed-loop position Bode plots, small and large signal (Figs. 4-5)."""
     plt = _plt()
     directory.mkdir(parents=True, exist_ok=True)
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9, 7), sharex=True, layout="constrained")
     for name, (small, large) in curves.items():
         line, = ax1.semilogx(small["frequency_hz"], 20 * np.log10(small["gain"]), label=f"{name} small signal")
         ax1.semilogx(large["frequency_hz"], 20 * np.log10(large["gain"]), "--", color=line.get_color(),
                      label=f"{name} large signal")
         ax2.semilogx(small["frequency_hz"], small["phase_deg"], color=line.get_color())
         ax2.semilogx(large["frequency_hz"], large["phase_deg"], "--", color=line.get_color())
-    ax1.axhline(-3, color="g", ls=":")
-    ax2.axhline(-90, color="g", ls=":")
+    ax1.axhline(-3, color="g", ls=":", label="−3 dB (bandwidth)")
+    ax2.axhline(-90, color="g", ls=":", label="−90°")
     ax1.set_ylabel("magnitude (dB)")
     ax2.set_ylabel("phase (deg)")
     ax2.set_xlabel("frequency (Hz)")
-    ax1.legend(fontsize=8)
+    ax1.set_title("Closed-loop position response (Figs. 4-5): small and large signal")
+    ax1.legend(fontsize=8, loc="lower left")
+    ax2.legend(fontsize=8, loc="lower left")
     for ax in (ax1, ax2):
         ax.grid(True, which="both", alpha=0.3)
     fig.savefig(directory / "bode.png", dpi=120)
     plt.close(fig)
 
 
-def plot_sweep(directory: Path, rows: list[dict], axes: list[str], metric: str, pareto: list[dict]) -> None:
-    """Heatmap over inertia scale × peak torque, the comfort–energy Pareto front, each axis' marginal."""
+def plot_sweep(directory: Path, rows: list[dict], axes: list[str], metric: str, pareto: list[dict],
+               title: str = "") -> None:
+    """Heatmap over inertia scale × peak torque, the comfort–energy Pareto front (each point labelled
+    with its design), each axis' marginal (mean with the min–max spread); ``title`` names the sweep."""
     from .sweep import axis_groups, axis_levels
 
     plt = _plt()
@@ -101,8 +119,9 @@ def plot_sweep(directory: Path, rows: list[dict], axes: list[str], metric: str, 
         grid = np.full((len(ts), len(xs)), np.nan)
         for (i, j), vals in cells.items():
             grid[i, j] = np.mean(vals)
-        fig, ax = plt.subplots(figsize=(6, 5))
+        fig, ax = plt.subplots(figsize=(6, 5), layout="constrained")
         im = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis")
+        ax.set_title(f"{title}: mean over the other axes" if title else "mean over the other axes", fontsize=10)
         ax.set_xticks(range(len(xs)), xs)
         ax.set_yticks(range(len(ts)), ts)
         for i in range(len(ts)):
@@ -114,22 +133,35 @@ def plot_sweep(directory: Path, rows: list[dict], axes: list[str], metric: str, 
         fig.colorbar(im, label=f"{metric} (m/s²)")
         fig.savefig(directory / "heatmap.png", dpi=120)
         plt.close(fig)
-    fig, ax = plt.subplots(figsize=(6, 5))
+    unit = "m/s²" if metric.startswith("body_accel") else ("rad/s²" if metric.startswith("pitch") else "SI")
+    fig, ax = plt.subplots(figsize=(7, 5), layout="constrained")
     ax.scatter([r["energy_electrical_j"] / 1e3 for r in rows], [r[metric] for r in rows], s=12, alpha=0.6,
                label="runs")
     ax.plot([r["energy_electrical_j"] / 1e3 for r in pareto], [r[metric] for r in pareto], "r.-", label="Pareto front")
+    for r in pareto:  # each front point named by its design
+        ax.annotate(", ".join(f"{a.split('.')[-1]}={r[a]:g}" if isinstance(r[a], (int, float)) else f"{r[a]}"
+                              for a in axes), (r["energy_electrical_j"] / 1e3, r[metric]), xytext=(4, 4),
+                    textcoords="offset points", fontsize=6, color="r")
     ax.set_xlabel("electrical energy (kJ)")
-    ax.set_ylabel(f"{metric} (m/s²)")
-    ax.legend()
+    ax.set_ylabel(f"{metric} ({unit})")
+    ax.set_title(f"{title}: comfort against energy" if title else "comfort against energy", fontsize=10)
+    ax.legend(loc="upper right")
     ax.grid(alpha=0.3)
     fig.savefig(directory / "pareto.png", dpi=120)
     plt.close(fig)
     for axis in axes:
         groups = axis_groups(rows, axis, metric)
-        fig, ax = plt.subplots(figsize=(5, 4))
-        ax.plot([label for label, _ in groups], [np.mean(vals) for _, vals in groups], "o-")
+        fig, ax = plt.subplots(figsize=(6, 4), layout="constrained")
+        labels = [label for label, _ in groups]
+        means = [np.mean(vals) for _, vals in groups]
+        ax.fill_between(range(len(groups)), [np.min(v) for _, v in groups], [np.max(v) for _, v in groups],
+                        color="C0", alpha=0.2, label="min–max over the other axes")
+        ax.plot(range(len(groups)), means, "o-", label="mean")
+        ax.set_xticks(range(len(groups)), labels)
         ax.set_xlabel(axis)
-        ax.set_ylabel(f"mean {metric}")
+        ax.set_ylabel(f"{metric} ({unit})")
+        ax.set_title(f"{title}: effect of {axis}" if title else f"effect of {axis}", fontsize=10)
+        ax.legend(fontsize=8)
         ax.grid(alpha=0.3)
         fig.savefig(directory / f"marginal_{axis.replace('.', '_')}.png", dpi=120)
         plt.close(fig)

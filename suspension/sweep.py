@@ -584,7 +584,7 @@ def report(path: str | Path, plot_dir: str | Path | None = None, metric: str = "
     if plot_dir is not None:
         from .plots import plot_sweep
 
-        plot_sweep(Path(plot_dir), rows, axes, metric, pareto)
+        plot_sweep(Path(plot_dir), rows, axes, metric, pareto, title=Path(path).stem)
         lines.append(f"\nwrote plots to {plot_dir}")
     return "\n".join(lines)
 

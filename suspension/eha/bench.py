@@ -20,6 +20,7 @@ BENCH_LOAD_MASS_KG = 2000.0  # Table 1, "load equivalent mass"
 BENCH_DT_S = 1.0e-4
 DISTURBANCE_TIME_S = 2.5
 DISTURBANCE_FORCE_N = 5.0e3
+SINE_SETTLE_CYCLES = 2  # the sine KPIs leave out the start-up cycles
 
 
 @dataclass
@@ -103,7 +104,8 @@ def sine_test(params: EHAParams, amplitude_m: float, frequency_hz: float, *, cyc
     duration = cycles / frequency_hz
     w = 2 * math.pi * frequency_hz
     result = run_bench(params, lambda t: amplitude_m * math.sin(w * t), duration, dt=dt)
-    return result, sine_kpis(result.time, result.command, result.position, frequency_hz, settle_cycles=2)
+    return result, sine_kpis(result.time, result.command, result.position, frequency_hz,
+                             settle_cycles=SINE_SETTLE_CYCLES)
 
 
 def sine_kpis(time: np.ndarray, command: np.ndarray, position: np.ndarray, frequency_hz: float,
