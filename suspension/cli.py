@@ -495,7 +495,7 @@ def cmd_eha_bode(args: argparse.Namespace) -> int:
     import numpy as np
 
     from .eha import preset
-    from .eha.bench import bandwidths, frequency_response
+    from .eha.bench import bandwidths, refined_response
 
     names = _eha_variants(args.variants)
     amp = (args.amplitude_mm if args.amplitude_mm is not None else 0.75) / 1000
@@ -508,16 +508,18 @@ def cmd_eha_bode(args: argparse.Namespace) -> int:
     print(f"{'variant':10s}{'small -3dB Hz':>15s}{'small -90° Hz':>15s}{'large -3dB Hz':>15s}{'large -90° Hz':>15s}")
     from .sim import progress_bar
 
-    bar = progress_bar(True, 2 * len(names) * f.size, "eha bode", unit="frequency")
+    bar = progress_bar(True, 2 * len(names) * (f.size + 8), "eha bode", unit="frequency")  # 8: the corners' points
     tick = bar.update if bar is not None else None
     for n in names:
-        small = frequency_response(preset(n), 1e-6, f, on_frequency=tick)
-        large = frequency_response(preset(n), amp, f, on_frequency=tick)
+        small = refined_response(preset(n), 1e-6, f, on_frequency=tick)
+        large = refined_response(preset(n), amp, f, on_frequency=tick)
         bs, bl = bandwidths(small), bandwidths(large)
-        payload["variants"][n] = {"small_signal": {**bs, "frequency_hz": f, "gain_db": 20 * np.log10(small["gain"]),
+        payload["variants"][n] = {"small_signal": {**bs, "frequency_hz": small["frequency_hz"],
+                                                   "gain_db": 20 * np.log10(small["gain"]),
                                                    "phase_deg": small["phase_deg"],
                                                    "limits_active": bool(small["current_limit_fraction"].max() > 0)},
-                                  "large_signal": {**bl, "frequency_hz": f, "gain_db": 20 * np.log10(large["gain"]),
+                                  "large_signal": {**bl, "frequency_hz": large["frequency_hz"],
+                                                   "gain_db": 20 * np.log10(large["gain"]),
                                                    "phase_deg": large["phase_deg"],
                                                    "current_limit_fraction": large["current_limit_fraction"]}}
         curves[n] = (small, large)

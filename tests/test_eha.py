@@ -162,3 +162,22 @@ def test_the_stepped_sine_reports_each_frequency_as_it_goes():
     out = frequency_response(preset("improved"), 1e-6, np.array([2.0, 5.0]), min_duration_s=0.2, cycles=2,
                              on_frequency=lambda: seen.append(1))
     assert len(seen) == 2 and out["gain"].shape == (2,)
+
+
+def test_refining_the_bode_grid_at_its_corners_moves_the_bandwidth_towards_a_dense_scan():
+    """The −3 dB and −90° frequencies read from the coarse grid plus points inside the crossing
+    intervals are closer to those of a dense scan than the coarse grid's alone."""
+    import numpy as np
+
+    from suspension.eha.bench import bandwidths, frequency_response, refined_response
+
+    coarse_f = np.array([2.0, 5.0, 10.0, 20.0, 40.0])
+    params = preset("baseline")
+    dense = bandwidths(frequency_response(params, 1e-6, np.geomspace(10.0, 40.0, 41)))
+    coarse = bandwidths(frequency_response(params, 1e-6, coarse_f))
+    refined_run = refined_response(params, 1e-6, coarse_f)
+    refined = bandwidths(refined_run)
+    assert refined_run["frequency_hz"].size == coarse_f.size + 8 and np.all(np.diff(refined_run["frequency_hz"]) > 0)
+    for key in ("bandwidth_hz", "phase_90_hz"):
+        assert abs(refined[key] - dense[key]) < abs(coarse[key] - dense[key]), key
+        assert refined[key] == pytest.approx(dense[key], rel=0.01), key

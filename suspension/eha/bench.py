@@ -158,6 +158,27 @@ def frequency_response(params: EHAParams, amplitude_m: float, frequencies_hz: np
             "phase_deg": np.unwrap(np.array(phases), period=360.0), "current_limit_fraction": np.array(limited)}
 
 
+def refined_response(params: EHAParams, amplitude_m: float, frequencies_hz: np.ndarray, *, points: int = 4,
+                     on_frequency=None) -> dict[str, np.ndarray]:
+    """``frequency_response`` on the grid, then ``points`` more frequencies (geometric) inside each
+    interval where the gain crosses −3 dB or the phase −90°, so the corners are resolved."""
+    coarse = frequency_response(params, amplitude_m, frequencies_hz, on_frequency=on_frequency)
+    f = coarse["frequency_hz"]
+    extra: list[float] = []
+    for values, level in ((20 * np.log10(coarse["gain"]), -3.0), (coarse["phase_deg"], -90.0)):
+        below = np.nonzero(values <= level)[0]
+        if below.size and below[0] > 0:
+            k = int(below[0])
+            extra += list(np.geomspace(f[k - 1], f[k], points + 2)[1:-1])
+    if not extra:
+        return coarse
+    fine = frequency_response(params, amplitude_m, np.array(sorted(set(extra))), on_frequency=on_frequency)
+    order = np.argsort(np.concatenate([f, fine["frequency_hz"]]))
+    merged = {k: np.concatenate([coarse[k], fine[k]])[order] for k in coarse}
+    merged["phase_deg"] = np.unwrap(merged["phase_deg"], period=360.0)
+    return merged
+
+
 def bandwidths(response: dict[str, np.ndarray]) -> dict[str, float]:
     """−3 dB bandwidth and −90° frequency (Hz) by log-linear interpolation; NaN when not crossed."""
     f = response["frequency_hz"]
