@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 import difflib
+import functools
 import math
 from pathlib import Path
 from typing import Any, Literal
@@ -268,10 +269,23 @@ def read_text_bounded(path: Path, limit: int = MAX_SCENARIO_BYTES) -> str:
 
 
 def load_raw(path: Path) -> dict[str, Any]:
-    data = parse_yaml(read_text_bounded(path), str(path))
+    """The scenario file's document (a fresh copy: callers may change it). Parsed once per version
+    of the file (path, size, modification time): a sweep loads its base for every case."""
+    stat = Path(path).stat()
+    return copy.deepcopy(_parsed_file(str(path), stat.st_size, stat.st_mtime_ns))
+
+
+@functools.lru_cache(maxsize=64)
+def _parsed_file(path: str, size: int, mtime_ns: int) -> dict[str, Any]:
+    data = parse_yaml(read_text_bounded(Path(path)), path)
     if not isinstance(data, dict):
         raise ScenarioError(f"{path}: a scenario must be a YAML mapping of keys to values")
     return data
+
+
+@functools.lru_cache(maxsize=4096)
+def _parsed_value(value: str, source: str) -> Any:
+    return parse_yaml(value, source)
 
 
 def apply_sets(raw: dict[str, Any], assignments: list[str]) -> dict[str, Any]:
@@ -287,7 +301,7 @@ def apply_sets(raw: dict[str, Any], assignments: list[str]) -> dict[str, Any]:
             node = node.setdefault(part, {})
             if not isinstance(node, dict):
                 raise ScenarioError(f"--set {key}: {part!r} is not a mapping")
-        node[parts[-1]] = parse_yaml(value, f"--set {key}")
+        node[parts[-1]] = copy.deepcopy(_parsed_value(value, f"--set {key}"))
     return out
 
 
