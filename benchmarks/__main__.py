@@ -53,7 +53,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", default="benchmarks/results.json")
     args = ap.parse_args(argv)
     d, dp = args.duration, args.peer_duration
-    batch_s = {1: dp, 16: dp, 256: dp / 4}  # simulated seconds per vehicle
+    batch_s = {1: dp, 16: dp, 256: dp}  # simulated seconds per car: as long as a sweep case, so set-up is amortised as there
     cases = [("floor_python", d), ("floor_rollout", d), ("floor_compiled", d), ("ours_quarter_passive", d),
              ("ours_quarter_baseline", d), ("ours_quarter_improved", d), ("ours_half_baseline", d), ("ours_half_improved", d),
              ("ours_multirate_quarter_improved", d), ("ours_multirate_half_improved", d),

@@ -66,15 +66,13 @@ def floor_python(duration: float) -> dict:
     return {"wall_s": wall, "sim_s": duration, "steps": n, "constraints_active": int(data.nefc)}
 
 
-def floor_compiled(duration: float) -> dict:
-    """The same model and inputs, ``mj_step1`` + ``mj_step2`` called from a numba loop as our compiled
-    loop calls them, and nothing else: MuJoCo's own cost per step."""
-    import mujoco
+def _mujoco_steps_alone(model, data, steps: int) -> float:
+    """Wall time (s) of ``steps`` calls of ``mj_step1`` + ``mj_step2`` from a numba loop, as the
+    compiled step calls them, and nothing else."""
     import numba
 
     from suspension.engine import c_calls
 
-    model, data, _, _ = _floor_model()
     step1, step2, _ = c_calls()
 
     @numba.njit(nogil=True)
@@ -83,11 +81,18 @@ def floor_compiled(duration: float) -> dict:
             f1(m_ptr, d_ptr)
             f2(m_ptr, d_ptr)
 
-    n = int(round(duration / model.opt.timestep))
     loop(step1, step2, model._address, data._address, 1)  # compiles; not timed
     t0 = time.perf_counter()
-    loop(step1, step2, model._address, data._address, n)
-    wall = time.perf_counter() - t0
+    loop(step1, step2, model._address, data._address, steps)
+    return time.perf_counter() - t0
+
+
+def floor_compiled(duration: float) -> dict:
+    """The same model and inputs, ``mj_step1`` + ``mj_step2`` called from a numba loop as our compiled
+    loop calls them, and nothing else: MuJoCo's own cost per step."""
+    model, data, _, _ = _floor_model()
+    n = int(round(duration / model.opt.timestep))
+    wall = _mujoco_steps_alone(model, data, n)
     return {"wall_s": wall, "sim_s": duration, "steps": n, "constraints_active": int(data.nefc)}
 
 
@@ -199,9 +204,7 @@ def fleet_floor(n: int, duration: float, physics_dt: float = 2e-4) -> dict:
     mid-stroke on a constant wheel force equal to their weight, stepped by ``mj_step1`` +
     ``mj_step2`` from a numba loop and nothing else."""
     import mujoco
-    import numba
 
-    from suspension.engine import c_calls
     from suspension.vehicle import GRAVITY, Fleet, VehicleParams
 
     p = VehicleParams()
@@ -210,19 +213,8 @@ def fleet_floor(n: int, duration: float, physics_dt: float = 2e-4) -> dict:
     for k in range(n):
         wheel = mujoco.mj_name2id(fleet.model, mujoco.mjtObj.mjOBJ_BODY, f"v{k}_wheel_corner")
         data.xfrc_applied[wheel, 2] = (p.sprung_mass_kg + p.unsprung_mass_kg) * GRAVITY
-    step1, step2, _ = c_calls()
-
-    @numba.njit(nogil=True)
-    def loop(f1, f2, m_ptr, d_ptr, steps):
-        for _ in range(steps):
-            f1(m_ptr, d_ptr)
-            f2(m_ptr, d_ptr)
-
     steps = int(round(duration / physics_dt))
-    loop(step1, step2, fleet.model._address, data._address, 1)  # compiles; not timed
-    t0 = time.perf_counter()
-    loop(step1, step2, fleet.model._address, data._address, steps)
-    wall = time.perf_counter() - t0
+    wall = _mujoco_steps_alone(fleet.model, data, steps)
     return {"wall_s": wall, "sim_s": duration * n, "steps": steps * n, "vehicles": n,
             "constraints_active": int(data.nefc)}
 
