@@ -2,7 +2,9 @@
 rendered by headless Chromium (software WebGL through SwiftShader), its 3-D view and its plots draw.
 Skipped where Chromium is not installed."""
 
+import os
 import shutil
+import signal
 import socket
 import subprocess
 import sys
@@ -37,9 +39,11 @@ def test_web_viewer_draws_the_3d_scene_and_the_plots(tmp_path):
     rrd = tmp_path / "h.rrd"
     assert main(["compare", "half_car_iso8608_c_72kmh", "--duration", "2", "--skip-expect", "--rrd", str(rrd)]) == 0
     web, grpc = _free_port(), _free_port()
+    # Its own process group: `rerun` is a launcher whose viewer server is a child process, and the
+    # whole group must go when the test ends (a left-over server spins a core).
     server = subprocess.Popen([RERUN, "--web-viewer", "--web-viewer-port", str(web), "--port", str(grpc), str(rrd)],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env={"RERUN_ANALYTICS": "0",
-                                                                                        "PATH": "/usr/bin:/bin"})
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
+                              env={"RERUN_ANALYTICS": "0", "PATH": "/usr/bin:/bin"})
     try:
         deadline = time.monotonic() + 30
         while time.monotonic() < deadline:
@@ -69,5 +73,5 @@ def test_web_viewer_draws_the_3d_scene_and_the_plots(tmp_path):
         assert scene > 0.05, f"the 3-D view is blank (pixel spread {scene:.3f})"
         assert plots > 0.05, f"the plots are blank (pixel spread {plots:.3f})"
     finally:
-        server.terminate()
+        os.killpg(server.pid, signal.SIGTERM)
         server.wait(timeout=10)
