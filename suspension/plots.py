@@ -94,8 +94,8 @@ def plot_bode(directory: Path, curves: dict) -> None:
     ax2.set_ylabel("phase (deg)")
     ax2.set_xlabel("frequency (Hz)")
     ax1.set_title("Closed-loop position response (Figs. 4-5): small and large signal")
-    ax1.legend(fontsize=8, loc="lower left")
-    ax2.legend(fontsize=8, loc="lower left")
+    for ax in (ax1, ax2):  # beside the axes, off the curves
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     for ax in (ax1, ax2):
         ax.grid(True, which="both", alpha=0.3)
     fig.savefig(directory / "bode.png", dpi=120)
@@ -194,7 +194,7 @@ def plot_load_characteristics(directory: Path, variants: dict) -> None:
     a_ellipse.set(xlabel="motor speed (r/min)", ylabel="torque (N·m)", title="(d) Eq. 17 load ellipses")
     for ax in axes.ravel():
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=7, loc="best", framealpha=0.6)
     fig.tight_layout()
     fig.savefig(directory / "load_characteristics.png", dpi=120)
     plt.close(fig)
