@@ -238,12 +238,18 @@ def test_the_recorder_dies_with_its_parent(tmp_path):
         pytest.fail("the recording child outlived its parent")
 
 
+def _ctrl_c_default() -> None:
+    """In the child: Ctrl-C as at a terminal. A job started in the background by a shell (CI, `&`)
+    inherits SIGINT ignored, and Python then installs no KeyboardInterrupt handler."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.mark.slow
 def test_ctrl_c_during_a_recorded_run_prints_one_line(tmp_path):
     path = tmp_path / "r.rrd"
     proc = subprocess.Popen([sys.executable, "-m", "suspension", "run", "iso8608_c_72kmh", "--variant", "improved",
                              "--duration", "1200", "--rrd", str(path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, cwd=tmp_path)
+                            text=True, cwd=tmp_path, preexec_fn=_ctrl_c_default)
     time.sleep(3.0)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=30)

@@ -92,13 +92,18 @@ def test_batched_rows_equal_single_runs_whatever_the_workers_and_batch_size(tmp_
                 assert row[key] == value, key  # exactly: the issue asks 1e-9
 
 
+def _ctrl_c_default() -> None:
+    """In the child: Ctrl-C as at a terminal (a background job inherits SIGINT ignored)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_interrupted_sweep_keeps_rows_and_resumes(tmp_path):
     sweep = _sweep_file(tmp_path, "  eha.peak_torque_nm: {linspace: [8, 20, 8]}\n", duration=20.0)
     out = tmp_path / "r.parquet"
     parts = out.with_name(out.name + ".parts")
     proc = subprocess.Popen([sys.executable, "-m", "suspension", "sweep", str(sweep), "--workers", "1", "--batch-size",
                              "1", "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            start_new_session=True)
+                            start_new_session=True, preexec_fn=_ctrl_c_default)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and (not parts.is_dir() or len(list(parts.glob("*.json"))) < 2):
         time.sleep(0.2)
