@@ -478,17 +478,28 @@ def blueprint(variants: Iterable[str], eha_variants: Iterable[str], half_car: bo
     actuator = rrb.Vertical(*(plot(t) for t in ("force: demand vs delivered", "motor torque and limit",
                                                 "motor current", "load pressure (relief dashed)",
                                                 "electrical power", "winding temperature")), name="actuator")
-    middle = (len(variants) - 1) * VARIANT_SPACING_M / 2
-    distance = 8.0 + wheelbase_m + 3.0 * len(variants)
-    eye = rrb.EyeControls3D(position=[-0.5 * distance, middle - 1.2 * distance, 0.45 * distance],
-                            look_target=[0.0, middle, 0.8],
-                            eye_up=[0.0, 0.0, 1.0], tracking_entity=f"/variants/{variants[0]}/scene/body")
     scene = rrb.Vertical(rrb.Spatial3DView(name="vehicle", origin="/", contents=[f"+ {p}" for p in views["vehicle"]],
-                                           eye_controls=eye),
+                                           eye_controls=_eye(variants, wheelbase_m)),
                          rrb.Tabs(rrb.TextDocumentView(name="metrics", origin="/metrics"),
                                   rrb.TextDocumentView(name="scenario", origin="/scenario")),
                          row_shares=[3, 1])
     return rrb.Blueprint(rrb.Horizontal(scene, comfort, actuator, column_shares=[2, 2, 2]), collapse_panels=True)
+
+
+def _eye(variants: list[str], wheelbase_m: float):
+    """The 3-D eye on the first variant's car, or None (Rerun's default framing) with a rerun-sdk
+    older than 0.27, whose ``EyeControls3D`` has no position, target or tracked entity."""
+    import inspect
+
+    import rerun.blueprint as rrb
+
+    if "tracking_entity" not in inspect.signature(rrb.EyeControls3D.__init__).parameters:
+        return None
+    middle = (len(variants) - 1) * VARIANT_SPACING_M / 2
+    distance = 8.0 + wheelbase_m + 3.0 * len(variants)
+    return rrb.EyeControls3D(position=[-0.5 * distance, middle - 1.2 * distance, 0.45 * distance],
+                             look_target=[0.0, middle, 0.8], eye_up=[0.0, 0.0, 1.0],
+                             tracking_entity=f"/variants/{variants[0]}/scene/body")
 
 
 def metrics_markdown(metrics: Mapping[str, Mapping[str, object]]) -> str:

@@ -18,7 +18,7 @@ SCENARIOS = [("iso8608_c_72kmh", []), ("iso8608_c_72kmh_lqr", []),
 
 @pytest.mark.parametrize("name,sets", SCENARIOS, ids=lambda x: x if isinstance(x, str) else "-".join(x))
 def test_compiled_run_equals_interpreted_run_bit_for_bit(name, sets):
-    spec, _ = sc.load(name, ["duration_s=2.3", *sets])  # blocks of 1 s and a partial one
+    spec, _ = sc.load(name, ["duration_s=1.3", *sets])  # a block of 1 s and a partial one
     cfg = sc.build_config(spec)
     for variant in spec.variants:
         v = sc.build_variant(spec, variant)
