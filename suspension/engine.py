@@ -53,6 +53,12 @@ def compiled():
     return step if c_calls() is not None else None
 
 
+def fastest():
+    """``step`` compiled when numba is there, else interpreted: the same numbers either way, for
+    callers that do not let the user choose (the bench rig, the ISO filters)."""
+    return compiled() or interpreted()
+
+
 def _interpreted_copy():
     spec = importlib.util.find_spec("suspension.step")
     module = importlib.util.module_from_spec(spec)
@@ -125,10 +131,8 @@ class FleetRun:
         self.eha = np.zeros((n, nc), records.EHA_STATE)
         self.state["diverged_at"] = -1
         self.state["power_peak"] = -np.inf
-        self.layouts = []
         for k, (setup, p) in enumerate(zip(setups, fleet.params)):
             car, layout = self.cars[k], fleet.layout(k)
-            self.layouts.append(layout)
             for key, value in layout.items():
                 if isinstance(value, list):
                     car[key][:len(value)] = value

@@ -112,8 +112,7 @@ def sosfilt(sos: np.ndarray, x: np.ndarray, zi: np.ndarray | None = None) -> tup
     x = np.ascontiguousarray(x, float)
     state = np.zeros((len(sos), 2)) if zi is None else np.array(zi, float)
     y = np.empty_like(x)
-    functions = engine.compiled() or engine.interpreted()
-    functions.biquad_cascade(np.ascontiguousarray(sos, float), x, state, y)
+    engine.fastest().biquad_cascade(np.ascontiguousarray(sos, float), x, state, y)
     return y, state
 
 

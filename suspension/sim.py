@@ -29,6 +29,7 @@ import numpy as np
 from .control import LQR, Controller, design_lqr
 from .eha import EHA, EHAParams
 from .eha.drive import CascadeDrive
+from . import engine as step_engine
 from .engine import CarSetup, FleetRun
 from .limits import check_bytes
 from .metrics import END_STOP_FRACTION, CarTotals, MetricsAccumulator, Motor, Result, StrutTotals
@@ -46,11 +47,11 @@ class DivergenceError(RuntimeError):
 DIVERGED_TRAVEL_FACTOR = 1.5
 
 
-def divergence_message(name: str, time_s: float, fleet: Fleet, k: int, layout: dict) -> str:
+def divergence_message(name: str, time_s: float, fleet: Fleet, k: int) -> str:
     """One line: the variant, the time of the log sample that caught it, MuJoCo's warnings, the state."""
     warned = fleet.mujoco_warnings(k)
     mujoco_part = f"MuJoCo: {'; '.join(warned)}; " if warned else ""
-    return f"{name}: simulation diverged at t = {time_s:.4f} s ({mujoco_part}{fleet.state_summary(k, layout)})"
+    return f"{name}: simulation diverged at t = {time_s:.4f} s ({mujoco_part}{fleet.state_summary(k)})"
 
 
 @dataclass(frozen=True)
@@ -192,7 +193,7 @@ def simulate(cfg: SimConfig, variant: Variant, *, keep_traces: bool = True, engi
     …; the arrays are reused afterwards), so a consumer such as a recording needs no ``keep_traces``.
 
     ``engine``: ``"compiled"`` (``step`` compiled by numba), ``"python"`` (the same source
-    interpreted: same numbers bit for bit, about 50× slower) or ``"auto"`` (compiled when numba
+    interpreted: same numbers bit for bit, about 60× slower) or ``"auto"`` (compiled when numba
     is installed and the controller is a shipped one; a user's force law runs interpreted, with
     the reason in ``info["engine_note"]`` and a warning)."""
     return simulate_fleet([cfg], [variant], keep_traces=keep_traces, engine=engine, on_block=on_block,
@@ -234,7 +235,7 @@ def simulate_fleet(cfgs: list[SimConfig], variants: list[Variant], *, keep_trace
     block = max(1, int(round(cfg.log_hz)))  # metrics are fed one simulated second at a time
     # A single compiled run hands back every COMPILED_CHUNK_BLOCKS seconds (fewer waits for the GIL
     # while a recording's sender runs); a fleet every second, so its road and log arrays stay small.
-    chunk = block * (COMPILED_CHUNK_BLOCKS if n_cars == 1 and functions is _compiled() else 1)
+    chunk = block * (COMPILED_CHUNK_BLOCKS if n_cars == 1 and functions is step_engine.compiled() else 1)
     check_bytes(8 * n_cars * chunk * (n_log * 2 * nc + len(BODY_SIGNALS) + len(CORNER_SIGNALS) * nc),
                 f"a fleet of {n_cars} cars at physics_dt_s = {dt:g} s", "run fewer cars at once")
     run = FleetRun(functions, fleet, setups, n_log=n_log, chunk_samples=chunk, full_log=full_log,
@@ -260,8 +261,7 @@ def simulate_fleet(cfgs: list[SimConfig], variants: list[Variant], *, keep_trace
         stop = run.run(road_z, road_v, step0, n_chunk)
         if stop >= 0:
             k = run.diverged_car()
-            raise DivergenceError(divergence_message(variants[k].name, (step0 + stop + 1) * dt, fleet, k,
-                                                     run.layouts[k]))
+            raise DivergenceError(divergence_message(variants[k].name, (step0 + stop + 1) * dt, fleet, k))
         for sub0 in range(0, m_chunk, block):
             m_block = min(block, m_chunk - sub0)
             first = chunk0 + sub0
@@ -291,7 +291,7 @@ def simulate_fleet(cfgs: list[SimConfig], variants: list[Variant], *, keep_trace
                       "physics_dt_s": dt, "duration_s": duration, "eha_substeps": setup.n_sub}
         for suffix, load in zip(suffixes, tyre_static):
             info["tyre_load_static_corner_n" + suffix] = float(load)
-        info["engine"] = "compiled" if functions is _compiled() else "python"
+        info["engine"] = "compiled" if functions is step_engine.compiled() else "python"
         if note:
             info["engine_note"] = note
         ehas = setup.ehas
@@ -312,33 +312,25 @@ def simulate_fleet(cfgs: list[SimConfig], variants: list[Variant], *, keep_trace
     return results
 
 
-def _compiled():
-    from . import engine
-
-    return engine.compiled()
-
-
 def _functions(engine: str, laws: list) -> tuple[object, str]:
     """The ``step`` module to run (compiled or interpreted) and a note when a law forces the latter."""
-    from . import engine as engines
-
-    custom = [law for law in laws if engines.shipped_gains(law) is None]
+    custom = [law for law in laws if step_engine.shipped_gains(law) is None]
     note = ""
     if custom:
         note = (f"the compiled loop runs the shipped controllers only; {type(custom[0]).__name__} runs on the "
-                f"interpreted loop (same source, about 50× slower)")
+                f"interpreted loop (same source, about 60× slower)")
         if engine == "compiled":
             raise ValueError(note)
         if engine == "auto":
             warnings.warn(note, stacklevel=4)
-        return engines.interpreted_with_laws(laws), note
+        return step_engine.interpreted_with_laws(laws), note
     if engine == "python":
-        return engines.interpreted(), note
-    functions = engines.compiled()
+        return step_engine.interpreted(), note
+    functions = step_engine.compiled()
     if functions is None:
         if engine == "compiled":
             raise RuntimeError("the compiled engine needs numba (pip install numba) and a loadable libmujoco")
-        return engines.interpreted(), note
+        return step_engine.interpreted(), note
     return functions, note
 
 

@@ -252,7 +252,9 @@ class Fleet:
         counts = self.data.warning.number + self.own_data[k].warning.number
         return [f"{mujoco.mjtWarning(w).name} ×{int(n)}" for w, n in enumerate(counts) if n > 0]
 
-    def state_summary(self, k: int, layout: dict[str, object]) -> str:
+    def state_summary(self, k: int) -> str:
+        """Car k's heave, pitch and strut travels now, one line."""
+        layout = self.layout(k)
         q = self.data.qpos
         q0 = layout["q0"]
         pitch = q[q0 + layout["q_pitch"]] if layout["q_pitch"] >= 0 else 0.0

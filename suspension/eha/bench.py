@@ -53,9 +53,7 @@ def run_bench(params: EHAParams, command: Callable[[float], float], duration_s: 
     commands = np.array([command(ts) for ts in starts], float)
     loads = np.array([load_force(ts) for ts in starts], float) if load_force else np.zeros(n)
     out = np.zeros((len(step.BENCH_ROWS), n))
-    # Compiled when numba is there (the same source as the interpreted copy, same numbers).
-    functions = engine.compiled() or engine.interpreted()
-    functions.bench_run(eha.coef, eha.record, commands, loads, out)
+    engine.fastest().bench_run(eha.coef, eha.record, commands, loads, out)
     rows = dict(zip(step.BENCH_ROWS, out))
     cols = {k: rows[k] for k in ("position", "current", "speed", "pressure", "voltage", "winding_temperature_c")}
     return BenchResult(time=t, command=commands, torque=eha.drive.kt * rows["current"], energy=eha.energy.as_dict(),
