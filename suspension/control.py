@@ -84,13 +84,16 @@ class Hybrid:
 class LQR:
     """Full-state feedback u = −K·x on the linear quarter car (damper included), x =
     [travel, ż_body, −tyre deflection, ż_wheel], minimising ∫ w_a·z̈_body² + w_s·travel² +
-    w_t·(k_t·deflection)² + w_u·u² dt. ``gain`` holds K (set by ``design``)."""
+    w_t·(k_t·deflection)² + w_u·u² dt. ``gain`` holds K (set by ``design_lqr``). On the full car the
+    design is one, on the whole car's linear model: ``design_full_car_lqr``."""
 
     accel_weight: float = 1.0
     travel_weight: float = 1.0e3
     tyre_weight: float = 1.0e-8
     force_weight: float = 1.0e-10
     gain: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    # Set by ``design_full_car_lqr``: u = −G·y over the whole car (rows: corners; records.LQR_MEASURES).
+    gain_matrix: tuple[tuple[float, ...], ...] = ()
 
     def __post_init__(self) -> None:
         for name in ("accel_weight", "travel_weight", "tyre_weight"):
@@ -130,9 +133,39 @@ def design_lqr(ctrl: LQR, ms: float, mu: float, ks: float, cs: float, kt: float)
     return LQR(ctrl.accel_weight, ctrl.travel_weight, ctrl.tyre_weight, ctrl.force_weight, tuple(float(v) for v in k))
 
 
+def design_full_car_lqr(ctrl: LQR, params) -> LQR:
+    """LQR on the full car's 14 states x = [q, q̇] (``linear.full_car``, dampers included), minimising
+    the quarter car's cost summed over the corners: ∫ Σ_k w_a·a_k² + w_s·s_k² + w_t·(k_t·d_k)² +
+    w_u·u_k² dt, with a_k the vertical acceleration of the body at strut k's top, s_k its travel and
+    d_k its tyre's deflection (the road taken as the reference: d = −w). Riccati with the
+    acceleration's cross term, as ``design_lqr``.
+
+    The gain acts on what the car measures, ``gain_matrix`` over y = [s (4), d (4), ż, θ̇, φ̇, ẇ (4)]:
+    the wheels' heights above their road points are −d, the strut tops' s − d, and the body's
+    heave, pitch and roll the least-squares plane through those four points."""
+    from .linear import full_car
+
+    car = full_car(params)
+    a, b = car.state_space()
+    acc_x = car.mount @ a[7:10]  # a_k = acc_x·x + acc_u·u
+    acc_u = car.mount @ b[7:10]
+    q = ctrl.accel_weight * acc_x.T @ acc_x
+    q[:7, :7] += ctrl.travel_weight * car.travel.T @ car.travel
+    q[3:7, 3:7] += ctrl.tyre_weight * np.diag(car.tyre_stiffness ** 2)
+    n = ctrl.accel_weight * acc_x.T @ acc_u
+    r = ctrl.force_weight * np.eye(4) + ctrl.accel_weight * acc_u.T @ acc_u
+    p = solve_continuous_are(a, b, q, r, s=n)
+    k = np.linalg.solve(r, b.T @ p + n.T)  # u = −k·x
+    plane = np.linalg.pinv(car.mount)  # [z, θ, φ] from the strut tops' heights
+    k_body, k_wheel = k[:, :3], k[:, 3:7]
+    g = np.hstack([k_body @ plane, -k_body @ plane - k_wheel, k[:, 7:10], k[:, 10:14]])
+    return LQR(ctrl.accel_weight, ctrl.travel_weight, ctrl.tyre_weight, ctrl.force_weight,
+               gain_matrix=tuple(tuple(float(v) for v in row) for row in g))
+
+
 Controller = Skyhook | Groundhook | Hybrid | LQR
 CONTROLLERS = {"skyhook": Skyhook, "groundhook": Groundhook, "hybrid": Hybrid, "lqr": LQR}
 
 
 __all__ = ["CONTROLLERS", "Controller", "ControllerError", "CornerState", "ForceLaw", "Groundhook", "Hybrid", "LQR", "Skyhook",
-           "design_lqr", "quarter_car_matrices"]
+           "design_full_car_lqr", "design_lqr", "quarter_car_matrices"]

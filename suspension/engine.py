@@ -88,7 +88,8 @@ def interpreted_with_laws(laws: list[object]):
 
 def shipped_gains(controller) -> tuple[int, list[float]] | None:
     """The compiled loop's controller kind and gains for a shipped law (by exact class: a subclass may
-    have changed ``force``), or None for any other force law."""
+    have changed ``force``), or None for any other force law. A full-car LQR's gains are its
+    ``gain_matrix``."""
     from . import control
 
     if type(controller) is control.Skyhook:
@@ -98,6 +99,8 @@ def shipped_gains(controller) -> tuple[int, list[float]] | None:
     elif type(controller) is control.Hybrid:
         gains = [controller.sky_damping_n_s_per_m, controller.ground_damping_n_s_per_m, controller.alpha]
     elif type(controller) is control.LQR:
+        if controller.gain_matrix:
+            return records.FULL_CAR_LQR, [0.0] * 4
         gains = list(controller.gain)
     else:
         return None
@@ -109,11 +112,17 @@ class CarSetup:
     """What one car of a fleet needs beyond its vehicle parameters (SI)."""
 
     kind: str  # passive | ideal | eha
-    controller: object  # a designed ForceLaw
+    laws: tuple  # each corner's designed ForceLaw (one object for all on the full car's LQR)
     n_ctrl: int  # physics steps per controller update
     ehas: tuple  # one eha.EHA per corner (eha kind), fresh
     n_sub: int  # EHA steps per physics step
-    c_bypass: float  # N·s/m, the bypass orifice's damping A²/K_b
+    c_bypass: tuple  # per corner, N·s/m, the bypass orifice's damping A²/K_b (0 without one)
+    seat: tuple[float, float] = (0.0, 0.0)  # the seat point (x, y) from the CG, m (full car)
+
+    @property
+    def controller(self):
+        """The car's law (its first corner's): what decides whether the compiled loop can run it."""
+        return self.laws[0]
 
 
 class FleetRun:
@@ -138,20 +147,29 @@ class FleetRun:
                     car[key][:len(value)] = value
                 else:
                     car[key] = value
+            struts = fleet.corners_of(k)
             tyre_static = fleet.tyre_static(k)
-            car["arm"][:nc] = fleet.arms(k)
+            car["arm"][:nc] = [c.x_m for c in struts]
+            car["lateral"][:nc] = [c.y_m for c in struts]
+            car["tyre_k"][:nc] = [c.tyre_n_per_m for c in struts]
+            car["tyre_c"][:nc] = [c.tyre_damping_n_s_per_m for c in struts]
+            car["c_bypass"][:nc] = setup.c_bypass
             car["tyre_static"][:nc] = tyre_static
-            car["deflection0"][:nc] = [f / p.tyre_stiffness_n_per_m for f in tyre_static]
+            car["deflection0"][:nc] = [f / c.tyre_n_per_m for f, c in zip(tyre_static, struts)]
             self.state[k]["tyre_load"][:nc] = tyre_static
-            values = dict(tyre_k=p.tyre_stiffness_n_per_m, tyre_c=p.tyre_damping_n_s_per_m, wheel_drop=WHEEL_DROP_M,
-                          stroke=p.stroke_half_m, reach=2.0 * dt, at_stop=end_stop_fraction * p.stroke_half_m,
-                          travel_bound=travel_bound_factor * p.stroke_half_m, c_bypass=setup.c_bypass, dt=dt,
-                          interval=n_log * dt, kind=records.VARIANT_KINDS[setup.kind], n_sub=setup.n_sub,
-                          impact_k=fleet.impact_substeps, n_ctrl=setup.n_ctrl)
+            values = dict(wheel_drop=WHEEL_DROP_M, stroke=p.stroke_half_m, reach=2.0 * dt,
+                          at_stop=end_stop_fraction * p.stroke_half_m, travel_bound=travel_bound_factor * p.stroke_half_m,
+                          dt=dt, interval=n_log * dt, kind=records.VARIANT_KINDS[setup.kind], n_sub=setup.n_sub,
+                          impact_k=fleet.impact_substeps, n_ctrl=setup.n_ctrl, seat_x=setup.seat[0],
+                          seat_y=setup.seat[1])
             for key, value in values.items():
                 car[key] = value
-            shipped = shipped_gains(setup.controller)
-            car["controller"], car["gains"] = shipped if shipped is not None else (records.CUSTOM_CONTROLLER, [0.0] * 4)
+            for corner, law in enumerate(setup.laws):
+                shipped = shipped_gains(law)
+                car["controller"], car["gains"][corner] = (shipped if shipped is not None
+                                                           else (records.CUSTOM_CONTROLLER, [0.0] * 4))
+            if car["controller"] == records.FULL_CAR_LQR:
+                car["gain_matrix"][:nc] = setup.laws[0].gain_matrix
             for corner, e in enumerate(setup.ehas):
                 self.coef[k, corner] = e.coef[0]
                 self.eha[k, corner] = e.record[0]
@@ -184,14 +202,17 @@ class FleetRun:
     def diverged_car(self) -> int:
         return int(np.flatnonzero(self.state["diverged_at"] >= 0)[0])
 
-    def comfort_signals(self, k: int, start: int, m: int, pitch: bool) -> dict[str, np.ndarray]:
+    def comfort_signals(self, k: int, start: int, m: int, model: str) -> dict[str, np.ndarray]:
         """What ``metrics.MetricsAccumulator.update`` reads of car k: its interval-mean body (and
-        pitch) acceleration, samples ``start`` … ``start + m`` of the chunk (views)."""
+        pitch; and on the full car the seat's) acceleration, samples ``start`` … ``start + m`` of
+        the chunk (views)."""
         log = self.log[k]
-        out = {"body_accel": log[BODY_SIGNALS.index("heave_accel"), start:start + m]}
-        if pitch:
-            out["pitch_accel"] = log[BODY_SIGNALS.index("pitch_accel"), start:start + m]
-        return out
+        names = {"body_accel": "heave_accel"}
+        if model != "quarter_car":
+            names["pitch_accel"] = "pitch_accel"
+        if model == "full_car":
+            names["seat_accel"] = "seat_accel"
+        return {key: log[BODY_SIGNALS.index(row), start:start + m] for key, row in names.items()}
 
     def signals(self, k: int, start: int, m: int, suffixes: list[str], eha: bool) -> dict[str, np.ndarray]:
         """Car k's traces, samples ``start`` … ``start + m`` of the chunk (views)."""

@@ -210,6 +210,8 @@ class CarTotals:
     body_accel_sq: float = 0.0  # Σ a² of the body's vertical acceleration at its CG, (m/s²)²
     body_accel_peak: float = 0.0  # max |a|, m/s²
     pitch_accel_sq: float = 0.0  # Σ of the squared pitch acceleration, (rad/s²)²
+    roll_accel_sq: float = 0.0  # Σ of the squared roll acceleration, (rad/s²)² (full car)
+    roll_sq: float = 0.0  # Σ of the squared roll angle, rad² (full car)
     power_peak: float = -math.inf  # max over EHA steps of the motors' summed electrical power, W
 
 
@@ -272,14 +274,20 @@ class MetricsAccumulator:
         self.fs = fs_hz
         self.body = _Channel(fs_hz, "Wk")
         self.pitch: _Channel | None = None
+        self.seat: _Channel | None = None
 
     def update(self, s: Mapping[str, np.ndarray]) -> None:
-        """``s["body_accel"]`` (and ``s["pitch_accel"]`` on a car that pitches): interval means."""
+        """``s["body_accel"]`` (and ``s["pitch_accel"]`` on a car that pitches, ``s["seat_accel"]``,
+        the vertical acceleration at the seat, on the full car): interval means."""
         self.body.update(s["body_accel"])
         if "pitch_accel" in s:
             if self.pitch is None:
                 self.pitch = _Channel(self.fs, "Wd")
             self.pitch.update(s["pitch_accel"])
+        if "seat_accel" in s:
+            if self.seat is None:
+                self.seat = _Channel(self.fs, "Wk")
+            self.seat.update(s["seat_accel"])
 
     def finish(self, struts: list[StrutTotals], tyre_static_n: list[float], car: CarTotals, duration_s: float,
                motors: list[Motor] | None = None, suffixes: list[str] | tuple[str, ...] = ("",)) -> dict[str, float]:
@@ -298,6 +306,12 @@ class MetricsAccumulator:
             p = self.pitch.finish("pitch_accel", "wd")
             out["pitch_accel_rms"] = math.sqrt(car.pitch_accel_sq / steps)
             out["pitch_accel_wd_rms"] = p["pitch_accel_wd_rms"]
+        if self.seat is not None:  # the full car: roll, and the comfort figures at the seat
+            out["roll_accel_rms"] = math.sqrt(car.roll_accel_sq / steps)
+            out["roll_angle_rms"] = math.sqrt(car.roll_sq / steps)
+            seat = self.seat.finish("seat_accel", "wk")
+            out.update({key: seat[key] for key in ("seat_accel_wk_rms", "seat_accel_vdv", "seat_accel_mtvv",
+                                                   "seat_accel_crest_factor")})
         out["comfort_label"] = comfort_label(out["body_accel_wk_rms"])  # type: ignore[assignment]
         out.update({k: sum(c[k] for c in corners) if motors else 0.0 for k in CORNER_SUMMED})
         out["power_mean_w"] = out["energy_electrical_j"] / duration_s
@@ -321,20 +335,25 @@ def comfort_metrics(result: Result, accel: str = "body_accel", prefix: str = "bo
 
 
 @lru_cache(maxsize=8)
-def _metric_names(n_corners: int, motors: bool, pitch: bool) -> tuple[str, ...]:
+def _metric_names(model: str, motors: bool) -> tuple[str, ...]:
     from .eha.model import DutyAccount, EnergyAccount  # the accounts a run hands to finish()
+    from .vehicle import SUFFIXES
 
+    suffixes = SUFFIXES[model]
     acc = MetricsAccumulator(1000.0)
-    acc.update({"body_accel": np.zeros(1), **({"pitch_accel": np.zeros(1)} if pitch else {})})
-    struts = [StrutTotals(steps=1.0) for _ in range(n_corners)]
-    motor = [Motor(DutyAccount(steps=1.0), EnergyAccount(), 1.0) for _ in range(n_corners)] if motors else None
-    suffixes = ["_front", "_rear"] if n_corners == 2 else [""]
-    out = acc.finish(struts, [1.0] * n_corners, CarTotals(), 1.0, motor, suffixes)
+    signals = {"body_accel": np.zeros(1)}
+    if model != "quarter_car":
+        signals["pitch_accel"] = np.zeros(1)
+    if model == "full_car":
+        signals["seat_accel"] = np.zeros(1)
+    acc.update(signals)
+    struts = [StrutTotals(steps=1.0) for _ in suffixes]
+    motor = [Motor(DutyAccount(steps=1.0), EnergyAccount(), 1.0) for _ in suffixes] if motors else None
+    out = acc.finish(struts, [1.0] * len(suffixes), CarTotals(), 1.0, motor, suffixes)
     return tuple(k for k, v in out.items() if isinstance(v, float))
 
 
 def metric_names(model: str, eha: bool) -> list[str]:
     """The numeric metric keys a run of ``model`` reports, with (``eha``) or without actuator figures:
     the keys ``MetricsAccumulator.finish`` makes, so there is one list."""
-    half = model == "half_car"
-    return list(_metric_names(2 if half else 1, eha, half))
+    return list(_metric_names(model, eha))

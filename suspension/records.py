@@ -46,31 +46,38 @@ EHA_STATE = np.dtype([
 
 VARIANT_KINDS = {"passive": 0, "ideal": 1, "eha": 2}
 CONTROLLER_KINDS = {"Skyhook": 0, "Groundhook": 1, "Hybrid": 2, "LQR": 3}
+FULL_CAR_LQR = 4  # an LQR designed on the full car: one gain matrix over the whole car's measures
 CUSTOM_CONTROLLER = -1  # any other force law: the interpreted run calls its ``force``
 
 C4 = (MAX_CORNERS,)
+# The full car's LQR reads, per step: the four travels, the four tyre deflections, the body's
+# heave, pitch and roll rates and the four wheels' velocities (``control.design_full_car_lqr``).
+LQR_MEASURES = 15
 # One car of a fleet: where its state lives — indices in the car's own model (its bodies from 1),
 # which in the fleet model sit at the block offsets q0, v0, u0 and b0 (+ local index) — its tyres
 # and geometry, its actuator kind, controller and step counts.
 CAR = np.dtype([
     ("n_corners", i8), ("q0", i8), ("v0", i8), ("u0", i8), ("b0", i8), ("nq", i8), ("nv", i8), ("nu", i8), ("nb", i8),
-    ("q_heave", i8), ("v_heave", i8), ("q_pitch", i8), ("v_pitch", i8),
+    ("q_heave", i8), ("v_heave", i8), ("q_pitch", i8), ("v_pitch", i8), ("q_roll", i8), ("v_roll", i8),
     ("q_strut", i8, C4), ("v_strut", i8, C4), ("wheel", i8, C4), ("actuator", i8, C4),
-    ("arm", f8, C4), ("deflection0", f8, C4), ("tyre_static", f8, C4),
-    ("tyre_k", f8), ("tyre_c", f8), ("wheel_drop", f8), ("stroke", f8), ("reach", f8), ("at_stop", f8),
-    ("travel_bound", f8), ("c_bypass", f8), ("dt", f8), ("interval", f8),
-    ("kind", i8), ("n_sub", i8), ("impact_k", i8), ("controller", i8), ("gains", f8, (4,)), ("n_ctrl", i8),
+    ("arm", f8, C4), ("lateral", f8, C4), ("deflection0", f8, C4), ("tyre_static", f8, C4),
+    ("tyre_k", f8, C4), ("tyre_c", f8, C4), ("c_bypass", f8, C4),
+    ("wheel_drop", f8), ("stroke", f8), ("reach", f8), ("at_stop", f8),
+    ("travel_bound", f8), ("dt", f8), ("interval", f8), ("seat_x", f8), ("seat_y", f8),
+    ("kind", i8), ("n_sub", i8), ("impact_k", i8), ("controller", i8), ("gains", f8, (MAX_CORNERS, 4)),
+    ("gain_matrix", f8, (MAX_CORNERS, LQR_MEASURES)), ("n_ctrl", i8),
 ])
 
 STRUT_TOTALS = ("steps", "travel_sq", "travel_peak", "end_stop_steps", "tyre_dynamic_sq", "liftoff_steps")
-CAR_TOTALS = ("body_accel_sq", "body_accel_peak", "pitch_accel_sq", "power_peak")
+CAR_TOTALS = ("body_accel_sq", "body_accel_peak", "pitch_accel_sq", "roll_accel_sq", "roll_sq", "power_peak")
 # One car's running state outside MuJoCo and the EHAs: the held demand and delivered forces, tyre
 # loads, the velocities at the last log sample (for interval-mean accelerations), whether this step
-# starts near an end stop and its starting heave and pitch velocities, its totals
+# starts near an end stop and its starting heave, pitch and roll velocities, its totals
 # (``metrics.StrutTotals`` per corner, ``metrics.CarTotals``) and the step it diverged at (-1).
 CAR_STATE = np.dtype([
     ("demand", f8, C4), ("forces", f8, C4), ("tyre_load", f8, C4),
-    ("heave_v_logged", f8), ("pitch_v_logged", f8), ("mount_v_logged", f8, C4),
-    ("near", i8), ("heave_v0", f8), ("pitch_v0", f8), ("next_control", i8),
+    ("heave_v_logged", f8), ("pitch_v_logged", f8), ("roll_v_logged", f8), ("seat_v_logged", f8),
+    ("mount_v_logged", f8, C4), ("near", i8), ("heave_v0", f8), ("pitch_v0", f8), ("roll_v0", f8),
+    ("next_control", i8),
     *((n, f8, C4) for n in STRUT_TOTALS), *((n, f8) for n in CAR_TOTALS), ("diverged_at", i8),
 ])

@@ -80,28 +80,13 @@ class ISO8608:
     def generate(self, x: np.ndarray, dx: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Height and slope on the uniform grid ``x`` of spacing ``dx`` (m; default from ``x``), whose
         nodes must be integer multiples of it (``RoadProfile`` anchors its grid so)."""
-        dx = float(x[1] - x[0]) if dx is None else dx
-        index = np.rint(x / dx).astype(np.int64)
-        first, last = int(index[0]), int(index[-1])
-        half = TILE_POINTS // 2
-        z, s = np.zeros(x.size), np.zeros(x.size)
-        for k in range(first // half - 1, last // half + 1):  # tile k spans indices [k·half, k·half + 2·half)
-            lo, hi = max(k * half, first), min((k + 2) * half, last + 1)
-            if lo >= hi:
-                continue
-            zt, st = self._tile(k, dx)
-            u = slice(lo - k * half, hi - k * half)
-            w, dw = _tile_window()
-            z[lo - first:hi - first] += w[u] * zt[u]
-            s[lo - first:hi - first] += w[u] * st[u] + dw[u] / dx * zt[u]
-        return z, s
+        return _overlap_add(self.tile_spectrum, x, dx)
 
-    def _tile(self, k: int, dx: float) -> tuple[np.ndarray, np.ndarray]:
-        """Height and slope of random tile k (periodic, ``TILE_POINTS`` points of ``dx``)."""
-        rng = np.random.default_rng([self.seed, k + 2 ** 31])  # entropy must be >= 0; k starts at -1
-        spectrum = self._spectrum(TILE_POINTS, dx, rng)
-        n = np.fft.rfftfreq(TILE_POINTS, dx)
-        return np.fft.irfft(spectrum, TILE_POINTS), np.fft.irfft(spectrum * (2j * np.pi * n), TILE_POINTS)
+    def tile_spectrum(self, k: int, dx: float, stream: int = 0) -> np.ndarray:
+        """The rfft spectrum of random tile k (``TILE_POINTS`` points of ``dx``); ``stream`` 1 draws an
+        independent tile of the same statistics (a second wheel track)."""
+        entropy = [self.seed, k + 2 ** 31] + ([stream] if stream else [])  # entropy >= 0; k starts at -1
+        return self._spectrum(TILE_POINTS, dx, np.random.default_rng(entropy))
 
     def _spectrum(self, n_pts: int, dx: float, rng: np.random.Generator) -> np.ndarray:
         n = np.fft.rfftfreq(n_pts, dx)
@@ -111,6 +96,73 @@ class ISO8608:
         if self.amplitudes == "rayleigh":  # |A|² exponential with the same mean: a Gaussian process
             amplitude = amplitude * np.sqrt(rng.exponential(1.0, n.size))
         return 0.5 * n_pts * amplitude * np.exp(1j * phase)
+
+
+LEFT_RIGHT = ("coherent", "identical", "independent")
+
+
+@dataclass(frozen=True)
+class RightTrack:
+    """The right wheel track of a two-track ISO 8608 road whose left track is ``left`` (the road a
+    one-track car rides), of the same class.
+
+    ``independent``: its own random tiles. ``coherent``: harmonic by harmonic, tile by tile,
+    R(n) = γ(n)·L(n) + √(1 − γ(n)²)·I(n) with I the independent tile and the coherence function
+    γ(n) = exp(−B·n / (L_c·n0)) of track width B, ``coherence_length_m`` L_c and n0 = 0.1 cycle/m:
+    waves much longer than the track lift both wheels alike, short ones are independent. The
+    cross-spectrum of the two tracks is then γ(n)·Gd(n) and each track's PSD Gd(n) (in expectation:
+    with ``amplitudes: fixed`` the mixed harmonics' amplitudes scatter as a Gaussian road's do)."""
+
+    left: ISO8608
+    left_right: str = "coherent"
+    track_width_m: float = 2.0
+    coherence_length_m: float = 5.0
+
+    def __post_init__(self) -> None:
+        if self.left_right not in ("coherent", "independent"):
+            raise RoadError(f"road.left_right of a right track must be coherent or independent, got "
+                            f"{self.left_right!r} (identical: the left track itself)")
+        if not (math.isfinite(self.coherence_length_m) and self.coherence_length_m > 0):
+            raise RoadError(f"road.coherence_length_m must be > 0, got {self.coherence_length_m!r}")
+
+    def coherence(self, n: np.ndarray) -> np.ndarray:
+        """γ(n), the ratio of the tracks' cross-spectrum to their PSD (1 for identical tracks)."""
+        if self.left_right == "independent":
+            return np.zeros_like(np.asarray(n, float))
+        return np.exp(-self.track_width_m * np.asarray(n, float) / (self.coherence_length_m * N0_CYCLES_PER_M))
+
+    def generate(self, x: np.ndarray, dx: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+        return _overlap_add(self.tile_spectrum, x, dx)
+
+    def tile_spectrum(self, k: int, dx: float) -> np.ndarray:
+        own = self.left.tile_spectrum(k, dx, stream=1)
+        if self.left_right == "independent":
+            return own
+        gamma = self.coherence(np.fft.rfftfreq(TILE_POINTS, dx))
+        return gamma * self.left.tile_spectrum(k, dx) + np.sqrt(1.0 - gamma ** 2) * own
+
+
+def _overlap_add(tile_spectrum, x: np.ndarray, dx: float | None) -> tuple[np.ndarray, np.ndarray]:
+    """Height and slope on the grid ``x`` from periodic random tiles (``tile_spectrum(k, dx)``: rfft of
+    tile k), anchored at x = 0 and overlapped by half with power-complementary sine/cosine windows:
+    a longer road extends a shorter one point for point, and its PSD is that of one tile."""
+    dx = float(x[1] - x[0]) if dx is None else dx
+    index = np.rint(x / dx).astype(np.int64)
+    first, last = int(index[0]), int(index[-1])
+    half = TILE_POINTS // 2
+    z, s = np.zeros(x.size), np.zeros(x.size)
+    n = np.fft.rfftfreq(TILE_POINTS, dx)
+    for k in range(first // half - 1, last // half + 1):  # tile k spans indices [k·half, k·half + 2·half)
+        lo, hi = max(k * half, first), min((k + 2) * half, last + 1)
+        if lo >= hi:
+            continue
+        spectrum = tile_spectrum(k, dx)
+        zt, st = np.fft.irfft(spectrum, TILE_POINTS), np.fft.irfft(spectrum * (2j * np.pi * n), TILE_POINTS)
+        u = slice(lo - k * half, hi - k * half)
+        w, dw = _tile_window()
+        z[lo - first:hi - first] += w[u] * zt[u]
+        s[lo - first:hi - first] += w[u] * st[u] + dw[u] / dx * zt[u]
+    return z, s
 
 
 @functools.lru_cache(maxsize=1)
@@ -230,24 +282,49 @@ class Sweep:
 
 @dataclass(frozen=True)
 class Measured:
-    """A measured profile from a CSV with columns ``x_m,z_m`` (header required, x increasing)."""
+    """A measured profile from a CSV with columns ``x_m,z_m``, or ``x_m,z_left_m,z_right_m`` for two
+    wheel tracks (header required, x increasing); ``column`` names the heights this track reads."""
 
     path: str
+    column: str = "z_m"
 
     def generate(self, x: np.ndarray, dx: float | None = None) -> tuple[np.ndarray, np.ndarray]:
-        xs, zs = read_profile_csv(self.path)
+        xs, zs = read_profile_csv(self.path, self.column)
         z = np.interp(x, xs, zs, left=zs[0], right=zs[-1])
         return z, np.gradient(z, x)
+
+
+PROFILE_HEADERS = (("x_m", "z_m"), ("x_m", "z_left_m", "z_right_m"))
+
+
+def profile_columns(path: str | Path) -> tuple[str, ...]:
+    """The height columns of a profile CSV: ("z_m",) or ("z_left_m", "z_right_m")."""
+    stat = Path(path).stat()
+    return _read_profile(str(path), stat.st_size, stat.st_mtime_ns)[0][1:]
 
 
 MAX_PROFILE_BYTES = 256 << 20  # 256 MiB: about 10 million rows, 500 km at 5 cm
 MAX_PROFILE_HEIGHT_M = 1.0  # a road surface, not a cliff
 
 
-def read_profile_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
-    """Read ``x_m,z_m`` columns; raise RoadError naming the file and the problem. At most
-    ``MAX_PROFILE_BYTES`` are read; every value must be a finite number, heights within
-    ±``MAX_PROFILE_HEIGHT_M``."""
+def read_profile_csv(path: str | Path, column: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Read the ``x_m`` column and a height column (default the first: ``z_m``, or ``z_left_m`` of a
+    two-track file); raise RoadError naming the file and the problem. At most ``MAX_PROFILE_BYTES``
+    are read; every value must be a finite number, heights within ±``MAX_PROFILE_HEIGHT_M``."""
+    try:
+        stat = Path(path).stat()
+    except OSError as exc:
+        raise RoadError(f"road.csv: cannot read {path}: {exc.strerror or exc}") from None
+    header, data = _read_profile(str(path), stat.st_size, stat.st_mtime_ns)
+    column = header[1] if column is None else column
+    if column not in header[1:]:
+        raise RoadError(f"road.csv: {path} has no column {column!r}; its heights: {', '.join(header[1:])}")
+    return data[:, 0], data[:, header.index(column)]
+
+
+@functools.lru_cache(maxsize=8)
+def _read_profile(path: str, size: int, mtime_ns: int) -> tuple[tuple[str, ...], np.ndarray]:
+    """The header and the rows of a profile CSV, read once per version of the file."""
     try:
         with open(path, "rb") as fh:
             raw = fh.read(MAX_PROFILE_BYTES + 1)
@@ -260,31 +337,36 @@ def read_profile_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     except UnicodeDecodeError as exc:
         raise RoadError(f"road.csv: {path} is not UTF-8 text (byte {exc.start})") from None
     rows = list(csv.reader(text.splitlines()))
-    if not rows or [c.strip() for c in rows[0][:2]] != ["x_m", "z_m"]:
-        raise RoadError(f"road.csv: {path} must start with the header 'x_m,z_m'")
+    header = tuple(c.strip() for c in rows[0]) if rows else ()
+    if header not in PROFILE_HEADERS:
+        raise RoadError(f"road.csv: {path} must start with the header 'x_m,z_m' or 'x_m,z_left_m,z_right_m'")
+    width = len(header)
     try:
-        data = np.array([[float(r[0]), float(r[1])] for r in rows[1:] if r], float)
+        data = np.array([[float(v) for v in r[:width]] for r in rows[1:] if r], float)
+        if data.size and data.shape[1] != width:
+            raise ValueError
     except (ValueError, IndexError):
-        raise RoadError(f"road.csv: {path} has a row that is not two numbers x_m,z_m") from None
+        raise RoadError(f"road.csv: {path} has a row that is not {('two', 'three')[width - 2]} numbers "
+                        f"{','.join(header)}") from None
     if data.shape[0] < 2:
         raise RoadError(f"road.csv: {path} needs at least two rows")
     bad = ~np.isfinite(data).all(axis=1)
     if bad.any():
-        raise RoadError(f"road.csv: {path} row {int(np.argmax(bad)) + 2} is not finite; every x_m and z_m must be "
+        raise RoadError(f"road.csv: {path} row {int(np.argmax(bad)) + 2} is not finite; every value must be "
                         f"a finite number")
     if np.any(np.diff(data[:, 0]) <= 0):
         raise RoadError(f"road.csv: {path} needs strictly increasing x_m")
-    if np.abs(data[:, 1]).max() > MAX_PROFILE_HEIGHT_M:
+    if np.abs(data[:, 1:]).max() > MAX_PROFILE_HEIGHT_M:
         raise RoadError(f"road.csv: {path} has a height beyond ±{MAX_PROFILE_HEIGHT_M:g} m (allowed: within "
                         f"±{MAX_PROFILE_HEIGHT_M:g} m)")
-    return data[:, 0], data[:, 1]
+    return header, data
 
 
-Component = ISO8608 | Bump | Pothole | Step | Sweep | Measured
+Component = ISO8608 | RightTrack | Bump | Pothole | Step | Sweep | Measured
 
 
 # -- the assembled profile ------------------------------------------------------------------------
-GRIDDED = (ISO8608, Measured)
+GRIDDED = (ISO8608, RightTrack, Measured)
 
 
 def _hermite(t, z0, z1, s0, s1, dx):
@@ -337,7 +419,7 @@ class RoadProfile:
         for comp in self.components:
             if isinstance(comp, GRIDDED):
                 zc, sc = comp.generate(self.x, self.dx)
-                if isinstance(comp, ISO8608) and self.fade_in_m > 0:
+                if isinstance(comp, (ISO8608, RightTrack)) and self.fade_in_m > 0:
                     head = slice(0, min(n, int(math.ceil((self.x_start + self.fade_in_m - self.x[0]) / self.dx)) + 1))
                     zc[head], sc[head] = _fade_in(self.x[head] - self.x_start, zc[head], sc[head], self.fade_in_m)
                 z += zc
@@ -418,20 +500,3 @@ def _fade_in(u: np.ndarray, z: np.ndarray, s: np.ndarray, length: float) -> tupl
     w = np.where(u < length, 0.5 * (1 - np.cos(np.pi * np.clip(u / length, 0, 1))), 1.0)
     dw = np.where(u < length, 0.5 * np.pi / length * np.sin(np.pi * np.clip(u / length, 0, 1)), 0.0)
     return z * w, s * w + z * dw
-
-
-def coherent_track(base: ISO8608, x: np.ndarray, track_width_m: float, coherence_length_m: float = 5.0,
-                   other_seed: int | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Left and right random tracks (m, on ``x``) of the same class with a coherence model.
-
-    γ(n) = exp(−B·n / (L_c·n0)) with track width B and coherence length L_c: wavelengths much
-    longer than the track are shared by both wheels, short ones are independent.
-    """
-    n_pts = x.size
-    dx = float(x[1] - x[0])
-    n = np.fft.rfftfreq(n_pts, dx)
-    left = base._spectrum(n_pts, dx, np.random.default_rng(base.seed))
-    indep = base._spectrum(n_pts, dx, np.random.default_rng(base.seed + 1 if other_seed is None else other_seed))
-    gamma = np.exp(-track_width_m * n / (coherence_length_m * N0_CYCLES_PER_M))
-    right = gamma * left + np.sqrt(1 - gamma ** 2) * indep
-    return np.fft.irfft(left, n_pts), np.fft.irfft(right, n_pts)

@@ -20,11 +20,12 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationIn
 from .control import CONTROLLERS
 from .metrics import metric_names
 from .eha.params import PRESETS, ParameterError, override_names, preset
-from .road import ISO8608, Bump, Measured, Pothole, RoadError, RoadProfile, Step, Sweep, read_profile_csv
-from .sim import SimConfig, Variant
+from .road import (ISO8608, Bump, Measured, Pothole, RightTrack, RoadError, RoadProfile, Step, Sweep, profile_columns,
+                   read_profile_csv)
+from .sim import DRIVER_SEAT_M, SimConfig, Variant
 from .sim import check_rates as sim_rates
 from .sim import check_tyre_step
-from .vehicle import VehicleError, VehicleParams, body_pitch_inertia
+from .vehicle import VehicleError, VehicleParams, body_inertia
 
 KMH = 1 / 3.6
 
@@ -63,7 +64,19 @@ class VehicleSpec(_Strict):
     stroke_mm: float = Field(50.0, ge=1, le=1000, description="half stroke: end stops at ±stroke_mm")
     wheelbase_m: float = Field(3.8, ge=0.5, le=30)
     cg_to_front_m: float | None = Field(None, gt=0, le=30)
-    pitch_inertia_kg_m2: float = Field(1.2e4, ge=1, le=1e8)
+    pitch_inertia_kg_m2: float | None = Field(None, ge=1, le=1e8, description="the body's; default 1.2e4 per track")
+    # The full car's (per-axle values also apply to the half car's two corners).
+    track_width_m: float = Field(2.0, ge=0.3, le=10)
+    roll_inertia_kg_m2: float = Field(4.0e3, ge=1, le=1e8)
+    cg_lateral_m: float = Field(0.0, ge=-5, le=5, description="CG left of the track's centre line (+ = left)")
+    front_spring_stiffness_n_per_m: float | None = Field(None, ge=1e2, le=1e8)
+    rear_spring_stiffness_n_per_m: float | None = Field(None, ge=1e2, le=1e8)
+    front_damping_n_s_per_m: float | None = Field(None, ge=0, le=1e7)
+    rear_damping_n_s_per_m: float | None = Field(None, ge=0, le=1e7)
+    front_tyre_stiffness_n_per_m: float | None = Field(None, ge=1e3, le=1e10)
+    rear_tyre_stiffness_n_per_m: float | None = Field(None, ge=1e3, le=1e10)
+    front_anti_roll_n_m_per_rad: float = Field(0.0, ge=0, le=1e8)
+    rear_anti_roll_n_m_per_rad: float = Field(0.0, ge=0, le=1e8)
 
 
 class _EventFields(_Strict):
@@ -80,6 +93,7 @@ class _EventFields(_Strict):
     f_end_hz: float = Field(20.0, gt=0, le=1000)
     amplitude_mm: float = Field(5.0, gt=0, le=1000)
     sweep_duration_s: float | None = Field(None, gt=0, le=7200)
+    side: Literal["left", "right", "both"] = Field("both", description="the full car's wheel track(s) it lies on")
 
 
 class EventSpec(_EventFields):
@@ -98,6 +112,9 @@ class RoadSpec(_EventFields):
     fade_in_m: float = Field(10.0, ge=0, le=1e4)
     envelope_m: float = Field(0.0, ge=0, le=5)
     csv: str | None = None
+    left_right: Literal["coherent", "identical", "independent"] = Field(
+        "coherent", description="the full car's two random tracks")
+    coherence_length_m: float = Field(5.0, gt=0, le=1e4, description="L_c of the coherence γ(n) = exp(−B·n/(L_c·n0))")
     events: list[EventSpec] = []
 
     @model_validator(mode="after")
@@ -106,7 +123,7 @@ class RoadSpec(_EventFields):
             raise ValueError(f"road band reversed: n_min_cycles_per_m ({self.n_min_cycles_per_m}) must be below "
                              f"n_max_cycles_per_m ({self.n_max_cycles_per_m})")
         if self.type == "csv" and not self.csv:
-            raise ValueError("road.type csv needs road.csv: a path to an x_m,z_m file")
+            raise ValueError("road.type csv needs road.csv: a path to an x_m,z_m (or x_m,z_left_m,z_right_m) file")
         return self
 
 
@@ -119,6 +136,13 @@ class ControllerSpec(_Strict):
     travel_weight: float = Field(1.0e3, ge=0, le=1e12)
     tyre_weight: float = Field(1.0e-8, ge=0, le=1e12)
     force_weight: float = Field(1.0e-10, ge=1e-20, le=1e12)
+
+
+class SeatSpec(_Strict):
+    """The full car's seat point on the body, from the CG (x forward, y left); default the driver's."""
+
+    x_m: float = Field(DRIVER_SEAT_M[0], ge=-30, le=30)
+    y_m: float = Field(DRIVER_SEAT_M[1], ge=-5, le=5)
 
 
 class ExpectSpec(_Strict):
@@ -138,7 +162,7 @@ class ExpectSpec(_Strict):
 
 class ScenarioSpec(_Strict):
     name: str
-    model: Literal["quarter_car", "half_car"] = "quarter_car"
+    model: Literal["quarter_car", "half_car", "full_car"] = "quarter_car"
     duration_s: float = Field(60.0, gt=0, le=7200)
     physics_dt_s: float = Field(2e-4, ge=1e-6, le=2e-3)
     impact_substeps: int = Field(8, ge=1, le=64)
@@ -148,6 +172,7 @@ class ScenarioSpec(_Strict):
     vehicle: VehicleSpec = VehicleSpec()
     road: RoadSpec = RoadSpec()
     controller: ControllerSpec = ControllerSpec()
+    seat: SeatSpec = SeatSpec()
     eha: dict[str, float] = {}
     variants: list[str] = ["passive", "ideal", "baseline", "improved"]
     expect: list[ExpectSpec] = []
@@ -179,6 +204,18 @@ class ScenarioSpec(_Strict):
         if not value:
             raise ValueError("at least one variant is needed")
         return value
+
+    @model_validator(mode="after")
+    def _one_track(self) -> "ScenarioSpec":
+        """A side-specific event needs two wheel tracks: a one-track car meets every event."""
+        if self.model != "full_car":
+            sided = [("road", self.road.side)] if self.road.type not in ("iso8608", "csv", "flat") else []
+            sided += [(f"road.events.{i}", e.side) for i, e in enumerate(self.road.events)]
+            for where, side in sided:
+                if side != "both":
+                    raise ValueError(f"{where}.side = {side!r} needs model full_car (a {self.model} has one wheel "
+                                     f"track); allowed here: both")
+        return self
 
     @model_validator(mode="after")
     def _expect_variants(self) -> "ScenarioSpec":
@@ -360,9 +397,9 @@ def check_rates(spec: ScenarioSpec, source: str = "scenario") -> None:
             raise ScenarioError(f"{source}: {exc}") from None
     try:
         vehicle = build_vehicle(spec)
-        check_tyre_step(vehicle, spec.physics_dt_s)
-        if spec.model == "half_car":
-            body_pitch_inertia(vehicle)
+        check_tyre_step(spec.model, vehicle, spec.physics_dt_s)
+        if spec.model != "quarter_car":
+            body_inertia(spec.model, vehicle)
     except ValueError as exc:
         raise ScenarioError(f"{source}: {exc}") from None
 
@@ -370,10 +407,10 @@ def check_rates(spec: ScenarioSpec, source: str = "scenario") -> None:
 # -- building ---------------------------------------------------------------------------------------
 def build_vehicle(spec: ScenarioSpec) -> VehicleParams:
     v = spec.vehicle
+    values = v.model_dump()
+    values["stroke_half_m"] = values.pop("stroke_mm") / 1000.0
     try:
-        return VehicleParams(v.sprung_mass_kg, v.unsprung_mass_kg, v.spring_stiffness_n_per_m, v.damping_n_s_per_m,
-                             v.tyre_stiffness_n_per_m, v.tyre_damping_n_s_per_m, v.stroke_mm / 1000.0, v.wheelbase_m,
-                             v.cg_to_front_m, v.pitch_inertia_kg_m2)
+        return VehicleParams(**values)
     except VehicleError as exc:
         raise ScenarioError(str(exc)) from None
 
@@ -389,30 +426,51 @@ def _event(e: _EventFields, kind: str, speed: float, duration: float):
     return Sweep(e.f_start_hz, e.f_end_hz, e.amplitude_mm / 1000, speed, e.x_m, sweep_t)
 
 
-def build_road(spec: ScenarioSpec, length_m: float | None = None) -> RoadProfile:
+def build_road(spec: ScenarioSpec, length_m: float | None = None, track: str = "left") -> RoadProfile:
+    """The road under one wheel track (``left``: the road of a one-track car; ``right``: the full
+    car's other track, ``road.left_right`` to the left one), with the events on its side."""
     r = spec.road
     speed = r.speed_kmh * KMH
     comps: list = []
     try:
         if r.type == "iso8608":
-            comps.append(ISO8608(r.road_class, r.waviness, r.n_min_cycles_per_m, r.n_max_cycles_per_m, r.seed,
-                                 amplitudes=r.amplitudes))
+            left = ISO8608(r.road_class, r.waviness, r.n_min_cycles_per_m, r.n_max_cycles_per_m, r.seed,
+                           amplitudes=r.amplitudes)
+            comps.append(left if track == "left" or r.left_right == "identical" else
+                         RightTrack(left, r.left_right, spec.vehicle.track_width_m, r.coherence_length_m))
         elif r.type == "csv":
-            comps.append(Measured(r.csv))
-        elif r.type != "flat":
+            columns = profile_columns(r.csv)
+            comps.append(Measured(r.csv, columns[0] if track == "left" or len(columns) == 1 else columns[1]))
+        elif r.type != "flat" and r.side in ("both", track):
             comps.append(_event(r, r.type, speed, spec.duration_s))
-        comps += [_event(e, e.type, speed, spec.duration_s) for e in r.events]
-        wheelbase = spec.vehicle.wheelbase_m if spec.model == "half_car" else 0.0
+        comps += [_event(e, e.type, speed, spec.duration_s) for e in r.events if e.side in ("both", track)]
+        wheelbase = spec.vehicle.wheelbase_m if spec.model != "quarter_car" else 0.0
         length = length_m if length_m is not None else speed * spec.duration_s + 5.0
         return RoadProfile(comps, -wheelbase - 5.0, length, fade_in_m=r.fade_in_m, envelope_m=r.envelope_m)
     except RoadError as exc:
         raise ScenarioError(str(exc)) from None
 
 
+def two_tracks(spec: ScenarioSpec) -> bool:
+    """Whether the full car's right wheels meet another road than its left ones."""
+    r = spec.road
+    if spec.model != "full_car":
+        return False
+    sided = any(e.side != "both" for e in r.events) or (r.type not in ("iso8608", "csv", "flat") and r.side != "both")
+    random = r.type == "iso8608" and r.left_right != "identical"
+    measured = r.type == "csv" and len(profile_columns(r.csv)) == 2
+    return sided or random or measured
+
+
+def build_roads(spec: ScenarioSpec) -> tuple[RoadProfile, RoadProfile | None]:
+    """The left track's road and the right track's (None where it is the same)."""
+    return build_road(spec), build_road(spec, track="right") if two_tracks(spec) else None
+
+
 def build_controller(spec: ScenarioSpec):
     c = spec.controller
     cls = CONTROLLERS[c.type]
-    fields = {k: getattr(c, k) for k in cls.__dataclass_fields__ if k != "gain"}
+    fields = {k: getattr(c, k) for k in cls.__dataclass_fields__ if k not in ("gain", "gain_matrix")}
     return cls(**fields)
 
 
@@ -425,13 +483,16 @@ def build_variant(spec: ScenarioSpec, name: str) -> Variant:
         raise ScenarioError(f"eha: {exc}") from None
 
 
-def build_config(spec: ScenarioSpec, *, progress: bool = False, road: RoadProfile | None = None) -> SimConfig:
-    """The simulation set-up of a scenario; ``road`` reuses a profile already built for it."""
-    road = build_road(spec) if road is None else road
+def build_config(spec: ScenarioSpec, *, progress: bool = False,
+                 roads: tuple[RoadProfile, RoadProfile | None] | None = None) -> SimConfig:
+    """The simulation set-up of a scenario; ``roads`` reuses the (left, right) profiles already built
+    for it (``build_roads``)."""
+    road, road_right = build_roads(spec) if roads is None else roads
     return SimConfig(model=spec.model, vehicle=build_vehicle(spec), controller=build_controller(spec), road=road,
                      speed_m_s=spec.road.speed_kmh * KMH, duration_s=spec.duration_s, physics_dt=spec.physics_dt_s,
                      controller_hz=spec.controller_hz, log_hz=spec.log_hz, progress=progress,
-                     impact_substeps=spec.impact_substeps)
+                     impact_substeps=spec.impact_substeps, road_right=road_right,
+                     seat_m=(spec.seat.x_m, spec.seat.y_m))
 
 
 def check_expect_metrics(spec: ScenarioSpec, source: str = "scenario") -> None:

@@ -1,9 +1,11 @@
 """The names of the traces a run logs, in the order of the rows of the log that ``step`` writes —
 one list for the step source, the engine that reads the log, and the recording."""
 
-# Whole-body rows of the log (pitch rows are zero on the quarter car).
-BODY_SIGNALS = ("heave_accel", "body_height", "pitch_accel", "pitch")
-# Per corner (suffixed _front/_rear on the half car): the vehicle's, then the EHA's.
+# Whole-body rows of the log (pitch rows are zero on the quarter car, roll and seat rows but on the
+# full car).
+BODY_SIGNALS = ("heave_accel", "body_height", "pitch_accel", "pitch", "roll_accel", "roll", "seat_accel")
+# Per corner (suffixed _front/_rear on the half car, _fl/_fr/_rl/_rr on the full car): the
+# vehicle's, then the EHA's.
 VEHICLE_CORNER_SIGNALS = ("road_height", "suspension_travel", "suspension_velocity", "tyre_load", "wheel_height",
                           "body_accel_corner", "force_demand", "force_delivered")
 EHA_CORNER_SIGNALS = ("eha_current", "eha_voltage", "eha_speed", "eha_torque", "eha_torque_limit", "eha_pressure",

@@ -26,7 +26,7 @@ from typing import Callable
 
 import numpy as np
 
-from .control import LQR, Controller, design_lqr
+from .control import LQR, Controller, design_full_car_lqr, design_lqr
 from .eha import EHA, EHAParams
 from .eha.drive import CascadeDrive
 from . import engine as step_engine
@@ -36,7 +36,7 @@ from .metrics import END_STOP_FRACTION, CarTotals, MetricsAccumulator, Motor, Re
 from .records import CAR_TOTALS, STRUT_TOTALS
 from .road import RoadProfile
 from .signals import BODY_SIGNALS, CORNER_SIGNALS
-from .vehicle import MODELS, Fleet, VehicleParams
+from .vehicle import MODELS, SUFFIXES, Fleet, VehicleParams, corners
 
 
 class DivergenceError(RuntimeError):
@@ -69,6 +69,10 @@ class Variant:
             raise ValueError("an eha variant needs EHA parameters, and only it")
 
 
+# The driver's seat on the full car, from the CG (m): ahead of it toward the front axle, on the left.
+DRIVER_SEAT_M = (1.2, 0.5)
+
+
 @dataclass(frozen=True)
 class SimConfig:
     model: str
@@ -84,6 +88,8 @@ class SimConfig:
     impact_substeps: int = 8  # MuJoCo steps per physics step while a strut is at an end stop; 1 = off
     progress: bool = False
     extra_signals: bool = True
+    road_right: RoadProfile | None = None  # the full car's right track (None: ``road`` on both)
+    seat_m: tuple[float, float] = DRIVER_SEAT_M  # the full car's seat point (x, y) from the CG, m
 
 
 def steps_per(name: str, rate_hz: float, dt: float) -> int:
@@ -122,16 +128,18 @@ def check_rates(physics_dt: float, controller_hz: float, log_hz: float, eha: EHA
 TYRE_STEP_LIMIT = 0.5
 
 
-def check_tyre_step(vehicle: VehicleParams, physics_dt: float) -> None:
-    """Raise ValueError (one line) when the tyre is too stiff or too damped for the physics step (s)."""
+def check_tyre_step(model: str, vehicle: VehicleParams, physics_dt: float) -> None:
+    """Raise ValueError (one line) when a tyre is too stiff or too damped for the physics step (s)."""
     m = vehicle.unsprung_mass_kg
-    omega_dt = math.sqrt(vehicle.tyre_stiffness_n_per_m / m) * physics_dt
-    if omega_dt > TYRE_STEP_LIMIT:
-        k_max = m * (TYRE_STEP_LIMIT / physics_dt) ** 2
-        raise ValueError(f"vehicle.tyre_stiffness_n_per_m = {vehicle.tyre_stiffness_n_per_m:g} N/m on a {m:g} kg "
-                         f"wheel is too stiff for physics_dt_s = {physics_dt:g} s: the explicit tyre needs "
-                         f"sqrt(k/m)·dt <= {TYRE_STEP_LIMIT:g} (got {omega_dt:.3g}); allowed: k <= {k_max:.3g} N/m, "
-                         f"or a smaller step")
+    for c in corners(model, vehicle):
+        name = "tyre_stiffness_n_per_m" if c.axle is None or getattr(vehicle, f"{c.axle}_tyre_stiffness_n_per_m") is None \
+            else f"{c.axle}_tyre_stiffness_n_per_m"
+        omega_dt = math.sqrt(c.tyre_n_per_m / m) * physics_dt
+        if omega_dt > TYRE_STEP_LIMIT:
+            k_max = m * (TYRE_STEP_LIMIT / physics_dt) ** 2
+            raise ValueError(f"vehicle.{name} = {c.tyre_n_per_m:g} N/m on a {m:g} kg wheel is too stiff for "
+                             f"physics_dt_s = {physics_dt:g} s: the explicit tyre needs sqrt(k/m)·dt <= "
+                             f"{TYRE_STEP_LIMIT:g} (got {omega_dt:.3g}); allowed: k <= {k_max:.3g} N/m, or a smaller step")
     damping_dt = vehicle.tyre_damping_n_s_per_m / m * physics_dt
     if damping_dt > TYRE_STEP_LIMIT:
         raise ValueError(f"vehicle.tyre_damping_n_s_per_m = {vehicle.tyre_damping_n_s_per_m:g} N·s/m on a {m:g} kg "
@@ -140,11 +148,14 @@ def check_tyre_step(vehicle: VehicleParams, physics_dt: float) -> None:
                          f"{TYRE_STEP_LIMIT * m / physics_dt:.3g} N·s/m, or a smaller step")
 
 
-def eha_for_vehicle(params: EHAParams, vehicle: VehicleParams, size_bypass: bool) -> EHAParams:
-    """The strut's EHA: its stroke is the vehicle's; its bypass is sized to the passive damper."""
+def eha_for_vehicle(params: EHAParams, vehicle: VehicleParams, size_bypass: bool,
+                    damping_n_s_per_m: float | None = None) -> EHAParams:
+    """The strut's EHA: its stroke is the vehicle's; its bypass is sized to the passive damper
+    (``damping_n_s_per_m``: the strut's, default the vehicle's common value)."""
+    damping = vehicle.damping_n_s_per_m if damping_n_s_per_m is None else damping_n_s_per_m
     over: dict[str, float] = {"stroke_half_m": vehicle.stroke_half_m}
-    if size_bypass and params.hydraulic.bypass_m3_per_s_pa == 0.0 and vehicle.damping_n_s_per_m > 0:
-        over["bypass_m3_per_s_pa"] = params.hydraulic.piston_area_m2 ** 2 / vehicle.damping_n_s_per_m
+    if size_bypass and params.hydraulic.bypass_m3_per_s_pa == 0.0 and damping > 0:
+        over["bypass_m3_per_s_pa"] = params.hydraulic.piston_area_m2 ** 2 / damping
     return params.with_overrides(**over)
 
 
@@ -166,23 +177,29 @@ def check_memory(cfg: SimConfig, variant: Variant, *, keep_traces: bool) -> None
 
 
 def car_setup(cfg: SimConfig, variant: Variant) -> CarSetup:
-    """The controller (LQR designed on the car's linear model), the fresh EHAs (the variant's
-    parameters on this strut) and the step counts of one car."""
+    """The controller at each corner (LQR designed on the car's linear model: each corner's quarter
+    car, or the whole full car), the fresh EHAs (the variant's parameters on each strut) and the
+    step counts of one car."""
     p = cfg.vehicle
+    struts = corners(cfg.model, p)
     controller = cfg.controller
-    if isinstance(controller, LQR):
-        controller = design_lqr(controller, p.sprung_mass_kg, p.unsprung_mass_kg, p.spring_stiffness_n_per_m,
-                                p.damping_n_s_per_m, p.tyre_stiffness_n_per_m)
+    if isinstance(controller, LQR) and cfg.model == "full_car":
+        laws = (design_full_car_lqr(controller, p),) * len(struts)
+    elif isinstance(controller, LQR):
+        laws = tuple(design_lqr(controller, p.sprung_mass_kg, p.unsprung_mass_kg, c.spring_n_per_m,
+                                c.damping_n_s_per_m, c.tyre_n_per_m) for c in struts)
+    else:
+        laws = (controller,) * len(struts)
     ehas: tuple = ()
-    c_bypass, n_sub = 0.0, 1
+    c_bypass, n_sub = (0.0,) * len(struts), 1
     if variant.kind == "eha":
-        eha_params = eha_for_vehicle(variant.eha, p, cfg.size_bypass_to_damper)
-        n_sub = eha_substeps(eha_params, cfg.physics_dt)
-        ehas = tuple(EHA(eha_params, cfg.physics_dt / n_sub, mode="force") for _ in MODELS[cfg.model])
-        h = eha_params.hydraulic
-        c_bypass = h.piston_area_m2 ** 2 / h.bypass_m3_per_s_pa if h.bypass_m3_per_s_pa > 0 else 0.0
-    return CarSetup(variant.kind, controller, steps_per("controller_hz", cfg.controller_hz, cfg.physics_dt), ehas,
-                    n_sub, c_bypass)
+        params = [eha_for_vehicle(variant.eha, p, cfg.size_bypass_to_damper, c.damping_n_s_per_m) for c in struts]
+        n_sub = eha_substeps(params[0], cfg.physics_dt)
+        ehas = tuple(EHA(e, cfg.physics_dt / n_sub, mode="force") for e in params)
+        c_bypass = tuple(e.hydraulic.piston_area_m2 ** 2 / e.hydraulic.bypass_m3_per_s_pa
+                         if e.hydraulic.bypass_m3_per_s_pa > 0 else 0.0 for e in params)
+    return CarSetup(variant.kind, laws, steps_per("controller_hz", cfg.controller_hz, cfg.physics_dt), ehas,
+                    n_sub, c_bypass, cfg.seat_m)
 
 
 def simulate(cfg: SimConfig, variant: Variant, *, keep_traces: bool = True, engine: str = "auto",
@@ -231,7 +248,7 @@ def simulate_fleet(cfgs: list[SimConfig], variants: list[Variant], *, keep_trace
     fleet = Fleet(cfg.model, [c.vehicle for c in cfgs], timestep=dt, strut_damping=[v.kind != "eha" for v in variants],
                   impact_substeps=cfg.impact_substeps)
     n_cars, nc = len(cfgs), len(fleet.corners)
-    suffixes = ["_front", "_rear"] if nc == 2 else [""]
+    suffixes = list(SUFFIXES[cfg.model])
     block = max(1, int(round(cfg.log_hz)))  # metrics are fed one simulated second at a time
     # A single compiled run hands back every COMPILED_CHUNK_BLOCKS seconds (fewer waits for the GIL
     # while a recording's sender runs); a fleet every second, so its road and log arrays stay small.
@@ -247,16 +264,18 @@ def simulate_fleet(cfgs: list[SimConfig], variants: list[Variant], *, keep_trace
     for chunk0 in range(0, n_log_samples, chunk):
         m_chunk = min(chunk, n_log_samples - chunk0)
         n_chunk = m_chunk * n_log
-        # The road under each wheel for this chunk (the rear wheel runs the wheelbase behind).
+        # The road under each wheel for this chunk: its track's, the rear wheels the wheelbase behind.
         t_chunk = (step0 + np.arange(n_chunk)) * dt
         road_z = np.zeros((n_cars, nc, n_chunk))
         road_v = np.zeros((n_cars, nc, n_chunk))
         sampled: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}  # cars of a sweep often share a road
         for k, c in enumerate(cfgs):
-            for corner, offset in enumerate([0.0] if nc == 1 else [0.0, c.vehicle.wheelbase_m]):
-                key = (id(c.road), c.speed_m_s, offset)
+            for corner, strut in enumerate(fleet.corners_of(k)):
+                road = c.road_right if strut.track == "right" and c.road_right is not None else c.road
+                offset = c.vehicle.wheelbase_m if strut.axle == "rear" else 0.0
+                key = (id(road), c.speed_m_s, offset)
                 if key not in sampled:
-                    sampled[key] = c.road.sample(t_chunk, c.speed_m_s, offset_m=offset)
+                    sampled[key] = road.sample(t_chunk, c.speed_m_s, offset_m=offset)
                 road_z[k, corner], road_v[k, corner] = sampled[key]
         stop = run.run(road_z, road_v, step0, n_chunk)
         if stop >= 0:
@@ -267,10 +286,10 @@ def simulate_fleet(cfgs: list[SimConfig], variants: list[Variant], *, keep_trace
             first = chunk0 + sub0
             for k in range(n_cars):
                 if not (keep_traces or on_block or full_log):  # metrics only: the comfort channels
-                    accumulators[k].update(run.comfort_signals(k, sub0, m_block, pitch=nc == 2))
+                    accumulators[k].update(run.comfort_signals(k, sub0, m_block, cfg.model))
                     continue
                 signals = whole_vehicle_signals(run.signals(k, sub0, m_block, suffixes, variants[k].kind == "eha"),
-                                                half=nc == 2)
+                                                cfg.model)
                 accumulators[k].update(signals)
                 signals["body_accel_wk"] = accumulators[k].body.last_weighted
                 if keep_traces:
@@ -337,30 +356,39 @@ def _functions(engine: str, laws: list) -> tuple[object, str]:
 COMPILED_CHUNK_BLOCKS = 10  # seconds of simulated time per call of a single compiled run
 
 
-def whole_vehicle_signals(a: dict[str, np.ndarray], half: bool) -> dict[str, np.ndarray]:
+def whole_vehicle_signals(a: dict[str, np.ndarray], model: str) -> dict[str, np.ndarray]:
     """The logged traces plus the whole-vehicle ones: ``body_accel`` (the body's vertical
-    acceleration at the CG) and, on the half car, the corners' totals and worst values."""
+    acceleration at the CG) and, on a car of several corners, the corners' totals (tyre load, power)
+    and worst values; the rows a model does not have (pitch, roll, seat) are dropped."""
     a["body_accel"] = a["heave_accel"]
-    if half:
-        # Whole-vehicle figures from the two corners: summed tyre load and power, front travel.
-        for name in ("tyre_load", "eha_power"):
-            if name + "_front" in a:
-                a[name] = a[name + "_front"] + a[name + "_rear"]
-        if "suspension_travel_front" in a:
-            a["suspension_travel"] = _absmax(a["suspension_travel_front"], a["suspension_travel_rear"])
-        for name in ("eha_torque", "eha_current", "eha_pressure", "eha_temperature", "eha_relief_flow",
-                     "eha_at_current_limit", "eha_at_speed_limit", "eha_speed_reference_clamped"):
-            if name + "_front" in a:
-                pick = np.maximum if name.startswith("eha_at") or name == "eha_temperature" else _absmax
-                a[name] = pick(a[name + "_front"], a[name + "_rear"])
-    else:
+    suffixes = SUFFIXES[model]
+    if model != "full_car":
+        for name in ("roll_accel", "roll", "seat_accel"):
+            a.pop(name, None)
+    if model == "quarter_car":
         for name in ("pitch_accel", "pitch"):
             a.pop(name, None)
+        return a
+    for name in ("tyre_load", "eha_power"):
+        if name + suffixes[0] in a:
+            a[name] = sum(a[name + c] for c in suffixes)
+    if "suspension_travel" + suffixes[0] in a:
+        a["suspension_travel"] = _absmax(*(a["suspension_travel" + c] for c in suffixes))
+    for name in ("eha_torque", "eha_current", "eha_pressure", "eha_temperature", "eha_relief_flow",
+                 "eha_at_current_limit", "eha_at_speed_limit", "eha_speed_reference_clamped"):
+        if name + suffixes[0] in a:
+            traces = [a[name + c] for c in suffixes]
+            a[name] = (np.maximum.reduce(traces) if name.startswith("eha_at") or name == "eha_temperature"
+                       else _absmax(*traces))
     return a
 
 
-def _absmax(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    return np.where(np.abs(x) >= np.abs(y), x, y)
+def _absmax(*traces: np.ndarray) -> np.ndarray:
+    """Sample by sample, the trace of largest magnitude (the first on a tie)."""
+    out = traces[0]
+    for x in traces[1:]:
+        out = np.where(np.abs(out) >= np.abs(x), out, x)
+    return out
 
 
 def progress_bar(enabled: bool, total: int, name: str, unit: str = "step"):

@@ -41,8 +41,9 @@ else:
 # Log rows: the car's, then CORNER_ROWS per corner, in the order of ``signals``.
 BODY_ROWS = len(BODY_SIGNALS)
 CORNER_ROWS = len(CORNER_SIGNALS)
-(ROW_HEAVE_ACCEL, ROW_BODY_HEIGHT, ROW_PITCH_ACCEL, ROW_PITCH) = (BODY_SIGNALS.index(n) for n in (
-    "heave_accel", "body_height", "pitch_accel", "pitch"))
+(ROW_HEAVE_ACCEL, ROW_BODY_HEIGHT, ROW_PITCH_ACCEL, ROW_PITCH, ROW_ROLL_ACCEL, ROW_ROLL, ROW_SEAT_ACCEL) = (
+    BODY_SIGNALS.index(n) for n in ("heave_accel", "body_height", "pitch_accel", "pitch", "roll_accel", "roll",
+                                    "seat_accel"))
 (ROW_ROAD, ROW_TRAVEL, ROW_TRAVEL_V, ROW_TYRE, ROW_WHEEL, ROW_MOUNT_ACCEL, ROW_DEMAND, ROW_DELIVERED, ROW_CURRENT,
  ROW_VOLTAGE, ROW_SPEED, ROW_TORQUE, ROW_TORQUE_LIMIT, ROW_PRESSURE, ROW_PUMP_FLOW, ROW_POWER, ROW_TEMPERATURE,
  ROW_RELIEF, ROW_AT_CURRENT, ROW_AT_SPEED, ROW_SPEED_CLAMPED) = (CORNER_SIGNALS.index(n) for n in (
@@ -51,7 +52,7 @@ CORNER_ROWS = len(CORNER_SIGNALS)
     "eha_pressure", "eha_pump_flow", "eha_power", "eha_temperature", "eha_relief_flow", "eha_at_current_limit",
     "eha_at_speed_limit", "eha_speed_reference_clamped"))
 KIND_PASSIVE, KIND_IDEAL, KIND_EHA = 0, 1, 2
-SKYHOOK, GROUNDHOOK, HYBRID, LQR, CUSTOM = 0, 1, 2, 3, -1
+SKYHOOK, GROUNDHOOK, HYBRID, LQR, FULL_CAR_LQR, CUSTOM = 0, 1, 2, 3, 4, -1
 DOUBLE = 8  # bytes
 
 
@@ -264,37 +265,64 @@ def bench_run(coef, state, command, load_force, out):
         out[7, k] = 1.0 if s["relief_flow"] > 0.0 else 0.0
 
 
-# -- the car: readouts of one corner (vehicle.Vehicle's conventions) --------------------------------
+# -- the car: readouts of one corner (vehicle.Fleet's conventions) ---------------------------------
+@jit
+def attitude(q, car):
+    """sin θ, cos θ of the pitch and sin φ, cos φ of the roll (0 and 1 where the car has no roll)."""
+    th = q[car["q0"] + car["q_pitch"]]
+    if car["q_roll"] < 0:
+        return math.sin(th), math.cos(th), 0.0, 1.0
+    ph = q[car["q0"] + car["q_roll"]]
+    return math.sin(th), math.cos(th), math.sin(ph), math.cos(ph)
+
+
+@jit
+def roll_rate(v, car):
+    """φ̇ (rad/s), 0 where the car has no roll."""
+    return v[car["v0"] + car["v_roll"]] if car["v_roll"] >= 0 else 0.0
+
+
 @jit
 def wheel_height(q, car, k):
-    """Wheel centre height from its static position (m)."""
+    """Wheel centre height from its static position (m): the body's heave z, pitch θ and roll φ carry
+    the strut top at (x, y) from the CG, the wheel hangs drop + travel s below it along the body's
+    −z: z − x·sin θ + cos θ·(y·sin φ − (drop + s)·cos φ) + drop."""
     q0 = car["q0"]
     if car["q_pitch"] < 0:
         return q[q0 + car["q_heave"]] - q[q0 + car["q_strut"][k]]
-    th, st = q[q0 + car["q_pitch"]], q[q0 + car["q_strut"][k]]
-    drop = car["wheel_drop"]
-    return q[q0 + car["q_heave"]] - car["arm"][k] * math.sin(th) - (drop + st) * math.cos(th) + drop
+    sth, cth, sph, cph = attitude(q, car)
+    h = car["wheel_drop"] + q[q0 + car["q_strut"][k]]
+    return q[q0 + car["q_heave"]] - car["arm"][k] * sth - h * cth * cph + car["lateral"][k] * sph * cth + car[
+        "wheel_drop"]
 
 
 @jit
 def wheel_velocity(q, v, car, k):
-    """Absolute vertical velocity of wheel k (m/s)."""
+    """Absolute vertical velocity of wheel k (m/s): the time derivative of ``wheel_height``."""
     q0, v0 = car["q0"], car["v0"]
     if car["q_pitch"] < 0:
         return v[v0 + car["v_heave"]] - v[v0 + car["v_strut"][k]]
-    th, w = q[q0 + car["q_pitch"]], v[v0 + car["v_pitch"]]
-    st, sd = q[q0 + car["q_strut"][k]], v[v0 + car["v_strut"][k]]
-    return (v[v0 + car["v_heave"]] - car["arm"][k] * math.cos(th) * w + (car["wheel_drop"] + st) * math.sin(th) * w
-            - sd * math.cos(th))
+    sth, cth, sph, cph = attitude(q, car)
+    w, wr = v[v0 + car["v_pitch"]], roll_rate(v, car)
+    h, sd, y = car["wheel_drop"] + q[q0 + car["q_strut"][k]], v[v0 + car["v_strut"][k]], car["lateral"][k]
+    return (v[v0 + car["v_heave"]] - car["arm"][k] * cth * w + h * sth * w * cph - sd * cth * cph
+            + (cth * wr * (y * cph + h * sph) - y * sth * w * sph))
+
+
+@jit
+def point_velocity(q, v, car, x, y):
+    """Absolute vertical velocity of the body's point (x, y) from the CG at its height (m/s)."""
+    if car["q_pitch"] < 0:
+        return v[car["v0"] + car["v_heave"]]
+    sth, cth, sph, cph = attitude(q, car)
+    w, wr = v[car["v0"] + car["v_pitch"]], roll_rate(v, car)
+    return v[car["v0"] + car["v_heave"]] - x * cth * w + y * (cth * cph * wr - sth * w * sph)
 
 
 @jit
 def mount_velocity(q, v, car, k):
     """Absolute vertical velocity of the body above strut k (m/s)."""
-    if car["q_pitch"] < 0:
-        return v[car["v0"] + car["v_heave"]]
-    return v[car["v0"] + car["v_heave"]] - car["arm"][k] * math.cos(q[car["q0"] + car["q_pitch"]]) * v[
-        car["v0"] + car["v_pitch"]]
+    return point_velocity(q, v, car, car["arm"][k], car["lateral"][k])
 
 
 @jit
@@ -304,17 +332,17 @@ def apply_tyres(q, v, xfrc, car, cs, road_z, road_v, j):
     for k in range(car["n_corners"]):
         zw = wheel_height(q, car, k)
         vw = wheel_velocity(q, v, car, k)
-        f = car["tyre_k"] * (car["deflection0"][k] + road_z[k, j] - zw) + car["tyre_c"] * (road_v[k, j] - vw)
+        f = car["tyre_k"][k] * (car["deflection0"][k] + road_z[k, j] - zw) + car["tyre_c"][k] * (road_v[k, j] - vw)
         f = f if f > 0.0 else 0.0
         cs["tyre_load"][k] = f
         xfrc[car["b0"] + car["wheel"][k], 2] = f
 
 
 @jit
-def shipped_force(car, travel, travel_velocity, body_velocity, wheel_velocity_, tyre_deflection):
-    """The active force u (N) of the shipped laws (``control``): skyhook −c·ż_body, groundhook
-    +c·ż_wheel, their α-blend, and LQR −K·[travel, ż_body, −deflection, ż_wheel]."""
-    g, kind = car["gains"], car["controller"]
+def shipped_force(car, k, travel, travel_velocity, body_velocity, wheel_velocity_, tyre_deflection):
+    """The active force u (N) at corner k of the shipped laws (``control``): skyhook −c·ż_body,
+    groundhook +c·ż_wheel, their α-blend, and LQR −K·[travel, ż_body, −deflection, ż_wheel]."""
+    g, kind = car["gains"][k], car["controller"]
     if kind == SKYHOOK:
         return -g[0] * body_velocity
     if kind == GROUNDHOOK:
@@ -322,6 +350,27 @@ def shipped_force(car, travel, travel_velocity, body_velocity, wheel_velocity_, 
     if kind == HYBRID:
         return -g[2] * g[0] * body_velocity + (1 - g[2]) * g[1] * wheel_velocity_
     return -(g[0] * travel + g[1] * body_velocity - g[2] * tyre_deflection + g[3] * wheel_velocity_)
+
+
+@jit
+def full_car_lqr(qpos, qvel, car, cs):
+    """The full car's LQR: every strut's demand u = −G·y from the car's measures y (records.LQR_MEASURES:
+    travels, tyre deflections, heave, pitch and roll rates, wheel velocities; ``control``)."""
+    n = car["n_corners"]
+    q0, v0 = car["q0"], car["v0"]
+    g = car["gain_matrix"]
+    for k in range(n):
+        cs["demand"][k] = 0.0
+    for j in range(n):
+        travel = qpos[q0 + car["q_strut"][j]]
+        deflection = (cs["tyre_load"][j] - car["tyre_static"][j]) / car["tyre_k"][j]
+        wheel_v = wheel_velocity(qpos, qvel, car, j)
+        for k in range(n):
+            cs["demand"][k] -= g[k, j] * travel + g[k, n + j] * deflection + g[k, 2 * n + 3 + j] * wheel_v
+    rates = (qvel[v0 + car["v_heave"]], qvel[v0 + car["v_pitch"]], qvel[v0 + car["v_roll"]])
+    for k in range(n):
+        for r in range(3):
+            cs["demand"][k] -= g[k, 2 * n + r] * rates[r]
 
 
 @jit
@@ -353,7 +402,7 @@ def actuate(qpos, qvel, qacc, car, cs, coef, eha):
                 accel = qacc[car["v0"] + car["v_strut"][k]]
                 ts = sub * coef[k]["dt"]
                 vs = velocity + accel * ts
-                forces[k] += eha_step(coef[k], eha[k], demand[k] - car["c_bypass"] * vs, vs,
+                forces[k] += eha_step(coef[k], eha[k], demand[k] - car["c_bypass"][k] * vs, vs,
                                       travel + (velocity + 0.5 * accel * ts) * ts, 0.0)
                 bus += eha[k]["step_power"]
             if bus > cs["power_peak"]:  # the motors share one bus: the car's peak is of their sum
@@ -427,6 +476,11 @@ def count_step(qpos, qvel, car, cs):
     if car["v_pitch"] >= 0:
         pitch = (qvel[car["v0"] + car["v_pitch"]] - cs["pitch_v0"]) / car["dt"]
         cs["pitch_accel_sq"] += pitch * pitch
+    if car["v_roll"] >= 0:
+        roll = (qvel[car["v0"] + car["v_roll"]] - cs["roll_v0"]) / car["dt"]
+        cs["roll_accel_sq"] += roll * roll
+        angle = qpos[car["q0"] + car["q_roll"]]
+        cs["roll_sq"] += angle * angle
     for k in range(car["n_corners"]):
         x = qpos[car["q0"] + car["q_strut"][k]]
         cs["steps"][k] += 1.0
@@ -457,6 +511,14 @@ def log_sample(qpos, qvel, car, cs, coef, eha, road_z, j, log, i, full_log):
         log[ROW_PITCH_ACCEL, i] = (pitch_v - cs["pitch_v_logged"]) / interval
         log[ROW_PITCH, i] = qpos[car["q0"] + car["q_pitch"]]
         cs["pitch_v_logged"] = pitch_v
+    if car["v_roll"] >= 0:
+        roll_v = qvel[car["v0"] + car["v_roll"]]
+        log[ROW_ROLL_ACCEL, i] = (roll_v - cs["roll_v_logged"]) / interval
+        log[ROW_ROLL, i] = qpos[car["q0"] + car["q_roll"]]
+        cs["roll_v_logged"] = roll_v
+        seat_v = point_velocity(qpos, qvel, car, car["seat_x"], car["seat_y"])
+        log[ROW_SEAT_ACCEL, i] = (seat_v - cs["seat_v_logged"]) / interval
+        cs["seat_v_logged"] = seat_v
     if not full_log:
         return
     for k in range(car["n_corners"]):
@@ -526,22 +588,26 @@ def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, xfrc, 
             cs["near"] = 1 if near_end_stop(qpos, qvel, car) else 0
             cs["heave_v0"] = qvel[car["v0"] + car["v_heave"]]
             cs["pitch_v0"] = qvel[car["v0"] + car["v_pitch"]] if car["v_pitch"] >= 0 else 0.0
+            cs["roll_v0"] = qvel[car["v0"] + car["v_roll"]] if car["v_roll"] >= 0 else 0.0
         mj_step1(m_ptr, d_ptr)
         for n in range(n_cars):
             car, cs = cars[n], car_state[n]
             apply_tyres(qpos, qvel, xfrc, car, cs, road_z[n], road_v[n], j)
-            if step0 + j == cs["next_control"]:  # the controller's rate
+            if step0 + j == cs["next_control"] and car["controller"] == FULL_CAR_LQR:
+                cs["next_control"] += car["n_ctrl"]
+                full_car_lqr(qpos, qvel, car, cs)
+            elif step0 + j == cs["next_control"]:  # the controller's rate
                 cs["next_control"] += car["n_ctrl"]
                 for k in range(car["n_corners"]):
                     travel = qpos[car["q0"] + car["q_strut"][k]]
                     travel_v = qvel[car["v0"] + car["v_strut"][k]]
                     body_v = mount_velocity(qpos, qvel, car, k)
                     wheel_v = wheel_velocity(qpos, qvel, car, k)
-                    deflection = (cs["tyre_load"][k] - car["tyre_static"][k]) / car["tyre_k"]
+                    deflection = (cs["tyre_load"][k] - car["tyre_static"][k]) / car["tyre_k"][k]
                     if car["controller"] == CUSTOM:
                         cs["demand"][k] = custom_force(n, k, travel, travel_v, body_v, wheel_v, deflection)
                     else:
-                        cs["demand"][k] = shipped_force(car, travel, travel_v, body_v, wheel_v, deflection)
+                        cs["demand"][k] = shipped_force(car, k, travel, travel_v, body_v, wheel_v, deflection)
             actuate(qpos, qvel, qacc, car, cs, coef[n], eha[n])
             for k in range(car["n_corners"]):
                 ctrl[car["u0"] + car["actuator"][k]] = cs["forces"][k]

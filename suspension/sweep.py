@@ -279,12 +279,12 @@ def resolve_case(base_raw: dict[str, Any], assignments: list[str]) -> str:
 
 # -- one case (runs on a worker) -------------------------------------------------------------------------
 @functools.lru_cache(maxsize=8)
-def _road(road_json: str, model: str, duration_s: float, wheelbase_m: float):
-    """Roads are reused within a worker: cases that differ only in the actuator share one."""
+def _roads(road_json: str, model: str, duration_s: float, wheelbase_m: float, track_width_m: float):
+    """Roads are reused within a worker: cases that differ only in the actuator share them."""
     spec = sc.ScenarioSpec.model_validate({"name": "road", "model": model, "duration_s": duration_s,
-                                           "vehicle": {"wheelbase_m": wheelbase_m},
+                                           "vehicle": {"wheelbase_m": wheelbase_m, "track_width_m": track_width_m},
                                            "road": json.loads(road_json)})
-    return sc.build_road(spec)
+    return sc.build_roads(spec)
 
 
 def run_case(base: str, assignments: list[str], variant: str) -> dict[str, Any]:
@@ -305,9 +305,9 @@ def _case_inputs(base: str, assignments: list[str], variant: str):
     spec, _ = sc.load(base, assignments)
     if variant not in spec.variants:
         spec = spec.model_copy(update={"variants": [variant], "expect": []})
-    road = _road(json.dumps(spec.road.model_dump(by_alias=True), sort_keys=True), spec.model, spec.duration_s,
-                 spec.vehicle.wheelbase_m)
-    return sc.build_config(spec, road=road), sc.build_variant(spec, variant)
+    roads = _roads(json.dumps(spec.road.model_dump(by_alias=True), sort_keys=True), spec.model, spec.duration_s,
+                   spec.vehicle.wheelbase_m, spec.vehicle.track_width_m)
+    return sc.build_config(spec, roads=roads), sc.build_variant(spec, variant)
 
 
 def run_batch(base: str, cases: list[tuple[list[str], str]]) -> list[dict[str, Any]]:

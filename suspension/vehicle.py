@@ -25,9 +25,14 @@ class VehicleError(ValueError):
 
 @dataclass(frozen=True)
 class VehicleParams:
-    """One corner's parameters (SI); the half car carries two such corners.
+    """The vehicle's parameters (SI). The body carries ``sprung_mass_kg`` per corner (the half car's
+    body weighs twice this, the full car's four times); spring, damper and tyre values are per
+    corner, and ``front_*`` / ``rear_*`` override them per axle (None: the common value).
 
-    ``sprung_mass_kg`` is the sprung mass per corner (the half car's body weighs twice this).
+    Geometry from the CG: ``cg_to_front_m`` ahead of the CG to the front axle (None: mid-wheelbase),
+    ``cg_lateral_m`` the CG's offset to the left of the track's centre line (+ = left). The full car's
+    anti-roll bars couple an axle's wheels with a torsional stiffness (N·m/rad) on the bar angle
+    (s_left − s_right)/track_width_m; 0 = no bar.
     """
 
     sprung_mass_kg: float = 2000.0
@@ -39,27 +44,104 @@ class VehicleParams:
     stroke_half_m: float = 0.05  # end stops (the EHA's stroke)
     wheelbase_m: float = 3.8
     cg_to_front_m: float | None = None  # None: mid-wheelbase
-    pitch_inertia_kg_m2: float = 1.2e4  # ≈ 0.83·m·a·b for 4000 kg on 3.8 m
+    pitch_inertia_kg_m2: float | None = None  # the body's; None: PITCH_INERTIA_PER_TRACK_KG_M2 per track
+    track_width_m: float = 2.0  # full car: between the left and right wheels
+    roll_inertia_kg_m2: float = 4.0e3  # full car: the body's about its CG (radius of gyration ≈ 0.35·track)
+    cg_lateral_m: float = 0.0  # full car
+    front_spring_stiffness_n_per_m: float | None = None
+    rear_spring_stiffness_n_per_m: float | None = None
+    front_damping_n_s_per_m: float | None = None
+    rear_damping_n_s_per_m: float | None = None
+    front_tyre_stiffness_n_per_m: float | None = None
+    rear_tyre_stiffness_n_per_m: float | None = None
+    front_anti_roll_n_m_per_rad: float = 0.0  # full car
+    rear_anti_roll_n_m_per_rad: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("sprung_mass_kg", "unsprung_mass_kg", "spring_stiffness_n_per_m", "tyre_stiffness_n_per_m",
-                     "stroke_half_m", "wheelbase_m", "pitch_inertia_kg_m2"):
+        positive = ("sprung_mass_kg", "unsprung_mass_kg", "spring_stiffness_n_per_m", "tyre_stiffness_n_per_m",
+                    "stroke_half_m", "wheelbase_m", "pitch_inertia_kg_m2", "track_width_m", "roll_inertia_kg_m2",
+                    "front_spring_stiffness_n_per_m", "rear_spring_stiffness_n_per_m",
+                    "front_tyre_stiffness_n_per_m", "rear_tyre_stiffness_n_per_m")
+        for name in positive:
             v = getattr(self, name)
+            if v is None and name not in ("sprung_mass_kg", "unsprung_mass_kg", "spring_stiffness_n_per_m",
+                                          "tyre_stiffness_n_per_m", "stroke_half_m", "wheelbase_m",
+                                          "track_width_m", "roll_inertia_kg_m2"):
+                continue
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise VehicleError(f"vehicle.{name} must be a number > 0, got {v!r}")
-        for name in ("damping_n_s_per_m", "tyre_damping_n_s_per_m"):
+        for name in ("damping_n_s_per_m", "tyre_damping_n_s_per_m", "front_damping_n_s_per_m",
+                     "rear_damping_n_s_per_m", "front_anti_roll_n_m_per_rad", "rear_anti_roll_n_m_per_rad",
+                     "cg_lateral_m"):
             v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+            if v is None and name.startswith(("front_damping", "rear_damping")):
+                continue
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and (v >= 0 or name == "cg_lateral_m")):
                 raise VehicleError(f"vehicle.{name} must be a number >= 0, got {v!r}")
         if self.cg_to_front_m is not None and not 0 < self.cg_to_front_m < self.wheelbase_m:
             raise VehicleError(f"vehicle.cg_to_front_m must lie in (0, wheelbase_m), got {self.cg_to_front_m!r}")
+        if not abs(self.cg_lateral_m) < self.track_width_m / 2:
+            raise VehicleError(f"vehicle.cg_lateral_m must lie within ±track_width_m/2 = "
+                               f"±{self.track_width_m / 2:g} m, got {self.cg_lateral_m!r}")
 
     @property
     def front_arm_m(self) -> float:
         return self.wheelbase_m / 2 if self.cg_to_front_m is None else self.cg_to_front_m
 
+    def axle_value(self, name: str, axle: str | None) -> float:
+        """The per-corner value ``name`` (e.g. ``"damping_n_s_per_m"``) on ``axle`` (front, rear or None)."""
+        override = getattr(self, f"{axle}_{name}") if axle else None
+        return getattr(self, name) if override is None else override
 
-MODELS = {"quarter_car": ("corner",), "half_car": ("front", "rear")}
+
+PITCH_INERTIA_PER_TRACK_KG_M2 = 1.2e4  # ≈ 0.83·m·a·b for 4000 kg on 3.8 m: the half car's body
+
+MODELS = {"quarter_car": ("corner",), "half_car": ("front", "rear"), "full_car": ("fl", "fr", "rl", "rr")}
+# The signal and metric suffix of each corner.
+SUFFIXES = {"quarter_car": ("",), "half_car": ("_front", "_rear"), "full_car": ("_fl", "_fr", "_rl", "_rr")}
+
+
+@dataclass(frozen=True)
+class Corner:
+    """One strut of a model (SI): where it sits from the CG (x forward, y left), its axle (None on
+    the quarter car), spring, damper and tyre, and the sprung weight it carries at rest (N)."""
+
+    name: str
+    axle: str | None
+    track: str  # left | right: which wheel track of the road (a one-track car rides the left one)
+    x_m: float
+    y_m: float
+    spring_n_per_m: float
+    damping_n_s_per_m: float
+    tyre_n_per_m: float
+    tyre_damping_n_s_per_m: float
+    static_load_n: float
+
+
+def corners(model: str, params: VehicleParams) -> list[Corner]:
+    """The model's struts, front first, left before right. Static loads from the CG position by
+    lever arms: front axle W·b/L, rear W·a/L, each split left (t/2 + y_cg)/t, right (t/2 − y_cg)/t."""
+    if model not in MODELS:
+        raise VehicleError(f"model must be one of {', '.join(MODELS)}, got {model!r}")
+    n = len(MODELS[model])
+    weight = n * params.sprung_mass_kg * GRAVITY
+    a = params.front_arm_m
+    b = params.wheelbase_m - a
+    half_t, y_cg = params.track_width_m / 2, params.cg_lateral_m
+    out = []
+    for name in MODELS[model]:
+        axle = None if model == "quarter_car" else ("front" if name.startswith("f") else "rear")
+        x = 0.0 if axle is None else (a if axle == "front" else -b)
+        load = weight if axle is None else weight * (b if axle == "front" else a) / params.wheelbase_m
+        y, track = 0.0, "left"
+        if model == "full_car":
+            track = "left" if name.endswith("l") else "right"
+            y = (half_t if track == "left" else -half_t) - y_cg
+            load *= (half_t + y_cg if track == "left" else half_t - y_cg) / params.track_width_m
+        v = lambda key: params.axle_value(key, axle)  # noqa: E731
+        out.append(Corner(name, axle, track, x, y, v("spring_stiffness_n_per_m"), v("damping_n_s_per_m"),
+                          v("tyre_stiffness_n_per_m"), params.tyre_damping_n_s_per_m, load))
+    return out
 
 
 def mjcf_path(model: str) -> Path:
@@ -93,27 +175,34 @@ def build_model(model: str, params: VehicleParams, *, timestep: float, strut_dam
 def configured_spec(model: str, params: VehicleParams, *, timestep: float, strut_damping: bool) -> mujoco.MjSpec:
     """The model's MjSpec with ``params`` applied, not yet compiled."""
     spec = _parsed_spec(model).copy()
-    corners = MODELS[model]
     spec.option.timestep = timestep
     body = _find(spec.body, "body", "body")
-    n_corners = len(corners)
-    body.mass = params.sprung_mass_kg * n_corners
-    if model == "half_car":
-        a = params.front_arm_m
-        b = params.wheelbase_m - a
-        pitch = body_pitch_inertia(params)
-        body.inertia = np.array([body.inertia[0], pitch, pitch])
-        _find(spec.body, "body", "wheel_front").pos = np.array([a, 0.0, -WHEEL_DROP_M])
-        _find(spec.body, "body", "wheel_rear").pos = np.array([-b, 0.0, -WHEEL_DROP_M])
-    for c, load in zip(corners, corner_static_loads(model, params)):
-        wheel = _find(spec.body, "body", f"wheel_{c}")
+    struts = corners(model, params)
+    body.mass = params.sprung_mass_kg * len(struts)
+    if model != "quarter_car":
+        roll, pitch = body_inertia(model, params)
+        body.inertia = np.array([body.inertia[0] if roll is None else roll, pitch, pitch])
+    for c in struts:
+        wheel = _find(spec.body, "body", f"wheel_{c.name}")
+        if model != "quarter_car":
+            wheel.pos = np.array([c.x_m, c.y_m, -WHEEL_DROP_M])
         wheel.mass = params.unsprung_mass_kg
         wheel.inertia = np.full(3, WHEEL_ROTATIONAL_INERTIA_KG_M2)  # a point mass: it has no spin DOF
-        strut = _find(spec.joint, "joint", f"strut_{c}")
-        strut.stiffness[0] = params.spring_stiffness_n_per_m
-        strut.springref = load / params.spring_stiffness_n_per_m  # preload: mid-stroke at rest
-        strut.damping[0] = params.damping_n_s_per_m if strut_damping else 0.0
+        strut = _find(spec.joint, "joint", f"strut_{c.name}")
+        strut.stiffness[0] = c.spring_n_per_m
+        strut.springref = c.static_load_n / c.spring_n_per_m  # preload: mid-stroke at rest
+        strut.damping[0] = c.damping_n_s_per_m if strut_damping else 0.0
         strut.range = np.array([-params.stroke_half_m, params.stroke_half_m])
+    if model == "full_car":
+        # Each bar is a fixed tendon of length s_left − s_right whose spring ½·(k/t²)·L² is the bar's
+        # torsion ½·k·((s_left − s_right)/t)² on its angle; it is nil at rest (struts at mid-stroke).
+        t = params.track_width_m
+        for axle, k_bar in (("front", params.front_anti_roll_n_m_per_rad), ("rear", params.rear_anti_roll_n_m_per_rad)):
+            bar = _find(spec.tendon, "tendon", f"arb_{axle}")
+            if np.ndim(bar.stiffness):
+                bar.stiffness[0] = k_bar / t ** 2
+            else:  # MuJoCo before 3.8: a scalar
+                bar.stiffness = k_bar / t ** 2
     return spec
 
 
@@ -128,27 +217,41 @@ def _parsed_spec(model: str) -> mujoco.MjSpec:
 WHEEL_ROTATIONAL_INERTIA_KG_M2 = 1e-6
 
 
-def body_pitch_inertia(params: VehicleParams) -> float:
-    """The MJCF body's own pitch inertia (kg·m²), so that the car pitches with exactly
-    ``pitch_inertia_kg_m2``, the sprung body's: each wheel hangs WHEEL_DROP_M below the pitch axis
-    and swings its mass about it (m_u·drop², at static mid-stroke), which is taken off here."""
-    wheels = 2 * params.unsprung_mass_kg * WHEEL_DROP_M ** 2
-    own = params.pitch_inertia_kg_m2 - wheels
-    if own <= 0.01 * params.pitch_inertia_kg_m2:
-        raise VehicleError(f"vehicle.pitch_inertia_kg_m2 = {params.pitch_inertia_kg_m2:g} kg·m² is less than the "
-                           f"{wheels:g} kg·m² that the two wheels, {WHEEL_DROP_M:g} m below the pitch axis, add by "
-                           f"themselves; allowed: more than {wheels / 0.99:.4g} kg·m²")
-    return own
+def body_inertia(model: str, params: VehicleParams) -> tuple[float | None, float]:
+    """The MJCF body's own roll (None on the half car) and pitch inertias (kg·m²), so that the car
+    rolls and pitches with exactly the sprung body's ``roll_inertia_kg_m2`` and pitch inertia: each
+    wheel hangs WHEEL_DROP_M below the axes and swings its mass about them (m_u·drop² per wheel, at
+    static mid-stroke), which is taken off here."""
+    n = len(MODELS[model])
+    wheels = n * params.unsprung_mass_kg * WHEEL_DROP_M ** 2
+    pitch = pitch_inertia(model, params)
+    out = []
+    for name, value in (("roll_inertia_kg_m2", params.roll_inertia_kg_m2 if model == "full_car" else None),
+                        ("pitch_inertia_kg_m2", pitch)):
+        if value is None:
+            out.append(None)
+            continue
+        own = value - wheels
+        if own <= 0.01 * value:
+            raise VehicleError(f"vehicle.{name} = {value:g} kg·m² is less than the {wheels:g} kg·m² that the {n} "
+                               f"wheels, {WHEEL_DROP_M:g} m below the axis, add by themselves; allowed: more than "
+                               f"{wheels / 0.99:.4g} kg·m²")
+        out.append(own)
+    return out[0], out[1]
+
+
+def pitch_inertia(model: str, params: VehicleParams) -> float:
+    """The sprung body's pitch inertia (kg·m²): ``pitch_inertia_kg_m2``, or by default
+    PITCH_INERTIA_PER_TRACK_KG_M2 for each track (left and right) of wheels: the full car's is twice
+    the half car's."""
+    if params.pitch_inertia_kg_m2 is not None:
+        return params.pitch_inertia_kg_m2
+    return PITCH_INERTIA_PER_TRACK_KG_M2 * (2 if model == "full_car" else 1)
 
 
 def corner_static_loads(model: str, params: VehicleParams) -> tuple[float, ...]:
-    """Sprung weight each strut carries at rest (N), front first."""
-    if model == "quarter_car":
-        return (params.sprung_mass_kg * GRAVITY,)
-    total = 2 * params.sprung_mass_kg * GRAVITY
-    a = params.front_arm_m
-    b = params.wheelbase_m - a
-    return (total * b / params.wheelbase_m, total * a / params.wheelbase_m)
+    """Sprung weight each strut carries at rest (N), in the order of ``MODELS``."""
+    return tuple(c.static_load_n for c in corners(model, params))
 
 
 def _find(getter, kind: str, name: str):
@@ -174,9 +277,9 @@ class Fleet:
     neighbours; ``step.run_fleet`` moves a car that starts a step near a stop to its own model,
     where the stop's contact is integrated in ``impact_substeps`` fine steps of ``timestep``/k.
 
-    Conventions: z up; suspension travel = strut extension from static mid-stroke (m, + = wheel
-    moves away from the body); strut force + = extension; pitch + = nose down; the front wheel
-    sits at +x. The tyre is a point-follower spring-damper on the road that can only push.
+    Conventions: z up, x forward, y left; suspension travel = strut extension from static mid-stroke
+    (m, + = wheel moves away from the body); strut force + = extension; pitch + = nose down; roll +
+    = left side up; the front wheels sit at +x. The tyre is a point-follower spring-damper on the road that can only push.
     """
 
     def __init__(self, model: str, params: list[VehicleParams], *, timestep: float, strut_damping: list[bool],
@@ -224,9 +327,10 @@ class Fleet:
         act = lambda m, name: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, name)  # noqa: E731
         out["u0"] = act(fleet, f"v{k}_eha_{self.corners[0]}") - act(own, f"eha_{self.corners[0]}")
         out["q_heave"], out["v_heave"] = int(own.jnt_qposadr[local("body_z")]), int(own.jnt_dofadr[local("body_z")])
-        pitch = local("body_pitch")
-        out["q_pitch"] = int(own.jnt_qposadr[pitch]) if pitch >= 0 else -1
-        out["v_pitch"] = int(own.jnt_dofadr[pitch]) if pitch >= 0 else -1
+        for axis in ("pitch", "roll"):
+            j = local(f"body_{axis}")
+            out[f"q_{axis}"] = int(own.jnt_qposadr[j]) if j >= 0 else -1
+            out[f"v_{axis}"] = int(own.jnt_dofadr[j]) if j >= 0 else -1
         out["q_strut"] = [int(own.jnt_qposadr[local(f"strut_{c}")]) for c in self.corners]
         out["v_strut"] = [int(own.jnt_dofadr[local(f"strut_{c}")]) for c in self.corners]
         out["wheel"] = [body(own, f"wheel_{c}") for c in self.corners]
@@ -237,15 +341,13 @@ class Fleet:
                 raise VehicleError(f"car {k}'s {name} block is not contiguous in the fleet model")
         return out
 
-    def arms(self, k: int) -> list[float]:
-        """Each strut's distance ahead of the CG (m): 0 on the quarter car."""
-        p = self.params[k]
-        return [0.0] if self.name == "quarter_car" else [p.front_arm_m, -(p.wheelbase_m - p.front_arm_m)]
+    def corners_of(self, k: int) -> list[Corner]:
+        """Car k's struts (``corners``)."""
+        return corners(self.name, self.params[k])
 
     def tyre_static(self, k: int) -> list[float]:
         """Each tyre's load at rest (N): its corner's sprung weight and its wheel's."""
-        p = self.params[k]
-        return [s + p.unsprung_mass_kg * GRAVITY for s in corner_static_loads(self.name, p)]
+        return [c.static_load_n + self.params[k].unsprung_mass_kg * GRAVITY for c in self.corners_of(k)]
 
     def mujoco_warnings(self, k: int) -> list[str]:
         """MuJoCo's warnings raised so far in car k's run (the fleet's and its own model's), or []."""
@@ -253,10 +355,11 @@ class Fleet:
         return [f"{mujoco.mjtWarning(w).name} ×{int(n)}" for w, n in enumerate(counts) if n > 0]
 
     def state_summary(self, k: int) -> str:
-        """Car k's heave, pitch and strut travels now, one line."""
+        """Car k's heave, pitch, roll and strut travels now, one line."""
         layout = self.layout(k)
         q = self.data.qpos
         q0 = layout["q0"]
-        pitch = q[q0 + layout["q_pitch"]] if layout["q_pitch"] >= 0 else 0.0
-        return (f"body_z={q[q0 + layout['q_heave']]:.4g} m, pitch={pitch:.4g} rad, "
+        angle = lambda axis: q[q0 + layout[f"q_{axis}"]] if layout[f"q_{axis}"] >= 0 else 0.0  # noqa: E731
+        return (f"body_z={q[q0 + layout['q_heave']]:.4g} m, pitch={angle('pitch'):.4g} rad, "
+                + (f"roll={angle('roll'):.4g} rad, " if layout["q_roll"] >= 0 else "")
                 + ", ".join(f"travel_{c}={q[q0 + a]:.4g} m" for c, a in zip(self.corners, layout["q_strut"])))

@@ -9,7 +9,7 @@ from scipy import signal
 from suspension import metrics
 from suspension.metrics import Result, comfort_label, mtvv, rms, vdv, weighting_gain, weighting_sos
 from suspension.road import (ISO8608, ISO8608_GD_N0, Bump, Pothole, RoadError, RoadProfile, Step, Sweep,
-                             coherent_track, read_profile_csv)
+                             RightTrack, read_profile_csv)
 
 
 def _welch_fit(road: ISO8608, length_m: float = 20000.0, dx: float = 0.05):
@@ -132,7 +132,8 @@ def test_bump_height_and_enveloping_smooths_it():
 
 def test_coherent_tracks_share_long_waves():
     x = np.arange(0, 4000, 0.05)
-    left, right = coherent_track(ISO8608(seed=3), x, track_width_m=2.0)
+    left, _ = ISO8608(seed=3).generate(x)
+    right, _ = RightTrack(ISO8608(seed=3), "coherent", track_width_m=2.0).generate(x)
     assert np.corrcoef(left, right)[0, 1] > 0.8  # long waves dominate the variance
     d = np.diff(left), np.diff(right)
     assert np.corrcoef(*d)[0, 1] < 0.3  # short waves are nearly independent
