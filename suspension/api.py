@@ -19,6 +19,7 @@ import numpy as np
 
 from . import scenario as _scenario
 from .recording import VEHICLE_SERIES
+from .signals import SUFFIXES
 
 
 @dataclass(frozen=True)
@@ -101,11 +102,11 @@ def load_scenario(name_or_path: str, sets: Mapping[str, Any] | list[str] | None 
 
 def trace_names(signals: Mapping[str, np.ndarray]) -> dict[str, str]:
     """Signal name (``sim``) → trace name (the recording's entity path) for the signals present."""
-    half = "suspension_travel_front" in signals
+    model = next((m for m, c in SUFFIXES.items() if c[0] and "suspension_travel" + c[0] in signals), "quarter_car")
     out = {}
     for signal, entity, _, _ in VEHICLE_SERIES:
-        # A corner signal on the half car: its two corners only (not the log's worse-corner aggregate).
-        corners = ("_front", "_rear") if half and "{c}" in signal else ("",)
+        # A corner signal on a car of several corners: its corners only (not the log's worst-corner aggregate).
+        corners = SUFFIXES[model] if "{c}" in signal else ("",)
         for corner in corners:
             if signal.format(c=corner) in signals:
                 out[signal.format(c=corner)] = entity.format(c=corner)

@@ -113,6 +113,7 @@ def _run_and_write(args: argparse.Namespace, sc, spec, text: str, cfg, variants)
         recorder = None
         if args.rrd:
             from .recording import RecordingWriter, recording_size_bytes
+            from .vehicle import corners
 
             _check_free_space(args.rrd, "--rrd", recording_size_bytes(spec.duration_s, len(variants), args.rrd_hz))
             rrd_tmp = stack.enter_context(_atomic_output(args.rrd))
@@ -124,7 +125,8 @@ def _run_and_write(args: argparse.Namespace, sc, spec, text: str, cfg, variants)
             recorder.begin(rrd_tmp, scenario_name=spec.name, scenario_text=text, model=spec.model,
                            variants=[v.name for v in variants], eha_variants=eha_names,
                            stroke_half_m=cfg.vehicle.stroke_half_m, relief_pa=relief, speed_m_s=cfg.speed_m_s,
-                           wheelbase_m=cfg.vehicle.wheelbase_m, front_arm_m=cfg.vehicle.front_arm_m, scalar_hz=args.rrd_hz)
+                           wheelbase_m=cfg.vehicle.wheelbase_m,
+                           wheels=[(c.x_m, c.y_m) for c in corners(spec.model, cfg.vehicle)], scalar_hz=args.rrd_hz)
         metrics, infos, traces, kept = {}, {}, {}, {}
         for v in variants:
             stream = (lambda first, t, sig, name=v.name: recorder.block(name, first, t, sig)) if recorder else None
@@ -295,6 +297,8 @@ def _spawn(args: argparse.Namespace) -> None:
 
 TABLE_ROWS = [("body_accel_rms", "body accel RMS", "m/s²", 1), ("body_accel_wk_rms", "body accel Wk RMS", "m/s²", 1),
               ("body_accel_vdv", "body accel VDV", "m/s^1.75", 1), ("pitch_accel_rms", "pitch accel RMS", "rad/s²", 1),
+              ("roll_accel_rms", "roll accel RMS", "rad/s²", 1), ("roll_angle_rms", "roll angle RMS", "mrad", 1e3),
+              ("seat_accel_wk_rms", "seat accel Wk RMS", "m/s²", 1),
               ("suspension_travel_rms", "travel RMS", "mm", 1e3), ("suspension_travel_max", "travel max", "mm", 1e3),
               ("tyre_load_rms", "dyn. tyre load RMS", "N", 1), ("tyre_liftoff_fraction", "tyre lift-off", "%", 100),
               ("power_mean_w", "mean electrical power", "W", 1), ("energy_electrical_j", "electrical energy", "kJ", 1e-3),

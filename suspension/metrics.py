@@ -337,7 +337,7 @@ def comfort_metrics(result: Result, accel: str = "body_accel", prefix: str = "bo
 @lru_cache(maxsize=8)
 def _metric_names(model: str, motors: bool) -> tuple[str, ...]:
     from .eha.model import DutyAccount, EnergyAccount  # the accounts a run hands to finish()
-    from .vehicle import SUFFIXES
+    from .signals import SUFFIXES
 
     suffixes = SUFFIXES[model]
     acc = MetricsAccumulator(1000.0)

@@ -202,8 +202,8 @@ def plot_load_characteristics(directory: Path, variants: dict) -> None:
 
 def report_figures(results: dict, stroke_half_m: float, corners: list[str]) -> dict[str, bytes]:
     """The comparison report's figures as PNG bytes, by title. ``results``: variant → a result with
-    traces (``sim.simulate(..., keep_traces=True)``); ``corners``: the signal suffixes ("" or
-    "_front"/"_rear")."""
+    traces (``sim.simulate(..., keep_traces=True)``); ``corners``: the signal suffixes
+    (``signals.SUFFIXES`` of the model)."""
     import io
 
     from scipy.signal import welch  # the report's only scipy.signal use
@@ -231,6 +231,17 @@ def report_figures(results: dict, stroke_half_m: float, corners: list[str]) -> d
     ax.set(xlabel="time (s)", ylabel="m/s²", title="Body vertical acceleration (CG)")
     legend(ax)
     save("Body acceleration", fig)
+
+    if "roll_accel" in results[names[0]].signals:  # the full car: its roll and the seat
+        fig, axes = plt.subplots(2, 1, figsize=(9, 5), sharex=True, layout="constrained")
+        for n in names:
+            r = results[n]
+            axes[0].plot(r.time, r.signals["roll_accel"], lw=0.7, label=n)
+            axes[1].plot(r.time, r.signals["seat_accel"], lw=0.7, label=n)
+        axes[0].set(ylabel="rad/s²", title="Roll acceleration")
+        axes[1].set(xlabel="time (s)", ylabel="m/s²", title="Vertical acceleration at the seat")
+        legend(axes[0])
+        save("Roll and seat acceleration", fig)
 
     fig, ax = plt.subplots(figsize=(9, 3.2))
     peak = 0.0

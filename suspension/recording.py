@@ -18,6 +18,7 @@ from typing import Iterable, Mapping
 import numpy as np
 
 from .metrics import Result, weighted
+from .signals import SUFFIXES
 
 VARIANT_COLOURS = {"passive": (128, 128, 128), "ideal": (40, 170, 60), "baseline": (220, 60, 50),
                    "improved": (40, 100, 230)}
@@ -243,6 +244,9 @@ VEHICLE_SERIES = [
     ("wheel_height{c}", "body/wheel_height{c}", "wheel height{c}", "m"),
     ("body_accel", "comfort/body_accel", "body acceleration", "m/s²"),
     ("pitch_accel", "comfort/pitch_accel", "pitch acceleration", "rad/s²"),
+    ("roll_accel", "comfort/roll_accel", "roll acceleration", "rad/s²"),
+    ("roll", "body/roll", "body roll", "rad"),
+    ("seat_accel", "comfort/seat_accel", "seat acceleration", "m/s²"),
     ("suspension_travel{c}", "suspension/travel{c}", "suspension travel{c}", "m"),
     ("tyre_load{c}", "tyre/load{c}", "tyre load{c}", "N"),
     ("force_demand{c}", "force/demand{c}", "force demand{c}", "N"),
@@ -299,12 +303,12 @@ def thin_block(first: int, time_s: np.ndarray, signals: Mapping[str, np.ndarray]
         keep = _every(first, time_s.size, stride)
         return time_s[keep], {k: np.asarray(signals[k])[keep] for k in keys if k in signals}
 
-    series = [s.format(c=c) for s, *_ in VEHICLE_SERIES for c in ("", "_front", "_rear")] + ["body_accel_wk"]
+    suffixes = sorted({c for model in SUFFIXES.values() for c in model})
+    series = [s.format(c=c) for s, *_ in VEHICLE_SERIES for c in suffixes] + ["body_accel_wk"]
     return {"series": pick(max(1, int(round(1.0 / (scalar_hz * dt)))), dict.fromkeys(series)),
             "view": pick(max(1, int(round(1.0 / (view_hz * dt)))),
-                         ["body_height", "pitch", "wheel_height", "wheel_height_front", "wheel_height_rear"]),
-            "road": pick(max(1, int(round(0.05 / max(speed_m_s * dt, 1e-9)))),
-                         ["road_height", "road_height_front", "road_height_rear"])}
+                         ["body_height", "pitch", "roll", *("wheel_height" + c for c in suffixes)]),
+            "road": pick(max(1, int(round(0.05 / max(speed_m_s * dt, 1e-9)))), ["road_height" + c for c in suffixes])}
 
 
 class VehicleRecording:
@@ -315,18 +319,21 @@ class VehicleRecording:
 
     def __init__(self, path: Path, *, scenario_name: str, scenario_text: str, model: str, variants: list[str],
                  eha_variants: Iterable[str], stroke_half_m: float, relief_pa: float | None, speed_m_s: float,
-                 wheelbase_m: float, front_arm_m: float | None = None, scalar_hz: float = 250.0,
-                 view_hz: float = 60.0) -> None:
-        """``front_arm_m``: the CG to the front axle (m; default mid-wheelbase), where the wheels are drawn."""
+                 wheelbase_m: float, front_arm_m: float | None = None, wheels: list | None = None,
+                 scalar_hz: float = 250.0, view_hz: float = 60.0) -> None:
+        """``wheels``: each strut's (x, y) from the CG (m, x forward, y left; ``vehicle.corners``), where
+        the wheels are drawn; default on the axles ``front_arm_m`` (default mid-wheelbase) ahead of and
+        ``wheelbase_m`` − that behind the CG, on the centre line."""
         import rerun as rr
 
         self.model, self.variants, self.eha = model, list(variants), set(eha_variants)
         self.stroke, self.relief, self.speed, self.wheelbase = stroke_half_m, relief_pa, speed_m_s, wheelbase_m
         self.scalar_hz, self.view_hz = scalar_hz, view_hz
         front = wheelbase_m / 2 if front_arm_m is None else front_arm_m
-        self.arms = [0.0] if model == "quarter_car" else [front, -(wheelbase_m - front)]
+        self.wheels = ([tuple(w) for w in wheels] if wheels is not None else
+                       [(0.0, 0.0)] if model == "quarter_car" else [(front, 0.0), (-(wheelbase_m - front), 0.0)])
         self.rec = rr.RecordingStream(application_id="suspension", recording_id=scenario_name)
-        self.rec.save(str(path), default_blueprint=blueprint(self.variants, self.eha, model == "half_car",
+        self.rec.save(str(path), default_blueprint=blueprint(self.variants, self.eha, model,
                                                              wheelbase_m=0.0 if model == "quarter_car" else wheelbase_m))
         self.rec.log("/scenario", rr.TextDocument(f"```yaml\n{scenario_text}\n```", media_type=rr.MediaType.MARKDOWN),
                      static=True)
@@ -337,7 +344,7 @@ class VehicleRecording:
         import rerun as rr
 
         signals = thinned["series"][1]
-        suffixes = ["_front", "_rear"] if "suspension_travel_front" in signals else [""]
+        suffixes = list(SUFFIXES[self.model])
         index = self.variants.index(name)
         base, colour = f"/variants/{name}", variant_colour(name, index)
         st = {"base": base, "suffixes": suffixes, "y": index * VARIANT_SPACING_M, "road_points": [[] for _ in suffixes],
@@ -350,10 +357,12 @@ class VehicleRecording:
                     _style(self.rec, path, f"{name} {label.format(c=c.replace('_', ' '))} [{unit}]", colour)
         st["series"].append(("body_accel_wk", f"{base}/comfort/body_accel_wk"))
         _style(self.rec, f"{base}/comfort/body_accel_wk", f"{name} body acceleration Wk [m/s²]", colour)
-        # The body box spans the wheels (the CG, its origin, need not be mid-wheelbase).
-        front, rear = max(self.arms), min(self.arms)
-        self.rec.log(f"{base}/scene/body", rr.Boxes3D(centers=[[(front + rear) / 2, 0.0, 0.0]],
-                                                      half_sizes=[[(front - rear + 1.0) / 2, 0.5, 0.15]], colors=[colour]),
+        # The body box spans the wheels (the CG, its origin, need not be mid-wheelbase or mid-track).
+        xs, ys = [w[0] for w in self.wheels], [w[1] for w in self.wheels]
+        self.rec.log(f"{base}/scene/body", rr.Boxes3D(centers=[[(max(xs) + min(xs)) / 2, (max(ys) + min(ys)) / 2, 0.0]],
+                                                      half_sizes=[[(max(xs) - min(xs) + 1.0) / 2,
+                                                                   max(0.5, (max(ys) - min(ys) - 0.3) / 2), 0.15]],
+                                                      colors=[colour]),
                      static=True)
         for c in suffixes:
             self.rec.log(f"{base}/scene/wheel{c}", rr.Ellipsoids3D(half_sizes=[[0.5, 0.15, 0.5]], colors=[(30, 30, 30)],
@@ -383,25 +392,34 @@ class VehicleRecording:
         # The road strip under each wheel (the rear wheel runs the wheelbase behind), logged at the end.
         t_road, road = thinned["road"]
         for k, c in enumerate(st["suffixes"]):
-            xr = self.speed * t_road - (0.0 if k == 0 else self.wheelbase) + self.arms[k]
-            st["road_points"][k].append(np.column_stack([xr, np.full(xr.size, st["y"]), road["road_height" + c]]))
+            wheel_x, wheel_y = self.wheels[k]
+            behind = self.wheelbase if wheel_x < 0 else 0.0  # the rear wheels run the wheelbase behind
+            xr = self.speed * t_road - behind + wheel_x
+            st["road_points"][k].append(np.column_stack([xr, np.full(xr.size, st["y"] + wheel_y),
+                                                         road["road_height" + c]]))
         t, view = thinned["view"]
         x, y = self.speed * t, st["y"]
         pitch = view["pitch"] if "pitch" in view else np.zeros_like(t)
+        roll = view["roll"] if "roll" in view else np.zeros_like(t)
         body_z = 1.0 + view["body_height"]
-        quats = np.column_stack([np.zeros_like(t), np.sin(pitch / 2), np.zeros_like(t), np.cos(pitch / 2)])  # xyzw
+        # The body turns by pitch about y, then roll about x: q = q_y(θ)·q_x(φ), as xyzw.
+        cy, sy, cx, sx = np.cos(pitch / 2), np.sin(pitch / 2), np.cos(roll / 2), np.sin(roll / 2)
+        quats = np.column_stack([cy * sx, sy * cx, -sy * sx, cy * cx])
         times = [rr.TimeColumn("sim_time", duration=t)]
         base = st["base"]
         self.rec.send_columns(f"{base}/scene/body", indexes=times,
                               columns=rr.Transform3D.columns(translation=np.column_stack([x, np.full_like(t, y), body_z]),
                                                              quaternion=quats))
         for k, c in enumerate(st["suffixes"]):
+            wheel_x, wheel_y = self.wheels[k]
             wz = 0.5 + view["wheel_height" + c]
-            wx = x + self.arms[k] * np.cos(pitch)
+            wx = x + wheel_x * np.cos(pitch)
+            wy = np.full_like(t, y) + wheel_y * np.cos(roll)
             self.rec.send_columns(f"{base}/scene/wheel{c}", indexes=times,
-                                  columns=rr.Transform3D.columns(translation=np.column_stack([wx, np.full_like(t, y), wz])))
-            top = np.column_stack([wx, np.full_like(t, y), body_z - self.arms[k] * np.sin(pitch) - 0.15])
-            bottom = np.column_stack([wx, np.full_like(t, y), wz])
+                                  columns=rr.Transform3D.columns(translation=np.column_stack([wx, wy, wz])))
+            top = np.column_stack([wx, wy, body_z - wheel_x * np.sin(pitch) + wheel_y * np.sin(roll) * np.cos(pitch)
+                                   - 0.15])
+            bottom = np.column_stack([wx, wy, wz])
             self.rec.send_columns(f"{base}/scene/actuator{c}", indexes=times,
                                   columns=rr.Arrows3D.columns(origins=top, vectors=bottom - top))
 
@@ -432,12 +450,15 @@ class VehicleRecording:
         self.rec.disconnect()
 
 
-def view_contents(variants: Iterable[str], eha_variants: Iterable[str], half_car: bool) -> dict[str, list[str]]:
+def view_contents(variants: Iterable[str], eha_variants: Iterable[str], model: str) -> dict[str, list[str]]:
     """Each view of the default blueprint and the entity paths it shows: exact paths, or a prefix with
-    a trailing ``/**`` (the only wildcard Rerun's query expressions support)."""
+    a trailing ``/**`` (the only wildcard Rerun's query expressions support). The actuator panels
+    show the front (or only) corner; the full car adds a panel per corner of its travel, tyre load
+    and motor torque."""
     variants, eha_variants = list(variants), list(eha_variants)
-    c = "_front" if half_car else ""
-    return {
+    suffixes = SUFFIXES[model]
+    c = suffixes[0]
+    views = {
         "vehicle": [f"/variants/{v}/scene/**" for v in variants],
         "body acceleration": [f"/variants/{v}/comfort/body_accel" for v in variants],
         "body acceleration, Wk weighted": [f"/variants/{v}/comfort/body_accel_wk" for v in variants],
@@ -452,10 +473,20 @@ def view_contents(variants: Iterable[str], eha_variants: Iterable[str], half_car
         "electrical power": [f"/variants/{v}/eha/electrical_power{c}" for v in eha_variants],
         "winding temperature": [f"/variants/{v}/eha/winding_temperature{c}" for v in eha_variants],
     }
+    if model == "full_car":
+        views["roll acceleration"] = [f"/variants/{v}/comfort/roll_accel" for v in variants]
+        views["seat acceleration"] = [f"/variants/{v}/comfort/seat_accel" for v in variants]
+        for corner in suffixes:
+            views[f"corner {corner[1:]}: travel, tyre load, motor torque"] = (
+                [f"/variants/{v}/suspension/travel{corner}" for v in variants]
+                + [f"/variants/{v}/tyre/load{corner}" for v in variants]
+                + [f"/variants/{v}/eha/torque{corner}" for v in eha_variants])
+    return views
 
 
-def blueprint(variants: Iterable[str], eha_variants: Iterable[str], half_car: bool, wheelbase_m: float = 0.0):
-    """3-D view, a comfort panel and an actuator panel; the scenario and metrics as text.
+def blueprint(variants: Iterable[str], eha_variants: Iterable[str], model: str, wheelbase_m: float = 0.0):
+    """3-D view, a comfort panel and an actuator panel (and on the full car a panel per corner); the
+    scenario and metrics as text.
 
     The 3-D eye tracks the first variant's body, from the side and a little behind and above, with
     every variant's car (side by side, ``VARIANT_SPACING_M`` apart) in frame as the road passes. A
@@ -464,7 +495,7 @@ def blueprint(variants: Iterable[str], eha_variants: Iterable[str], half_car: bo
     import rerun.blueprint as rrb
 
     variants = list(variants)
-    views = view_contents(variants, eha_variants, half_car)
+    views = view_contents(variants, eha_variants, model)
 
     def plot(title: str):
         # One legend names the variants' colours (the same in every panel); the others would cover
@@ -473,8 +504,11 @@ def blueprint(variants: Iterable[str], eha_variants: Iterable[str], half_car: bo
                                   plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.LeftTop,
                                                              visible=title == "body acceleration"))
 
-    comfort = rrb.Vertical(*(plot(t) for t in ("body acceleration", "body acceleration, Wk weighted",
-                                               "suspension travel (end stops dashed)", "tyre load")), name="comfort")
+    comfort_titles = ["body acceleration", "body acceleration, Wk weighted"]
+    if model == "full_car":
+        comfort_titles += ["roll acceleration", "seat acceleration"]
+    comfort = rrb.Vertical(*(plot(t) for t in comfort_titles + ["suspension travel (end stops dashed)", "tyre load"]),
+                           name="comfort")
     actuator = rrb.Vertical(*(plot(t) for t in ("force: demand vs delivered", "motor torque and limit",
                                                 "motor current", "load pressure (relief dashed)",
                                                 "electrical power", "winding temperature")), name="actuator")
@@ -483,7 +517,10 @@ def blueprint(variants: Iterable[str], eha_variants: Iterable[str], half_car: bo
                          rrb.Tabs(rrb.TextDocumentView(name="metrics", origin="/metrics"),
                                   rrb.TextDocumentView(name="scenario", origin="/scenario")),
                          row_shares=[3, 1])
-    return rrb.Blueprint(rrb.Horizontal(scene, comfort, actuator, column_shares=[2, 2, 2]), collapse_panels=True)
+    columns = [scene, comfort, actuator]
+    if model == "full_car":
+        columns.append(rrb.Grid(*(plot(t) for t in views if t.startswith("corner ")), grid_columns=2, name="corners"))
+    return rrb.Blueprint(rrb.Horizontal(*columns, column_shares=[2] * len(columns)), collapse_panels=True)
 
 
 def _eye(variants: list[str], wheelbase_m: float):
@@ -544,12 +581,13 @@ def write_bench_recording(path: Path, *, title: str, traces: Mapping[str, object
 
     names = list(traces)
 
-    def plot(title_: str, leaf: str):
-        return rrb.TimeSeriesView(name=title_, origin="/", contents=[f"+ /variants/{n}/{leaf}" for n in names])
+    def plot(title_: str, *leaves: str):
+        return rrb.TimeSeriesView(name=title_, origin="/",
+                                  contents=[f"+ /variants/{n}/{leaf}" for n in names for leaf in leaves])
 
     bp = rrb.Blueprint(rrb.Horizontal(
         rrb.Vertical(plot("position", "position/**"), plot("tracking error", "position/error"), name="tracking"),
-        rrb.Vertical(plot("motor torque", "eha/torque*"), plot("motor speed", "eha/speed"),
+        rrb.Vertical(plot("motor torque", "eha/torque", "eha/torque_limit_plus", "eha/torque_limit_minus"), plot("motor speed", "eha/speed"),
                      plot("load pressure", "eha/pressure"), plot("current", "eha/current"), name="actuator")),
         collapse_panels=True)
     rec = rr.RecordingStream(application_id="suspension-bench", recording_id=title)

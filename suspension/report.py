@@ -8,6 +8,7 @@ import html
 from pathlib import Path
 
 from .metrics import metric_names
+from .signals import SUFFIXES
 
 # The table's rows: the headline figures first, then every other numeric metric of the runs.
 HEADLINE = ("body_accel_wk_rms", "body_accel_rms", "body_accel_vdv", "suspension_travel_rms", "suspension_travel_max",
@@ -72,8 +73,7 @@ def write_report(path: Path, title: str, results: dict, scenario_text: str, stro
     """Write the report of ``results`` (variant → result with traces) to ``path``."""
     from .plots import report_figures
 
-    corners = ["_front", "_rear"] if model == "half_car" else [""]
-    figures = report_figures(results, stroke_half_m, corners)
+    figures = report_figures(results, stroke_half_m, list(SUFFIXES[model]))
     metrics = {n: {k: v for k, v in r.metrics.items() if k in metric_names(model, True) or k == "comfort_label"}
                for n, r in results.items()}
     path.write_text(render(title, metrics, figures, scenario_text, facts), encoding="utf-8")

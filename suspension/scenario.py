@@ -326,7 +326,8 @@ def _parsed_value(value: str, source: str) -> Any:
 
 
 def apply_sets(raw: dict[str, Any], assignments: list[str]) -> dict[str, Any]:
-    """``--set a.b=value`` overrides (value parsed as YAML: numbers, lists, strings)."""
+    """``--set a.b=value`` overrides (value parsed as YAML: numbers, lists, strings); a number picks
+    a list's entry (``road.events.0.x_m=30``)."""
     out = copy.deepcopy(raw)
     for item in assignments:
         if "=" not in item:
@@ -334,11 +335,19 @@ def apply_sets(raw: dict[str, Any], assignments: list[str]) -> dict[str, Any]:
         key, value = item.split("=", 1)
         parts = key.strip().split(".")
         node = out
-        for part in parts[:-1]:
-            node = node.setdefault(part, {})
-            if not isinstance(node, dict):
-                raise ScenarioError(f"--set {key}: {part!r} is not a mapping")
-        node[parts[-1]] = copy.deepcopy(_parsed_value(value, f"--set {key}"))
+        for i, part in enumerate(parts):
+            last = i == len(parts) - 1
+            if isinstance(node, list):  # a list's entry by its index: road.events.0.x_m
+                if not (part.isdigit() and int(part) < len(node)):
+                    raise ScenarioError(f"--set {key}: {'.'.join(parts[:i])} has entries 0 to {len(node) - 1}, "
+                                        f"got {part!r}")
+                part = int(part)
+            elif not isinstance(node, dict):
+                raise ScenarioError(f"--set {key}: {parts[i - 1]!r} is not a mapping")
+            if last:
+                node[part] = copy.deepcopy(_parsed_value(value, f"--set {key}"))
+            else:
+                node = node.setdefault(part, {}) if isinstance(node, dict) else node[part]
     return out
 
 

@@ -12,3 +12,6 @@ EHA_CORNER_SIGNALS = ("eha_current", "eha_voltage", "eha_speed", "eha_torque", "
                       "eha_pump_flow", "eha_power", "eha_temperature", "eha_relief_flow", "eha_at_current_limit",
                       "eha_at_speed_limit", "eha_speed_reference_clamped")
 CORNER_SIGNALS = VEHICLE_CORNER_SIGNALS + EHA_CORNER_SIGNALS
+
+# The suffix of each corner's traces and metrics, per model, in the order of ``vehicle.MODELS``.
+SUFFIXES = {"quarter_car": ("",), "half_car": ("_front", "_rear"), "full_car": ("_fl", "_fr", "_rl", "_rr")}

@@ -35,8 +35,8 @@ from .limits import check_bytes
 from .metrics import END_STOP_FRACTION, CarTotals, MetricsAccumulator, Motor, Result, StrutTotals
 from .records import CAR_TOTALS, STRUT_TOTALS
 from .road import RoadProfile
-from .signals import BODY_SIGNALS, CORNER_SIGNALS
-from .vehicle import MODELS, SUFFIXES, Fleet, VehicleParams, corners
+from .signals import BODY_SIGNALS, CORNER_SIGNALS, SUFFIXES
+from .vehicle import MODELS, Fleet, VehicleParams, corners
 
 
 class DivergenceError(RuntimeError):

@@ -15,6 +15,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+
+
 GRAVITY = 9.81
 WHEEL_DROP_M = 0.5  # body origin to wheel centre in the MJCF files
 
@@ -97,8 +99,6 @@ class VehicleParams:
 PITCH_INERTIA_PER_TRACK_KG_M2 = 1.2e4  # ≈ 0.83·m·a·b for 4000 kg on 3.8 m: the half car's body
 
 MODELS = {"quarter_car": ("corner",), "half_car": ("front", "rear"), "full_car": ("fl", "fr", "rl", "rr")}
-# The signal and metric suffix of each corner.
-SUFFIXES = {"quarter_car": ("",), "half_car": ("_front", "_rear"), "full_car": ("_fl", "_fr", "_rl", "_rr")}
 
 
 @dataclass(frozen=True)

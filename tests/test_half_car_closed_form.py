@@ -10,7 +10,7 @@ import pytest
 from suspension.control import Skyhook
 from suspension.road import ISO8608, RoadProfile
 from suspension.sim import SimConfig, Variant, simulate
-from suspension.vehicle import VehicleParams
+from suspension.vehicle import VehicleParams, pitch_inertia
 
 
 def four_dof_rms(p: VehicleParams, road: ISO8608, speed: float) -> dict[str, float]:
@@ -18,7 +18,7 @@ def four_dof_rms(p: VehicleParams, road: ISO8608, speed: float) -> dict[str, flo
 
     States x = [z, θ, z_f, z_r] (θ nose down, the front mount at +a): mount heights z − a·θ and
     z + b·θ; strut force F_k = k_s(z_wk − z_mk) + c(ż_wk − ż_mk) up on the body."""
-    m, i_p = 2 * p.sprung_mass_kg, p.pitch_inertia_kg_m2
+    m, i_p = 2 * p.sprung_mass_kg, pitch_inertia("half_car", p)
     mu, ks, c, kt = p.unsprung_mass_kg, p.spring_stiffness_n_per_m, p.damping_n_s_per_m, p.tyre_stiffness_n_per_m
     a = p.front_arm_m
     b = p.wheelbase_m - a

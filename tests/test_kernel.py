@@ -13,7 +13,10 @@ SCENARIOS = [("iso8608_c_72kmh", []), ("iso8608_c_72kmh_lqr", []),
              ("iso8608_b_72kmh", ["controller.type=groundhook"]), ("iso8608_b_72kmh", ["controller.type=hybrid"]),
              ("half_car_iso8608_c_72kmh", ["eha.inertia_scale=0.7", "eha.peak_torque_nm=14"]),
              ("iso8608_c_72kmh", ["physics_dt_s=1e-3"]),
-             ("half_car_speed_bump_20kmh", ["physics_dt_s=1e-3", "log_hz=1000"])]
+             ("half_car_speed_bump_20kmh", ["physics_dt_s=1e-3", "log_hz=1000"]),
+             ("full_car_pothole_left_40kmh", ["road.events.0.x_m=8", "vehicle.cg_lateral_m=0.2"]),
+             ("full_car_iso8608_c_72kmh", ["controller.type=lqr", "variants=[passive,improved]", "expect=[]"]),
+             ("full_car_speed_bump_20kmh", ["physics_dt_s=2e-4", "road.x_m=5", "variants=[passive,improved]", "expect=[]"])]
 
 
 @pytest.mark.parametrize("name,sets", SCENARIOS, ids=lambda x: x if isinstance(x, str) else "-".join(x))

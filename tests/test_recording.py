@@ -165,18 +165,19 @@ def test_a_run_streams_every_sample_once_in_blocks():
     assert streamed.metrics == kept.metrics
 
 
-@pytest.mark.parametrize("model", ["quarter_car", "half_car"])
+@pytest.mark.parametrize("model", ["quarter_car", "half_car", "full_car"])
 def test_every_path_the_blueprint_shows_is_logged(tmp_path, model):
     """Rerun's query expressions take exact paths or a trailing /** only: a path that matches no
     entity leaves its view empty (the 3-D view was, with /variants/*/scene/**)."""
     from suspension.recording import view_contents
 
     path = tmp_path / "r.rrd"
-    name = "half_car_iso8608_c_72kmh" if model == "half_car" else "iso8608_c_72kmh"
+    name = {"quarter_car": "iso8608_c_72kmh", "half_car": "half_car_iso8608_c_72kmh",
+            "full_car": "full_car_iso8608_c_72kmh"}[model]
     assert main(["compare", name, "--duration", "0.2", "--rrd", str(path), "--skip-expect"]) == 0
     entities = set(_rows(path))
     for title, paths in view_contents(["passive", "ideal", "baseline", "improved"], ["baseline", "improved"],
-                                      model == "half_car").items():
+                                      model).items():
         for p in paths:
             assert "*" not in p.removesuffix("/**"), p
             hit = any(e.startswith(p[:-2]) for e in entities) if p.endswith("/**") else p in entities
