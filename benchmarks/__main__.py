@@ -56,7 +56,7 @@ def main(argv: list[str] | None = None) -> int:
     batch_s = {1: dp, 16: dp, 256: dp}  # simulated seconds per car: as long as a sweep case, so set-up is amortised as there
     cases = [("floor_python", d), ("floor_rollout", d), ("floor_compiled", d), ("ours_quarter_passive", d),
              ("ours_quarter_baseline", d), ("ours_quarter_improved", d), ("ours_half_baseline", d), ("ours_half_improved", d),
-             ("ours_multirate_quarter_improved", d), ("ours_multirate_half_improved", d),
+             ("ours_full_improved", d), ("ours_multirate_quarter_improved", d), ("ours_multirate_half_improved", d),
              ("ours_python_quarter_improved", d), ("ours_python_half_improved", d),
              ("recording_quarter_improved", d), ("ours_quarter_improved", dp), ("ours_multirate_quarter_improved", dp),
              ("hybrid_peer_improved", dp)]
@@ -110,6 +110,7 @@ def main(argv: list[str] | None = None) -> int:
         "loosest_peer_within_1pct": loosest["case"],
         "loosest_peer_over_ours": loosest["wall_s"] / ours_p["wall_s"],
         "multirate_over_ours_per_sim_s": by[("ours_multirate_quarter_improved", d)]["wall_s"] / ours_q["wall_s"],
+        "full_over_half_per_sim_s": by[("ours_full_improved", d)]["wall_s"] / by[("ours_half_improved", d)]["wall_s"],
         "multirate_half_over_ours_per_sim_s": (by[("ours_multirate_half_improved", d)]["wall_s"]
                                                / by[("ours_half_improved", d)]["wall_s"]),
         "multirate_rms_deviation": multi_p["body_accel_rms"] / ours_p["body_accel_rms"] - 1,
@@ -145,6 +146,8 @@ def main(argv: list[str] | None = None) -> int:
           f"from a numba loop)")
     print(f"Python loop / bare loop:       {ratios['python_loop_over_floor']:.2f}×  "
           f"({ratios['python_loop_over_compiled']:.1f}× the compiled loop)")
+    print(f"full car / half car:           {ratios['full_over_half_per_sim_s']:.2f}× per simulated second "
+          f"(improved EHA; target ≤ 2.5×)")
     print(f"recording overhead:            {ratios['recording_overhead'] * 100:.0f} %  (target ≤ 25 %)")
     for case, ratio in ratios["peer_over_ours"].items():
         print(f"{case:32s} {ratio:6.2f}× our time, body-accel RMS {ratios['peer_rms_deviation'][case] * 100:+.2f} % vs ours")

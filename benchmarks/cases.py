@@ -26,7 +26,7 @@ MULTIRATE_DT_S = 1e-3  # physics step of the multirate cases: five 0.2 ms EHA st
 def _default_config(model: str, duration: float, physics_dt: float | None = None):
     from suspension import scenario as sc
 
-    name = "iso8608_c_72kmh" if model == "quarter_car" else "half_car_iso8608_c_72kmh"
+    name = "iso8608_c_72kmh" if model == "quarter_car" else f"{model}_iso8608_c_72kmh"
     sets = [f"duration_s={duration}"] + ([f"physics_dt_s={physics_dt}"] if physics_dt is not None else [])
     spec, text = sc.load(name, sets)
     return spec, text, sc.build_config(spec)
@@ -265,6 +265,7 @@ CASES = {
     "ours_quarter_improved": lambda d: ours("quarter_car", "improved", d),
     "ours_half_baseline": lambda d: ours("half_car", "baseline", d),
     "ours_half_improved": lambda d: ours("half_car", "improved", d),
+    "ours_full_improved": lambda d: ours("full_car", "improved", d),
     "ours_quarter_passive": lambda d: ours("quarter_car", "passive", d),
     "ours_multirate_quarter_improved": lambda d: ours("quarter_car", "improved", d, physics_dt=MULTIRATE_DT_S),
     "ours_multirate_half_improved": lambda d: ours("half_car", "improved", d, physics_dt=MULTIRATE_DT_S),

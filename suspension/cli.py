@@ -322,7 +322,8 @@ def _print_table(name: str, metrics: dict[str, dict[str, float]]) -> None:
                 cells.append(f"{'–':>18s}")
                 continue
             cell = f"{v * scale:.4g}"
-            if ref is not None and n != "passive" and key in ref and ref[key] and unit not in ("%", "W", "kJ", "°C"):
+            if (ref is not None and n != "passive" and key in ref and abs(ref[key]) > 1e-9 * abs(v) + 1e-12
+                    and unit not in ("%", "W", "kJ", "°C")):  # no ratio of rounding noise (a car that does not roll)
                 cell += f" ({(v / ref[key] - 1) * 100:+.0f}%)"
             cells.append(f"{cell:>18s}")
         print(f"{label:26s}{unit:>9s}" + "".join(cells))

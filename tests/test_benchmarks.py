@@ -17,7 +17,7 @@ def test_benchmark_command_writes_every_figure(tmp_path):
     assert {"machine", "command", "cases", "ratios", "startup_run_1s_wall_s"} <= set(data)
     names = {c["case"] for c in data["cases"]}
     for expected in ("floor_python", "floor_rollout", "floor_compiled", "ours_quarter_baseline", "ours_quarter_improved",
-                     "ours_half_baseline", "ours_half_improved", "ours_python_quarter_improved",
+                     "ours_half_baseline", "ours_half_improved", "ours_full_improved", "ours_python_quarter_improved",
                      "ours_multirate_quarter_improved", "ours_multirate_half_improved",
                      "recording_quarter_improved", "hybrid_peer_improved",
                      "peer_lsoda_1e-03_improved", "peer_radau_1e-06_improved", "batch_1", "batch_16", "batch_256",
@@ -27,7 +27,7 @@ def test_benchmark_command_writes_every_figure(tmp_path):
     for case in data["cases"]:
         assert case["wall_s"] > 0 and case["peak_rss_mb"] > 0 and case["real_time_factor"] > 0
     ratios = data["ratios"]
-    for key in ("ours_over_floor_per_sim_s", "python_loop_over_floor", "recording_overhead", "hybrid_peer_over_ours",
+    for key in ("ours_over_floor_per_sim_s", "full_over_half_per_sim_s", "python_loop_over_floor", "recording_overhead", "hybrid_peer_over_ours",
                 "batch_256_cheaper_than_1", "loosest_peer_over_ours", "loosest_peer_over_ours_multirate",
                 "multirate_rms_deviation", "batch_256_over_mujoco_floor_256", "sweep_car_s_per_wall_s_multirate",
                 "sweep_car_s_per_wall_s_default_step", "sweep_default_step_over_mujoco_floor", "sweep_fixed_cost_s"):
