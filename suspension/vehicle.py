@@ -269,7 +269,7 @@ def silence_mujoco_warnings() -> None:
 
 
 class Fleet:
-    """N cars of one model in one ``MjModel`` (prefixes ``v0_``, ``v1_``, …, side by side), each with
+    """N cars of one model in one ``MjModel`` (prefixes ``v0_``, ``v1_``, …, all at the origin), each with
     its own parameters, and each car's own model with its end stops for the steps it starts near one.
 
     The fleet model has no end stops (its strut joints are unlimited): a step with no stop engaged
@@ -302,7 +302,10 @@ class Fleet:
             child = configured_spec(model, p, timestep=timestep, strut_damping=damped)
             for c in self.corners:
                 child.joint(f"strut_{c}").limited = mujoco.mjtLimited.mjLIMITED_FALSE
-            parent.worldbody.add_frame(pos=[0.0, 3.0 * k, 0.0]).attach_body(child.body("body"), f"v{k}_", "")
+            # Every car at the same place (contacts are off, so they do not meet): a car's world
+            # coordinates, and so MuJoCo's rounding of its roll and pitch lever arms, are the same
+            # in any fleet as in its own model.
+            parent.worldbody.add_frame(pos=[0.0, 0.0, 0.0]).attach_body(child.body("body"), f"v{k}_", "")
         self.model = parent.compile()
         self.data = mujoco.MjData(self.model)
         # Each car's own model: end stops on, the fine step of an impact; its arena is small (its

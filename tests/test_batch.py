@@ -40,7 +40,8 @@ FLEETS = [("iso8608_c_72kmh", ["duration_s=1.5"]),
           ("iso8608_c_72kmh", ["duration_s=1.5", "physics_dt_s=1e-3"]),  # five EHA steps per physics step
           ("speed_bump_20kmh", ["road.x_m=5", "duration_s=2", "log_hz=1000"]),  # end-stop impacts, sub-stepped
           ("half_car_iso8608_c_72kmh", ["duration_s=1.2"]),
-          ("half_car_speed_bump_20kmh", ["road.x_m=5", "duration_s=2", "log_hz=1000"])]
+          ("half_car_speed_bump_20kmh", ["road.x_m=5", "duration_s=2", "log_hz=1000"]),
+          ("full_car_pothole_left_40kmh", ["road.events.0.x_m=8", "duration_s=1.5", "expect=[]"])]
 
 
 @pytest.mark.parametrize("name,sets", FLEETS, ids=lambda x: x if isinstance(x, str) else "-".join(x))

@@ -212,3 +212,32 @@ def test_a_right_bump_rolls_the_body_the_other_way():
     roll = r.signals["roll"]
     first = roll[np.flatnonzero(np.abs(roll) > 1e-4)[0]]
     assert first < 0 and roll.min() < -1e-3  # the right side rises first: roll + is left side up
+
+
+def test_the_python_api_and_the_report_name_the_four_corners(tmp_path):
+    import suspension
+
+    run = suspension.simulate("full_car_pothole_left_40kmh", "improved", duration_s=0.5)
+    for corner in CORNERS:
+        assert run.traces[f"suspension/travel{corner}"].shape == run.time.shape
+        assert f"tyre_load_rms{corner}" in run.metrics
+    assert {"comfort/roll_accel", "comfort/seat_accel", "body/roll"} <= set(run.traces)
+    report = tmp_path / "r.html"
+    assert main(["compare", "full_car_pothole_left_40kmh", "--duration", "0.5", "--variants", "passive,improved",
+                 "--skip-expect", "--report", str(report)]) == 0
+    text = report.read_text()
+    assert "Roll and seat acceleration" in text and "roll_accel_rms" in text
+
+
+@pytest.mark.parametrize("sets, match", [
+    (["vehicle.cg_lateral_m=1.2"], r"vehicle.cg_lateral_m must lie within ±track_width_m/2 = ±1 m"),
+    (["vehicle.roll_inertia_kg_m2=200"], r"roll_inertia_kg_m2 = 200 kg·m² is less than the 300 kg·m²"),
+    (["road.left_right=mirrored"], r"road.left_right"),
+    (["vehicle.front_anti_roll_n_m_per_rad=-1"], r"front_anti_roll_n_m_per_rad"),
+    (["seat.x_m=.nan"], r"seat.x_m"),
+])
+def test_bad_full_car_input_is_one_line_naming_the_field(sets, match, capsys):
+    assert main(["compare", "full_car_iso8608_c_72kmh", *(f"--set={s}" for s in sets)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "Traceback" not in err
+    assert __import__("re").search(match, err), err
