@@ -16,7 +16,8 @@ SCENARIOS = [("iso8608_c_72kmh", []), ("iso8608_c_72kmh_lqr", []),
              ("half_car_speed_bump_20kmh", ["physics_dt_s=1e-3", "log_hz=1000"]),
              ("full_car_pothole_left_40kmh", ["road.events.0.x_m=8", "vehicle.cg_lateral_m=0.2"]),
              ("full_car_iso8608_c_72kmh", ["controller.type=lqr", "variants=[passive,improved]", "expect=[]"]),
-             ("full_car_speed_bump_20kmh", ["physics_dt_s=2e-4", "road.x_m=5", "variants=[passive,improved]", "expect=[]"])]
+             ("full_car_speed_bump_20kmh", ["physics_dt_s=2e-4", "road.x_m=5", "variants=[passive,improved]", "expect=[]"]),
+             ("full_car_iso8608_c_72kmh", ["physics_dt_s=1e-3", "variants=[improved]", "expect=[]"])]
 
 
 @pytest.mark.parametrize("name,sets", SCENARIOS, ids=lambda x: x if isinstance(x, str) else "-".join(x))
