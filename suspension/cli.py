@@ -304,7 +304,9 @@ TABLE_ROWS = [("body_accel_rms", "body accel RMS", "m/s²", 1), ("body_accel_wk_
               ("power_mean_w", "mean electrical power", "W", 1), ("energy_electrical_j", "electrical energy", "kJ", 1e-3),
               ("current_limit_time_fraction", "time at current limit", "%", 100),
               ("speed_limit_time_fraction", "time at speed limit", "%", 100),
-              ("winding_temperature_peak_c", "peak winding temp.", "°C", 1)]
+              ("winding_temperature_peak_c", "peak winding temp.", "°C", 1),
+              ("derated_time_fraction", "time derated (thermal)", "%", 100),
+              ("bus_voltage_min_v", "lowest bus voltage", "V", 1)]
 
 
 def _print_table(name: str, metrics: dict[str, dict[str, float]]) -> None:
@@ -323,7 +325,7 @@ def _print_table(name: str, metrics: dict[str, dict[str, float]]) -> None:
                 continue
             cell = f"{v * scale:.4g}"
             if (ref is not None and n != "passive" and key in ref and abs(ref[key]) > 1e-9 * abs(v) + 1e-12
-                    and unit not in ("%", "W", "kJ", "°C")):  # no ratio of rounding noise (a car that does not roll)
+                    and unit not in ("%", "W", "kJ", "°C", "V")):  # no ratio of rounding noise (a car that does not roll)
                 cell += f" ({(v / ref[key] - 1) * 100:+.0f}%)"
             cells.append(f"{cell:>18s}")
         print(f"{label:26s}{unit:>9s}" + "".join(cells))

@@ -173,6 +173,9 @@ class FleetRun:
             for corner, e in enumerate(setup.ehas):
                 self.coef[k, corner] = e.coef[0]
                 self.eha[k, corner] = e.record[0]
+        # Each car's DC bus, shared by its motors (its first EHA's bus parameters); idle without EHAs.
+        self.bus = records.fresh_buses([e.params.motor.bus_voltage_v if (e := (s.ehas or (None,))[0]) else 0.0
+                                        for s in setups])
         rows = len(BODY_SIGNALS) + (len(CORNER_SIGNALS) * nc if full_log else 0)
         self.log = np.zeros((n, rows, chunk_samples))
         d = fleet.data
@@ -195,7 +198,7 @@ class FleetRun:
         step1, step2, move = c_calls()
         return int(self.functions.run_fleet(
             step1, step2, move, m._address, d._address, d.qpos, d.qvel, d.qacc, d.xfrc_applied, d.ctrl,
-            d.warning.number, self.fleet_addr, self.cars, self.state, self.coef, self.eha, self.own_ptr,
+            d.warning.number, self.fleet_addr, self.cars, self.state, self.coef, self.eha, self.bus, self.own_ptr,
             self.own_data_ptr, self.own_addr, self.own_warning, road_z, road_v, step0, n_block, self.n_log, self.log,
             self.full_log))
 

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Mapping
 import numpy as np
 
 if TYPE_CHECKING:
-    from .eha.model import DutyAccount, EnergyAccount
+    from .eha.model import BusAccount, DutyAccount, EnergyAccount
 
 # ISO 2631-1 Table A.2: f in Hz; None = section absent.
 WEIGHTINGS: dict[str, dict[str, float | None]] = {
@@ -231,7 +231,7 @@ CORNER_WORST = ("suspension_travel_rms", "suspension_travel_max", "end_stop_time
                 "tyre_load_rms_ratio", "tyre_liftoff_fraction", "motor_torque_peak_nm", "motor_torque_rms_nm",
                 "motor_current_peak_a", "motor_current_rms_a", "current_limit_time_fraction",
                 "speed_limit_time_fraction", "speed_reference_clamped_fraction", "pressure_peak_pa",
-                "relief_active_fraction", "winding_temperature_peak_c")
+                "relief_active_fraction", "winding_temperature_peak_c", "derated_time_fraction")
 CORNER_SUMMED = ("energy_electrical_j", "energy_regenerated_j")
 
 
@@ -255,7 +255,7 @@ def motor_metrics(m: Motor) -> dict[str, float]:
             "speed_limit_time_fraction": d.speed_limit_steps / d.steps,
             "speed_reference_clamped_fraction": d.speed_reference_clamped_steps / d.steps,
             "pressure_peak_pa": d.pressure_peak, "relief_active_fraction": d.relief_steps / d.steps,
-            "winding_temperature_peak_c": d.temperature_peak,
+            "winding_temperature_peak_c": d.temperature_peak, "derated_time_fraction": d.derated_steps / d.steps,
             "eha_energy_residual_fraction": m.energy.residual_fraction}
 
 
@@ -290,9 +290,11 @@ class MetricsAccumulator:
             self.seat.update(s["seat_accel"])
 
     def finish(self, struts: list[StrutTotals], tyre_static_n: list[float], car: CarTotals, duration_s: float,
-               motors: list[Motor] | None = None, suffixes: list[str] | tuple[str, ...] = ("",)) -> dict[str, float]:
+               motors: list[Motor] | None = None, suffixes: list[str] | tuple[str, ...] = ("",),
+               bus: "BusAccount | None" = None) -> dict[str, float]:
         """Every metric key (SI). Corners carry ``suffixes``; with more than one corner, the
-        car-level key is the worst corner (``CORNER_WORST``) or the sum (``CORNER_SUMMED``)."""
+        car-level key is the worst corner (``CORNER_WORST``) or the sum (``CORNER_SUMMED``).
+        ``bus``: the motors' DC bus (``eha.model.BusAccount``)."""
         out = self.body.finish("body_accel", "wk")
         steps = struts[0].steps
         out["body_accel_rms"] = math.sqrt(car.body_accel_sq / steps)
@@ -318,6 +320,10 @@ class MetricsAccumulator:
         out["power_peak_w"] = car.power_peak if motors else 0.0
         if motors:
             out["eha_energy_residual_fraction"] = max(c["eha_energy_residual_fraction"] for c in corners)
+        if motors and bus is not None:
+            out.update({"bus_voltage_min_v": bus.voltage_min, "bus_energy_j": bus.energy_source,
+                        "braking_resistor_energy_j": bus.energy_braking, "bus_source_loss_j": bus.loss_source,
+                        "battery_loss_j": bus.loss_battery, "bus_energy_residual_fraction": bus.residual_fraction})
         if len(corners) > 1:
             for suffix, c in zip(suffixes, corners):
                 for key, value in c.items():
@@ -336,7 +342,7 @@ def comfort_metrics(result: Result, accel: str = "body_accel", prefix: str = "bo
 
 @lru_cache(maxsize=8)
 def _metric_names(model: str, motors: bool) -> tuple[str, ...]:
-    from .eha.model import DutyAccount, EnergyAccount  # the accounts a run hands to finish()
+    from .eha.model import BusAccount, DutyAccount, EnergyAccount  # the accounts a run hands to finish()
     from .signals import SUFFIXES
 
     suffixes = SUFFIXES[model]
@@ -349,7 +355,7 @@ def _metric_names(model: str, motors: bool) -> tuple[str, ...]:
     acc.update(signals)
     struts = [StrutTotals(steps=1.0) for _ in suffixes]
     motor = [Motor(DutyAccount(steps=1.0), EnergyAccount(), 1.0) for _ in suffixes] if motors else None
-    out = acc.finish(struts, [1.0] * len(suffixes), CarTotals(), 1.0, motor, suffixes)
+    out = acc.finish(struts, [1.0] * len(suffixes), CarTotals(), 1.0, motor, suffixes, BusAccount(voltage_min=1.0))
     return tuple(k for k, v in out.items() if isinstance(v, float))
 
 

@@ -30,6 +30,10 @@ EHA_COEF = np.dtype([
     ("kx", f8), ("ki_x", f8), ("kv_ff", f8), ("kp_p", f8), ("ki_p", f8), ("ff_inertia", f8), ("ff_load", f8),
     ("k_pf", f8), ("brake_w2_per_m", f8), ("current_max", f8), ("power_max", f8), ("speed_max", f8),
     ("voltage_max", f8),
+    # thermal derating (and the saturation-aware force loop that comes with it) and the DC bus
+    ("derating", i8), ("derating_start", f8), ("temperature_limit", f8), ("current_floor", f8),
+    ("bus_source_v", f8), ("bus_resistance", f8), ("regen_battery", i8), ("battery_efficiency", f8),
+    ("chopper_v", f8),
 ])
 
 ENERGY_FIELDS = tuple(f for f in EnergyAccount.__dataclass_fields__)
@@ -41,8 +45,23 @@ EHA_STATE = np.dtype([
     ("int_i", f8), ("int_w", f8), ("int_outer", f8), ("w_ref", f8), ("w_ref_prev", f8), ("w_ref_rate", f8),
     ("i_ref", f8), ("i_limit", f8), ("pressure_ref", f8), ("command_prev", f8),
     ("sat_current", f8), ("sat_voltage", f8), ("sat_speed", f8), ("step_power", f8),
+    ("voltage_limit", f8), ("derated", f8),  # the bus voltage the inverter has now; the thermal limit acts
     *((n, f8) for n in ENERGY_FIELDS), *((n, f8) for n in DUTY_FIELDS),
 ])
+
+# A DC bus (one per car, shared by its drives; one per bench rig): its voltage now, V, and its energy
+# accounts since the start, J (``step.bus_step``).
+BUS_FIELDS = ("energy_load", "energy_source", "loss_source", "loss_battery", "energy_braking")
+BUS = np.dtype([("voltage", f8), ("voltage_min", f8), *((n, f8) for n in BUS_FIELDS)])
+
+
+
+def fresh_buses(source_voltages) -> np.ndarray:
+    """Buses at rest: at their source voltages (V), their accounts at zero."""
+    buses = np.zeros(len(source_voltages), BUS)
+    buses["voltage"] = buses["voltage_min"] = source_voltages
+    return buses
+
 
 VARIANT_KINDS = {"passive": 0, "ideal": 1, "eha": 2}
 CONTROLLER_KINDS = {"Skyhook": 0, "Groundhook": 1, "Hybrid": 2, "LQR": 3}

@@ -8,6 +8,7 @@ converted to SI here, at the edge. Unknown keys, wrong types and out-of-range va
 from __future__ import annotations
 
 import copy
+import dataclasses
 import difflib
 import functools
 import math
@@ -19,7 +20,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationIn
 
 from .control import CONTROLLERS
 from .metrics import metric_names
-from .eha.params import PRESETS, ParameterError, override_names, preset
+from .eha.params import PRESETS, BusParams, ParameterError, override_names, preset
 from .road import (ISO8608, Bump, Measured, Pothole, RightTrack, RoadError, RoadProfile, Step, Sweep, profile_columns,
                    read_profile_csv)
 from .sim import DRIVER_SEAT_M, SimConfig, Variant
@@ -138,6 +139,16 @@ class ControllerSpec(_Strict):
     force_weight: float = Field(1.0e-10, ge=1e-20, le=1e12)
 
 
+class BusSpec(_Strict):
+    """The DC bus the car's motors share (``eha.params.BusParams``); its source voltage is the EHA's
+    ``bus_voltage_v``. The default is ideal: no resistance, every regenerated joule accepted."""
+
+    source_resistance_ohm: float = Field(0.0, ge=0, le=100)
+    regen: Literal["battery", "resistor"] = "battery"
+    battery_efficiency: float = Field(1.0, gt=0, le=1)
+    chopper_threshold_v: float = Field(360.0, gt=0, le=1e4)
+
+
 class SeatSpec(_Strict):
     """The full car's seat point on the body, from the CG (x forward, y left); default the driver's."""
 
@@ -173,6 +184,8 @@ class ScenarioSpec(_Strict):
     road: RoadSpec = RoadSpec()
     controller: ControllerSpec = ControllerSpec()
     seat: SeatSpec = SeatSpec()
+    derating: bool = Field(True, description="the drives' thermal derating and saturation-aware force loop")
+    bus: BusSpec = BusSpec()
     eha: dict[str, float] = {}
     variants: list[str] = ["passive", "ideal", "baseline", "improved"]
     expect: list[ExpectSpec] = []
@@ -487,7 +500,10 @@ def build_variant(spec: ScenarioSpec, name: str) -> Variant:
     if name in ("passive", "ideal"):
         return Variant(name, name)
     try:
-        return Variant(name, "eha", preset(name, **spec.eha))
+        params = preset(name, **spec.eha)
+        return Variant(name, "eha", dataclasses.replace(
+            params, thermal=dataclasses.replace(params.thermal, derating=spec.derating),
+            bus=BusParams(**spec.bus.model_dump())))
     except ParameterError as exc:
         raise ScenarioError(f"eha: {exc}") from None
 

@@ -28,6 +28,7 @@ import numpy as np
 
 from .control import LQR, Controller, design_full_car_lqr, design_lqr
 from .eha import EHA, EHAParams
+from .eha.model import BusAccount
 from .eha.drive import CascadeDrive
 from . import engine as step_engine
 from .engine import CarSetup, FleetRun
@@ -324,7 +325,10 @@ def simulate_fleet(cfgs: list[SimConfig], variants: list[Variant], *, keep_trace
         struts = [StrutTotals(*(float(cs[f][corner]) for f in STRUT_TOTALS)) for corner in range(nc)]
         car = CarTotals(*(float(cs[f]) for f in CAR_TOTALS))
         motors = [Motor(e.duty, e.energy, e.params.motor.torque_constant_nm_per_a) for e in ehas]
-        metrics = accumulators[k].finish(struts, tyre_static, car, duration, motors, suffixes)
+        bus = BusAccount.of(run.bus[k]) if ehas else None
+        if bus is not None:
+            info["bus_energy_residual_fraction"] = bus.residual_fraction
+        metrics = accumulators[k].finish(struts, tyre_static, car, duration, motors, suffixes, bus)
         time = (np.arange(n_log_samples) + 1) * n_log * dt if keep_traces else np.zeros(0)
         traces = {name: np.concatenate([b[name] for b in kept[k]]) for name in kept[k][0]} if kept[k] else {}
         results.append(Result(time=time, signals=traces, info=info, metrics=metrics))

@@ -99,6 +99,8 @@ def drive_update(c, s, command, current, speed, pressure, position, velocity):
             gain_i = c["ki_x"]
         else:  # force mode: a load-pressure reference with flow feed-forward
             p_ref = clamp((command + c["piston_damping"] * velocity) / c["piston_area"], c["relief_pressure"])
+            if c["derating"]:  # saturation-aware: no more pressure than the present current limit holds
+                p_ref = clamp(p_ref, c["torque_constant"] * s["i_limit"] / c["displacement"])
             s["pressure_ref"] = p_ref
             error = p_ref - pressure
             flow = c["piston_area"] * velocity + c["leak_total"] * p_ref + c["kp_p"] * error + s["int_outer"]
@@ -112,6 +114,8 @@ def drive_update(c, s, command, current, speed, pressure, position, velocity):
         saturated = w_ref != w_unsat
         s["sat_speed"] = 1.0 if saturated else 0.0
         free = not (saturated and error * w_unsat > 0)
+        if c["derating"] and not c["position_mode"] and s["sat_current"] > 0 and error * s["i_ref"] > 0:
+            free = False  # the torque is at its limit: the force loop's integral must not wind up either
         s["int_outer"] += gain_i * error * c["t_outer"] * (1.0 if free else 0.0)
         s["w_ref_prev"] = s["w_ref"]
         s["w_ref"] = w_ref
@@ -126,6 +130,10 @@ def drive_update(c, s, command, current, speed, pressure, position, velocity):
         # the drive's power limit caps the torque at speed
         power_limit = c["power_max"] / (c["torque_constant"] * (1e-9 if 1e-9 > speed_abs else speed_abs))
         limit = power_limit if power_limit < c["current_max"] else c["current_max"]
+        if c["derating"]:
+            thermal = derated_current(c, s["temperature"])
+            s["derated"] = 1.0 if thermal < limit else 0.0
+            limit = thermal if thermal < limit else limit
         s["i_limit"] = limit
         i_ref = clamp(i_unsat, limit)
         saturated = i_ref != i_unsat
@@ -137,13 +145,56 @@ def drive_update(c, s, command, current, speed, pressure, position, velocity):
         s["next_current"] = tick + c["ratio_current"]
         error = s["i_ref"] - current
         u_unsat = c["kp_i"] * error + s["int_i"] + c["back_emf"] * speed
-        u = clamp(u_unsat, c["voltage_max"])
+        u = clamp(u_unsat, s["voltage_limit"])  # the bus voltage now (``bus_step``)
         saturated = u != u_unsat
         s["sat_voltage"] = 1.0 if saturated else 0.0
         free = not (saturated and error * u_unsat > 0)
         s["int_i"] += c["ki_i"] * error * c["t_current"] * (1.0 if free else 0.0)
         s["voltage"] = u
     s["tick"] = tick + 1
+
+
+@jit
+def derated_current(c, temperature):
+    """The thermal current limit at the winding's ``temperature`` (°C), A: the peak current up to the
+    band's start, falling linearly to the continuous current at the class limit, and that floor above."""
+    if temperature <= c["derating_start"]:
+        return c["current_max"]
+    if temperature >= c["temperature_limit"]:
+        return c["current_floor"]
+    share = (temperature - c["derating_start"]) / (c["temperature_limit"] - c["derating_start"])
+    return c["current_max"] - (c["current_max"] - c["current_floor"]) * share
+
+
+@jit
+def bus_step(c, bus, power):
+    """One EHA step of a DC bus carrying ``power`` (W, the drives' summed electrical power over the
+    step, + = drawn): its energy accounts, and its voltage for the next step. A source of
+    ``bus_source_v`` behind ``bus_resistance``: V = V_s − R·I with I = P/V, the root
+    V = (V_s + √(V_s² − 4·R·P))/2 (V_s/2 past the source's maximum power). Net regeneration goes back
+    into the source, which keeps ``battery_efficiency`` of what reaches it, or (``regen_battery`` 0)
+    is burnt by the braking chopper, which holds the bus at ``chopper_v``."""
+    dt = c["dt"]
+    bus["energy_load"] += power * dt
+    if power < 0.0 and not c["regen_battery"]:
+        bus["energy_braking"] -= power * dt
+        v = c["chopper_v"]
+    else:
+        v_s, r = c["bus_source_v"], c["bus_resistance"]
+        disc = v_s * v_s - 4.0 * r * power
+        v = 0.5 * (v_s + math.sqrt(disc)) if disc > 0.0 else 0.5 * v_s
+        current = power / v
+        loss = r * current * current * dt
+        bus["loss_source"] += loss
+        if power >= 0.0:
+            bus["energy_source"] += power * dt + loss
+        else:
+            arriving = -power * dt - loss
+            bus["energy_source"] -= c["battery_efficiency"] * arriving
+            bus["loss_battery"] += (1.0 - c["battery_efficiency"]) * arriving
+    bus["voltage"] = v
+    if v < bus["voltage_min"]:
+        bus["voltage_min"] = v
 
 
 # -- the EHA (eha.model.EHA derives the coefficients) ---------------------------------------------
@@ -236,24 +287,27 @@ def eha_step(c, s, command, piston_velocity, piston_position, load_force):
     s["duty_speed_reference_clamped_steps"] += s["sat_speed"]
     s["duty_relief_steps"] += 1.0 if s["relief_flow"] > 0.0 else 0.0
     s["duty_temperature_peak"] = max(s["duty_temperature_peak"], s["temperature"])
+    s["duty_derated_steps"] += s["derated"]
     s["time"] += c["dt"]
     return c["piston_area"] * p1 - c["piston_damping"] * v1
 
 
 BENCH_ROWS = ("position", "current", "speed", "pressure", "voltage", "winding_temperature_c", "at_current_limit",
-              "relief_active")
+              "relief_active", "bus_voltage", "electrical_power")
 END_STOP_STIFFNESS_N_PER_M = 5.0e7  # bench rig end stops: steel-on-steel with an elastomer pad
 END_STOP_DAMPING_N_S_PER_M = 2.0e5
 
 
 @jit
-def bench_run(coef, state, command, load_force, out):
-    """The bench rig: one EHA (``coef[0]``, ``state[0]``) with ``command[k]`` (m) and
-    ``load_force[k]`` (N) held over step k; ``out`` rows (BENCH_ROWS) get the state at the end of
-    every step."""
+def bench_run(coef, state, bus, command, load_force, out):
+    """The bench rig: one EHA (``coef[0]``, ``state[0]``) on its own DC bus (``bus[0]``) with
+    ``command[k]`` (m) and ``load_force[k]`` (N) held over step k; ``out`` rows (BENCH_ROWS) get the
+    state at the end of every step."""
     c, s = coef[0], state[0]
     for k in range(command.shape[0]):
+        s["voltage_limit"] = bus[0]["voltage"]
         eha_step(c, s, command[k], 0.0, 0.0, load_force[k])
+        bus_step(c, bus[0], s["step_power"])
         x = s["x"]
         out[0, k] = x[3]
         out[1, k] = x[0]
@@ -263,6 +317,8 @@ def bench_run(coef, state, command, load_force, out):
         out[5, k] = s["temperature"]
         out[6, k] = s["sat_current"]
         out[7, k] = 1.0 if s["relief_flow"] > 0.0 else 0.0
+        out[8, k] = bus[0]["voltage"]
+        out[9, k] = s["step_power"]
 
 
 # -- the car: readouts of one corner (vehicle.Fleet's conventions) ---------------------------------
@@ -381,7 +437,7 @@ def custom_force(car_index, corner, travel, travel_velocity, body_velocity, whee
 
 
 @jit
-def actuate(qpos, qvel, qacc, car, cs, coef, eha):
+def actuate(qpos, qvel, qacc, car, cs, coef, eha, bus):
     """Each strut's force (N): none (passive: the MJCF damper acts), the demand exactly (ideal), or
     the EHA stepped ``n_sub`` times in the physics step with the strut motion extrapolated from
     MuJoCo's last strut acceleration, its rod force averaged. The drive tracks the demand plus the
@@ -395,8 +451,9 @@ def actuate(qpos, qvel, qacc, car, cs, coef, eha):
         for k in range(n):
             forces[k] = 0.0
         for sub in range(car["n_sub"]):
-            bus = 0.0
+            power = 0.0
             for k in range(n):
+                eha[k]["voltage_limit"] = bus["voltage"]
                 velocity = qvel[car["v0"] + car["v_strut"][k]]
                 travel = qpos[car["q0"] + car["q_strut"][k]]
                 accel = qacc[car["v0"] + car["v_strut"][k]]
@@ -404,9 +461,10 @@ def actuate(qpos, qvel, qacc, car, cs, coef, eha):
                 vs = velocity + accel * ts
                 forces[k] += eha_step(coef[k], eha[k], demand[k] - car["c_bypass"][k] * vs, vs,
                                       travel + (velocity + 0.5 * accel * ts) * ts, 0.0)
-                bus += eha[k]["step_power"]
-            if bus > cs["power_peak"]:  # the motors share one bus: the car's peak is of their sum
-                cs["power_peak"] = bus
+                power += eha[k]["step_power"]
+            if power > cs["power_peak"]:  # the motors share one bus: the car's peak is of their sum
+                cs["power_peak"] = power
+            bus_step(coef[0], bus, power)
         for k in range(n):
             forces[k] = forces[k] / car["n_sub"]
 
@@ -571,7 +629,7 @@ def diverged(qacc, car, cs, warnings, own_warning):
 
 @jit
 def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, xfrc, ctrl, warnings, fleet_addr, cars,
-              car_state, coef, eha, own_model, own_data, own_addr, own_warning, road_z, road_v, step0, n_block, n_log,
+              car_state, coef, eha, bus, own_model, own_data, own_addr, own_warning, road_z, road_v, step0, n_block, n_log,
               log, full_log):
     """Advance every car of the fleet ``n_block`` physics steps in lockstep; return -1, or the step
     j at which a car diverged (its ``car_state["diverged_at"]`` says which).
@@ -608,7 +666,7 @@ def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, xfrc, 
                         cs["demand"][k] = custom_force(n, k, travel, travel_v, body_v, wheel_v, deflection)
                     else:
                         cs["demand"][k] = shipped_force(car, k, travel, travel_v, body_v, wheel_v, deflection)
-            actuate(qpos, qvel, qacc, car, cs, coef[n], eha[n])
+            actuate(qpos, qvel, qacc, car, cs, coef[n], eha[n], bus[n])
             for k in range(car["n_corners"]):
                 ctrl[car["u0"] + car["actuator"][k]] = cs["forces"][k]
             if cs["near"]:

@@ -56,13 +56,16 @@ def test_web_viewer_draws_the_3d_scene_and_the_plots(tmp_path):
         import matplotlib.image
 
         scene = plots = 0.0
-        for attempt, budget in enumerate((30000, 60000)):  # the viewer's bundle loads at its own pace
+        # The viewer's bundle compiles at its own pace, in real time, which a virtual-time budget does
+        # not wait for: later attempts also wait in real time (--timeout, ms) before the screenshot.
+        for attempt, (budget, wait) in enumerate(((30000, None), (60000, 15000), (60000, 40000))):
             shot = tmp_path / f"viewer{attempt}.png"
             subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-quic", "--no-first-run",
                             "--disable-background-networking", "--disable-component-update", "--disable-sync",
                             f"--user-data-dir={tmp_path / f'profile{attempt}'}", "--use-gl=angle",
                             "--use-angle=swiftshader", "--enable-unsafe-swiftshader", f"--window-size={WIDTH},{HEIGHT}",
-                            f"--virtual-time-budget={budget}", f"--screenshot={shot}", url],
+                            f"--virtual-time-budget={budget}", *([f"--timeout={wait}"] if wait else []),
+                            f"--screenshot={shot}", url],
                            capture_output=True, timeout=180)
             pixels = matplotlib.image.imread(shot)
             # The default blueprint: the 3-D view top left, the comfort plots in the middle column.

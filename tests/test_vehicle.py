@@ -201,12 +201,16 @@ def test_default_scenario_metrics_are_pinned(engine):
 
     Re-pinned once on 2026-12-13, when metrics moved to every physics/EHA step and interval-mean
     accelerations (no longer log samples), and the ISO road became independent of the run's length
-    (a new realisation of each seed). Nothing else may move them."""
+    (a new realisation of each seed). Nothing else may move them: with ``derating: off`` and the
+    ideal bus, the drive limits of 2026-12-13 (thermal derating, the bus, the saturation-aware
+    force loop) leave them to 1e-9."""
     import json
     from pathlib import Path
 
     pinned = json.loads((Path(__file__).parent / "data" / "default_scenario_5s_metrics.json").read_text())
-    spec, _ = sc.load(pinned["scenario"], [f"duration_s={pinned['duration_s']}"])
+    # Derating off and the ideal bus (the default bus): the drive as it was when they were pinned.
+    spec, _ = sc.load(pinned["scenario"], [f"duration_s={pinned['duration_s']}", "derating=off"])
+    assert spec.bus == sc.BusSpec()
     cfg = sc.build_config(spec)
     for name, expected in pinned["variants"].items():
         got = simulate(cfg, sc.build_variant(spec, name), keep_traces=False, engine=engine).metrics

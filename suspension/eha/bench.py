@@ -13,7 +13,7 @@ from typing import Callable
 
 import numpy as np
 
-from .model import EHA
+from .model import EHA, BusAccount
 from .params import EHAParams
 
 BENCH_LOAD_MASS_KG = 2000.0  # Table 1, "load equivalent mass"
@@ -36,15 +36,18 @@ class BenchResult:
     pressure: np.ndarray  # Pa
     voltage: np.ndarray  # V
     winding_temperature_c: np.ndarray  # °C
+    bus_voltage: np.ndarray  # V, the rig's DC bus
+    electrical_power: np.ndarray  # W, the step's mean U·i (what the bus carries)
     energy: dict[str, float] = field(default_factory=dict)
     time_at_current_limit_fraction: float = 0.0
     relief_active_fraction: float = 0.0
+    bus: BusAccount = field(default_factory=BusAccount)
 
 
 def run_bench(params: EHAParams, command: Callable[[float], float], duration_s: float, *,
               dt: float = BENCH_DT_S, load_force: Callable[[float], float] | None = None) -> BenchResult:
     """Simulate the rig in position mode; ``command(t)`` in m, ``load_force(t)`` in N."""
-    from .. import engine, step
+    from .. import engine, records, step
 
     eha = EHA(params, dt, mode="position", load_mass_kg=BENCH_LOAD_MASS_KG)
     n = int(round(duration_s / dt))
@@ -53,12 +56,15 @@ def run_bench(params: EHAParams, command: Callable[[float], float], duration_s: 
     commands = np.array([command(ts) for ts in starts], float)
     loads = np.array([load_force(ts) for ts in starts], float) if load_force else np.zeros(n)
     out = np.zeros((len(step.BENCH_ROWS), n))
-    engine.fastest().bench_run(eha.coef, eha.record, commands, loads, out)
+    bus = records.fresh_buses([params.motor.bus_voltage_v])
+    engine.fastest().bench_run(eha.coef, eha.record, bus, commands, loads, out)
     rows = dict(zip(step.BENCH_ROWS, out))
-    cols = {k: rows[k] for k in ("position", "current", "speed", "pressure", "voltage", "winding_temperature_c")}
+    cols = {k: rows[k] for k in ("position", "current", "speed", "pressure", "voltage", "winding_temperature_c",
+                                 "bus_voltage", "electrical_power")}
     return BenchResult(time=t, command=commands, torque=eha.drive.kt * rows["current"], energy=eha.energy.as_dict(),
                        time_at_current_limit_fraction=float(np.mean(rows["at_current_limit"])),
-                       relief_active_fraction=float(np.mean(rows["relief_active"])), **cols)
+                       relief_active_fraction=float(np.mean(rows["relief_active"])), bus=BusAccount.of(bus[0]),
+                       **cols)
 
 
 def step_test(params: EHAParams, amplitude_m: float, *, duration_s: float = 4.0, dt: float = BENCH_DT_S,

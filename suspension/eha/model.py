@@ -113,6 +113,33 @@ class EnergyAccount:
 
 
 @dataclass
+class BusAccount:
+    """A DC bus's energy terms since the start, J (``step.bus_step``): what the drives drew (net),
+    what the source delivered (net, regeneration it kept subtracted), and the losses in the source's
+    resistance, in the battery's acceptance and in the braking resistor; the lowest bus voltage, V."""
+
+    energy_load: float = 0.0
+    energy_source: float = 0.0
+    loss_source: float = 0.0
+    loss_battery: float = 0.0
+    energy_braking: float = 0.0
+    voltage_min: float = math.inf
+
+    @property
+    def residual_fraction(self) -> float:
+        """|source − (drives + source loss + battery loss + braking)| over the larger side's magnitude."""
+        right = self.energy_load + self.loss_source + self.loss_battery + self.energy_braking
+        scale = max(abs(self.energy_source), abs(self.energy_load) + self.loss_source + self.loss_battery
+                    + self.energy_braking, 1e-300)
+        return abs(self.energy_source - right) / scale
+
+    @classmethod
+    def of(cls, record) -> "BusAccount":
+        """The account of a ``records.BUS`` record."""
+        return cls(**{f: float(record[f]) for f in cls.__dataclass_fields__})
+
+
+@dataclass
 class DutyAccount:
     """What one actuator did, counted at every EHA step (not at the log's samples): sums and peaks
     for its RMS figures, peaks and the time it spent at each limit. Counts are floats (stackable)."""
@@ -128,6 +155,7 @@ class DutyAccount:
     speed_reference_clamped_steps: float = 0.0  # the drive's speed reference is clamped
     relief_steps: float = 0.0  # the relief valve vents oil
     temperature_peak: float = -math.inf  # °C
+    derated_steps: float = 0.0  # the thermal derating holds the current limit below the drive's own
 
 
 class EHA:
@@ -177,7 +205,11 @@ class EHA:
             ratio_outer=d.ratio_outer, t_current=d.t_current, t_speed=d.t_speed, t_outer=d.t_outer, kp_i=d.kp_i,
             ki_i=d.ki_i, kp_w=d.kp_w, ki_w=d.ki_w, kx=d.kx, ki_x=d.ki_x, kv_ff=d.kv_ff, kp_p=d.kp_p, ki_p=d.ki_p,
             ff_inertia=d.ff_inertia, ff_load=d.ff_load, k_pf=d.k_pf, brake_w2_per_m=d.brake_w2_per_m,
-            current_max=d.i_max, power_max=d.p_max, speed_max=d.w_max, voltage_max=d.u_max)
+            current_max=d.i_max, power_max=d.p_max, speed_max=d.w_max, voltage_max=d.u_max,
+            derating=int(th.derating), derating_start=th.derating_start_c, temperature_limit=th.limit_c,
+            current_floor=min(params.continuous_current_a, d.i_max), bus_source_v=mot.bus_voltage_v,
+            bus_resistance=params.bus.source_resistance_ohm, regen_battery=int(params.bus.regen == "battery"),
+            battery_efficiency=params.bus.battery_efficiency, chopper_v=params.bus.chopper_threshold_v)
         for key, value in values.items():
             c[key] = value
         self.reset()
@@ -191,6 +223,7 @@ class EHA:
         if self.bench:
             s["x"][3] = position
         s["i_limit"] = self.drive.i_max
+        s["voltage_limit"] = self.drive.u_max
         s["temperature"] = self.params.thermal.ambient_c
         s["duty_temperature_peak"] = s["temperature"]
         s["stored_initial"] = s["stored_final"] = _functions().stored_energy(self.coef[0], s)

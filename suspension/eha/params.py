@@ -124,15 +124,50 @@ class MotorParams:
 
 @dataclass(frozen=True)
 class ThermalParams:
-    """Lumped winding thermal model: C·dT/dt = R·i² − (T − T_amb)/R_th (assumed values, see README)."""
+    """Lumped winding thermal model: C·dT/dt = R·i² − (T − T_amb)/R_th (assumed values, see README),
+    and the drive's thermal derating: as the winding warms from ``derating_start_c`` to ``limit_c``
+    the current limit falls linearly from the peak-torque current to the continuous current (the one
+    that holds the winding at ``limit_c`` in steady state, ``EHAParams.continuous_current_a``);
+    above ``limit_c`` the drive trips to that floor. ``derating`` False: no derating, and the drive's
+    force loop as before it (no saturation-aware demand, see ``step.drive_update``)."""
 
     capacitance_j_per_k: float = 800.0
     resistance_k_per_w: float = 0.08
     ambient_c: float = 40.0
     limit_c: float = 155.0  # insulation class F
+    derating_start_c: float = 140.0
+    derating: bool = True
 
     def __post_init__(self) -> None:
         _require_positive(self, "capacitance_j_per_k", "resistance_k_per_w", "limit_c")
+        if not self.ambient_c < self.derating_start_c < self.limit_c:
+            raise ParameterError(f"EHA thermal band: need ambient_c < derating_start_c < limit_c, got "
+                                 f"{self.ambient_c:g}, {self.derating_start_c:g}, {self.limit_c:g} °C")
+
+
+REGEN = ("battery", "resistor")
+
+
+@dataclass(frozen=True)
+class BusParams:
+    """The DC bus the car's drives share: a source of ``MotorParams.bus_voltage_v`` behind
+    ``source_resistance_ohm``, so it sags by R·I under load. Net regenerated power goes back into the
+    source (``regen`` battery), which keeps ``battery_efficiency`` of it, or is burnt by a braking
+    chopper that holds the bus at ``chopper_threshold_v`` (``regen`` resistor: a diode front end
+    that takes no current back). The default is the ideal bus: no resistance, every joule accepted."""
+
+    source_resistance_ohm: float = 0.0
+    regen: str = "battery"
+    battery_efficiency: float = 1.0
+    chopper_threshold_v: float = 360.0
+
+    def __post_init__(self) -> None:
+        _require_non_negative(self, "source_resistance_ohm")
+        _require_positive(self, "chopper_threshold_v")
+        if self.regen not in REGEN:
+            raise ParameterError(f"bus.regen must be one of {', '.join(REGEN)}, got {self.regen!r}")
+        if not 0.0 < self.battery_efficiency <= 1.0:
+            raise ParameterError(f"bus.battery_efficiency must lie in (0, 1], got {self.battery_efficiency!r}")
 
 
 @dataclass(frozen=True)
@@ -179,13 +214,29 @@ class EHAParams:
     motor: MotorParams = field(default_factory=MotorParams)
     thermal: ThermalParams = field(default_factory=ThermalParams)
     drive: DriveParams = field(default_factory=DriveParams)
+    bus: BusParams = field(default_factory=BusParams)
+
+    def __post_init__(self) -> None:
+        if self.bus.chopper_threshold_v <= self.motor.bus_voltage_v:
+            raise ParameterError(f"bus.chopper_threshold_v ({self.bus.chopper_threshold_v:g} V) must lie above the "
+                                 f"source voltage bus_voltage_v ({self.motor.bus_voltage_v:g} V)")
+
+    @property
+    def continuous_current_a(self) -> float:
+        """The current that holds the winding at ``thermal.limit_c`` in steady state, A:
+        T_amb + R·I²·R_th = T_limit."""
+        th = self.thermal
+        return math.sqrt((th.limit_c - th.ambient_c) / (self.motor.resistance_ohm * th.resistance_k_per_w))
 
     def with_overrides(self, **overrides: float) -> "EHAParams":
-        """Flat overrides by field name, e.g. ``inertia_scale=0.46, peak_torque_nm=20``."""
-        groups = {"hydraulic": self.hydraulic, "motor": self.motor, "thermal": self.thermal, "drive": self.drive}
+        """Flat overrides by field name, e.g. ``inertia_scale=0.46, peak_torque_nm=20`` (numbers only:
+        ``thermal.derating`` and ``bus.regen`` are set with ``dataclasses.replace``)."""
+        groups = {"hydraulic": self.hydraulic, "motor": self.motor, "thermal": self.thermal, "drive": self.drive,
+                  "bus": self.bus}
         changes: dict[str, dict[str, float]] = {g: {} for g in groups}
+        numeric = set(override_names())
         for key, value in overrides.items():
-            owner = [g for g, obj in groups.items() if key in {f.name for f in fields(obj)}]
+            owner = [g for g, obj in groups.items() if key in {f.name for f in fields(obj)} and key in numeric]
             if not owner:
                 raise ParameterError(f"unknown EHA parameter {key!r}; allowed: {', '.join(sorted(override_names()))}")
             _check_range(key, value, getattr(type(groups[owner[0]])(), key))
@@ -209,8 +260,9 @@ def _check_range(key: str, value: object, default: object) -> None:
 
 
 def override_names() -> list[str]:
-    """Every flat EHA parameter name that ``with_overrides`` accepts."""
-    return sorted(f.name for cls in (HydraulicParams, MotorParams, ThermalParams, DriveParams) for f in fields(cls))
+    """Every flat EHA parameter name that ``with_overrides`` accepts: the numeric ones."""
+    return sorted(f.name for cls in (HydraulicParams, MotorParams, ThermalParams, DriveParams, BusParams)
+                  for f in fields(cls) if type(getattr(cls(), f.name)) in (int, float))
 
 
 PRESETS: dict[str, dict[str, float]] = {

@@ -1,0 +1,100 @@
+"""What a real drive does at its limits: thermal derating against the thermal ODE, the DC bus's sag
+and energy accounts, and the vehicle's comparison with derating on."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from suspension import scenario as sc
+from suspension.eha import preset
+from suspension.eha.bench import run_bench
+from suspension.eha.params import BusParams
+from suspension.sim import simulate
+
+
+def _held_load(params, current_a):
+    """The constant load force (N) that the bench's drive holds with ``current_a`` (A) at rest:
+    torque K_t·i = D·p on the pump, p = F/A on the piston."""
+    hyd, mot = params.hydraulic, params.motor
+    return current_a * mot.torque_constant_nm_per_a * hyd.piston_area_m2 / hyd.displacement_m3_per_rad
+
+
+def _thermal(params, derating):
+    return dataclasses.replace(params, thermal=dataclasses.replace(params.thermal, derating=derating))
+
+
+def test_constant_current_heats_the_winding_as_the_thermal_odes_closed_form():
+    """Derating off, a held load at 40 A: from the moment the current is steady the winding follows
+    T(t) = T_ss + (T₀ − T_ss)·exp(−t/τ), T_ss = T_amb + R·i²·R_th, τ = C·R_th."""
+    p = _thermal(preset("baseline"), False)
+    r = run_bench(p, lambda t: 0.0, 60.0, dt=1e-4, load_force=lambda t: _held_load(p, 40.0))
+    steady = r.time >= 3.0
+    i = r.current[steady]
+    assert np.ptp(i) < 1e-3 * abs(i.mean())  # the current is constant
+    th, res = p.thermal, p.motor.resistance_ohm
+    t_ss = th.ambient_c + res * i.mean() ** 2 * th.resistance_k_per_w
+    tau = th.capacitance_j_per_k * th.resistance_k_per_w
+    t0, temp0 = r.time[steady][0], r.winding_temperature_c[steady][0]
+    closed = t_ss + (temp0 - t_ss) * np.exp(-(r.time[steady] - t0) / tau)
+    assert np.max(np.abs(r.winding_temperature_c[steady] - closed)) < 0.01  # °C
+
+
+def test_above_the_floor_current_the_winding_settles_at_its_limit():
+    """A load that needs 45 A, above the 31 A continuous current: derated, the winding settles at
+    155 °C within 1 °C and never passes 156 °C; without derating it heads for 283 °C."""
+    base = preset("baseline")
+    assert base.continuous_current_a == pytest.approx(math.sqrt(115.0 / (1.5 * 0.08)))
+    load = _held_load(base, 45.0)
+    on = run_bench(_thermal(base, True), lambda t: 0.0, 600.0, dt=2e-4, load_force=lambda t: load)
+    assert on.winding_temperature_c.max() <= base.thermal.limit_c + 1.0
+    assert abs(on.winding_temperature_c[-1] - base.thermal.limit_c) <= 1.0
+    assert abs(on.current[-1]) == pytest.approx(base.continuous_current_a, rel=0.02)  # held at the floor
+    off = run_bench(_thermal(base, False), lambda t: 0.0, 600.0, dt=2e-4, load_force=lambda t: load)
+    t_ss = 40.0 + 1.5 * 45.0 ** 2 * 0.08
+    assert off.winding_temperature_c[-1] > 270.0 and t_ss == pytest.approx(283.0)
+
+
+def test_a_current_step_sags_the_bus_by_i_times_r():
+    """Every step: V = V_s − R·I with I = P/V the bus current of the step's power."""
+    p = dataclasses.replace(preset("improved"), bus=BusParams(source_resistance_ohm=0.5))
+    r = run_bench(p, lambda t: 0.02, 0.5, dt=1e-4)
+    v, power = r.bus_voltage, r.electrical_power
+    assert v.min() < 299.0  # the step's current draws the bus down
+    assert np.allclose(v, 300.0 - 0.5 * power / v, rtol=0, atol=1e-9)
+    assert r.bus.voltage_min == pytest.approx(v.min())
+    assert r.bus.residual_fraction < 1e-5 and abs(r.energy["residual_fraction"]) < 1e-5
+
+
+@pytest.mark.parametrize("bus", [{}, {"source_resistance_ohm": 0.3, "battery_efficiency": 0.9},
+                                 {"source_resistance_ohm": 0.3, "regen": "resistor"}])
+@pytest.mark.parametrize("name", ["iso8608_c_72kmh", "half_car_pothole_40kmh", "full_car_speed_bump_20kmh"])
+def test_the_energy_balance_with_the_bus_closes_in_every_vehicle_run(name, bus):
+    sets = ["duration_s=2", "variants=[improved]", "expect=[]", *(f"bus.{k}={v}" for k, v in bus.items())]
+    if "bump" in name:
+        sets += ["road.x_m=5", "physics_dt_s=2e-4"]
+    spec, _ = sc.load(name, sets)
+    m = simulate(sc.build_config(spec), sc.build_variant(spec, "improved"), keep_traces=False).metrics
+    assert m["bus_energy_residual_fraction"] < 1e-3 and m["eha_energy_residual_fraction"] < 1e-3
+    losses = m["bus_source_loss_j"] + m["battery_loss_j"] + m["braking_resistor_energy_j"]
+    assert m["bus_energy_j"] == pytest.approx(m["energy_electrical_j"] + losses, rel=1e-9)
+    if not bus:  # the ideal bus: no sag, no loss
+        assert m["bus_voltage_min_v"] == 300.0 and losses == 0.0
+    else:
+        assert m["bus_voltage_min_v"] < 300.0 and m["bus_source_loss_j"] > 0.0
+    if bus.get("regen") == "resistor" and name == "iso8608_c_72kmh":  # one motor: it burns all it returns
+        assert m["braking_resistor_energy_j"] == pytest.approx(m["energy_regenerated_j"], rel=1e-9)
+
+
+@pytest.mark.slow
+def test_lqr_on_class_c_with_derating_keeps_every_winding_at_its_limit_and_costs_comfort():
+    spec, _ = sc.load("iso8608_c_72kmh_lqr", ["variants=[baseline,improved]", "expect=[]"])
+    off_spec, _ = sc.load("iso8608_c_72kmh_lqr", ["variants=[baseline,improved]", "expect=[]", "derating=off"])
+    for name in ("baseline", "improved"):
+        on = simulate(sc.build_config(spec), sc.build_variant(spec, name), keep_traces=False).metrics
+        off = simulate(sc.build_config(off_spec), sc.build_variant(off_spec, name), keep_traces=False).metrics
+        assert off["winding_temperature_peak_c"] > 180.0  # what the drive would do without derating
+        assert on["winding_temperature_peak_c"] <= 155.0 + 1.0
+        assert on["derated_time_fraction"] > 0.05
+        assert on["body_accel_rms"] > off["body_accel_rms"]  # the comfort it could not keep
