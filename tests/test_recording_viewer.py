@@ -30,6 +30,47 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
+class _Frame:
+    """A loopback page that shows ``url`` full-window and holds one image request open for ``hold_s``
+    of real time. Headless Chromium's virtual-time budget pauses while a request is pending, so the
+    screenshot waits for the viewer's bundle, which compiles at its own (real-time) pace."""
+
+    def __init__(self, url: str) -> None:
+        import http.server
+        import threading
+
+        target = url
+
+        class Handler(http.server.BaseHTTPRequestHandler):
+            def do_GET(self):  # noqa: N802  (http.server's name)
+                if self.path.startswith("/hold"):
+                    time.sleep(float(self.path.split("=")[1]))
+                    body, kind = b"GIF89a", "image/gif"
+                else:
+                    hold = self.path.split("=")[1] if "=" in self.path else "0"
+                    body = (f"<!doctype html><body style='margin:0'><iframe src='{target}' "
+                            f"style='border:0;width:100vw;height:100vh'></iframe>"
+                            f"<img src='/hold?s={hold}' style='display:none'></body>").encode()
+                    kind = "text/html"
+                self.send_response(200)
+                self.send_header("Content-Type", kind)
+                self.send_header("Content-Length", str(len(body)))
+                self.end_headers()
+                self.wfile.write(body)
+
+            def log_message(self, *args):
+                pass
+
+        self.server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Handler)
+        threading.Thread(target=self.server.serve_forever, daemon=True).start()
+
+    def url(self, hold_s: float) -> str:
+        return f"http://127.0.0.1:{self.server.server_address[1]}/?hold={hold_s}"
+
+    def close(self) -> None:
+        self.server.shutdown()
+
+
 def _spread(pixels: np.ndarray) -> float:
     """How much a region varies: 0 for a blank panel."""
     return float(np.std(pixels[..., :3]))
@@ -44,6 +85,7 @@ def test_web_viewer_draws_the_3d_scene_and_the_plots(tmp_path):
     server = subprocess.Popen([RERUN, "--web-viewer", "--web-viewer-port", str(web), "--port", str(grpc), str(rrd)],
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
                               env={"RERUN_ANALYTICS": "0", "PATH": "/usr/bin:/bin"})
+    frame = _Frame(f"http://127.0.0.1:{web}/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A{grpc}%2Fproxy")
     try:
         deadline = time.monotonic() + 30
         while time.monotonic() < deadline:
@@ -52,20 +94,18 @@ def test_web_viewer_draws_the_3d_scene_and_the_plots(tmp_path):
                 break
             except OSError:
                 time.sleep(0.3)
-        url = f"http://127.0.0.1:{web}/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A{grpc}%2Fproxy"
         import matplotlib.image
 
         scene = plots = 0.0
-        # The viewer's bundle compiles at its own pace, in real time, which a virtual-time budget does
-        # not wait for: later attempts also wait in real time (--timeout, ms) before the screenshot.
-        for attempt, (budget, wait) in enumerate(((30000, None), (60000, 15000), (60000, 40000))):
+        # The viewer's bundle compiles in real time, which a virtual-time budget alone does not wait
+        # for: the page holds a request open for hold_s (see _Frame), longer at each attempt.
+        for attempt, hold_s in enumerate((8.0, 20.0, 45.0)):
             shot = tmp_path / f"viewer{attempt}.png"
             subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-quic", "--no-first-run",
                             "--disable-background-networking", "--disable-component-update", "--disable-sync",
                             f"--user-data-dir={tmp_path / f'profile{attempt}'}", "--use-gl=angle",
                             "--use-angle=swiftshader", "--enable-unsafe-swiftshader", f"--window-size={WIDTH},{HEIGHT}",
-                            f"--virtual-time-budget={budget}", *([f"--timeout={wait}"] if wait else []),
-                            f"--screenshot={shot}", url],
+                            "--virtual-time-budget=30000", f"--screenshot={shot}", frame.url(hold_s)],
                            capture_output=True, timeout=180)
             pixels = matplotlib.image.imread(shot)
             # The default blueprint: the 3-D view top left, the comfort plots in the middle column.
@@ -76,5 +116,6 @@ def test_web_viewer_draws_the_3d_scene_and_the_plots(tmp_path):
         assert scene > 0.05, f"the 3-D view is blank (pixel spread {scene:.3f})"
         assert plots > 0.05, f"the plots are blank (pixel spread {plots:.3f})"
     finally:
+        frame.close()
         os.killpg(server.pid, signal.SIGTERM)
         server.wait(timeout=10)
