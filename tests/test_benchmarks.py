@@ -33,3 +33,14 @@ def test_benchmark_command_writes_every_figure(tmp_path):
                 "sweep_car_s_per_wall_s_default_step", "sweep_default_step_over_mujoco_floor", "sweep_fixed_cost_s"):
         assert isinstance(ratios[key], float)
     assert set(ratios["peer_over_ours"]) == {c for c in names if c.startswith("peer_")}
+
+
+def test_the_fleet_profile_still_finds_every_part_it_takes_out():
+    """The profile edits a copy of step.py by exact lines; a change to the step must update it."""
+    sys.path.insert(0, str(ROOT))
+    from benchmarks import profile_fleet
+
+    source = profile_fleet.SOURCE.read_text()
+    for stage, edits in profile_fleet.STAGES:
+        for old, _ in edits:
+            assert old in source, (stage, old)
