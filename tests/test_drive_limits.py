@@ -98,3 +98,16 @@ def test_lqr_on_class_c_with_derating_keeps_every_winding_at_its_limit_and_costs
         assert on["winding_temperature_peak_c"] <= 155.0 + 1.0
         assert on["derated_time_fraction"] > 0.05
         assert on["body_accel_rms"] > off["body_accel_rms"]  # the comfort it could not keep
+
+
+@pytest.mark.parametrize("setting, field", [("derating=maybe", "derating"), ("bus.regen=capacitor", "bus.regen"),
+                                            ("bus.battery_efficiency=1.5", "bus.battery_efficiency"),
+                                            ("bus.chopper_threshold_v=250", "chopper_threshold_v"),
+                                            ("bus.source_resistance_ohm=.nan", "bus.source_resistance_ohm"),
+                                            ("eha.derating_start_c=160", "derating_start_c")])
+def test_bad_drive_limit_input_is_one_line_naming_the_field(setting, field, capsys):
+    from suspension.cli import main
+
+    assert main(["compare", "iso8608_c_72kmh", "--set", setting]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and field in err and "Traceback" not in err
