@@ -301,7 +301,8 @@ def report_figures(results: dict, stroke_half_m: float, corners: list[str]) -> d
 
     if eha:
         keys = (("current_limit_time_fraction", "current limit"), ("speed_limit_time_fraction", "speed limit"),
-                ("relief_active_fraction", "relief valve"), ("end_stop_time_fraction", "end stop"))
+                ("relief_active_fraction", "relief valve"), ("derated_time_fraction", "thermal derating"),
+                ("end_stop_time_fraction", "end stop"))
         fig, ax = plt.subplots(figsize=(9, 3))
         width = 0.8 / len(names)
         for i, n in enumerate(names):
