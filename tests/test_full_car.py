@@ -241,3 +241,17 @@ def test_bad_full_car_input_is_one_line_naming_the_field(sets, match, capsys):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "Traceback" not in err
     assert __import__("re").search(match, err), err
+
+
+def test_the_road_export_of_a_full_car_has_both_tracks_and_reads_back(tmp_path):
+    out = tmp_path / "two.csv"
+    assert main(["road", "full_car_iso8608_c_72kmh", "--length-m", "60", "--out", str(out)]) == 0
+    assert out.read_text().splitlines()[0] == "x_m,z_left_m,z_right_m"
+    spec, _ = sc.load("full_car_iso8608_c_72kmh", ["duration_s=2"])
+    left, right = sc.build_roads(spec)
+    back, _ = sc.load("full_car_iso8608_c_72kmh", ["duration_s=2", "road.type=csv", f"road.csv={out}"])
+    back_left, back_right = sc.build_roads(back)
+    x = np.arange(100, 800) * 0.05  # on the road grid's 5 cm nodes (between them a CSV is re-interpolated)
+    assert back_left.height(x) == pytest.approx(left.height(x), abs=1e-9)
+    assert back_right.height(x) == pytest.approx(right.height(x), abs=1e-9)
+    assert np.max(np.abs(left.height(x) - right.height(x))) > 1e-3  # two tracks, not one
