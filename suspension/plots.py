@@ -285,7 +285,7 @@ def report_figures(results: dict, stroke_half_m: float, corners: list[str]) -> d
         r = results[n]
         panels = (("eha_torque", "motor torque (N·m)"), ("eha_current", "current (A)"),
                   ("eha_pressure", "load pressure (Pa)"), ("eha_power", "electrical power (W)"),
-                  ("eha_temperature", "winding temperature (°C)"))
+                  ("eha_temperature", "winding temperature (°C)"), ("eha_bus_voltage", "bus voltage (V)"))
         fig, axes = plt.subplots(len(panels), 1, figsize=(9, 1.9 * len(panels)), sharex=True, layout="constrained")
         for ax, (signal, label) in zip(axes, panels):
             for c in corners:

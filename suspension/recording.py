@@ -260,6 +260,8 @@ VEHICLE_SERIES = [
     ("eha_pump_flow{c}", "eha/pump_flow{c}", "pump flow{c}", "m³/s"),
     ("eha_power{c}", "eha/electrical_power{c}", "electrical power{c}", "W"),
     ("eha_temperature{c}", "eha/winding_temperature{c}", "winding temperature{c}", "°C"),
+    ("eha_derated{c}", "eha/derated{c}", "thermal derating{c}", "on/off"),
+    ("eha_bus_voltage{c}", "eha/bus_voltage{c}", "bus voltage{c}", "V"),
 ]
 
 
@@ -472,6 +474,7 @@ def view_contents(variants: Iterable[str], eha_variants: Iterable[str], model: s
         + [f"/variants/{v}/eha/relief_{side}" for v in eha_variants for side in ("plus", "minus")],
         "electrical power": [f"/variants/{v}/eha/electrical_power{c}" for v in eha_variants],
         "winding temperature": [f"/variants/{v}/eha/winding_temperature{c}" for v in eha_variants],
+        "bus voltage": [f"/variants/{v}/eha/bus_voltage{c}" for v in eha_variants],
     }
     if model == "full_car":
         views["roll acceleration"] = [f"/variants/{v}/comfort/roll_accel" for v in variants]
@@ -511,7 +514,8 @@ def blueprint(variants: Iterable[str], eha_variants: Iterable[str], model: str, 
                            name="comfort")
     actuator = rrb.Vertical(*(plot(t) for t in ("force: demand vs delivered", "motor torque and limit",
                                                 "motor current", "load pressure (relief dashed)",
-                                                "electrical power", "winding temperature")), name="actuator")
+                                                "electrical power", "winding temperature", "bus voltage")),
+                            name="actuator")
     scene = rrb.Vertical(rrb.Spatial3DView(name="vehicle", origin="/", contents=[f"+ {p}" for p in views["vehicle"]],
                                            eye_controls=_eye(variants, wheelbase_m)),
                          rrb.Tabs(rrb.TextDocumentView(name="metrics", origin="/metrics"),

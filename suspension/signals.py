@@ -10,7 +10,7 @@ VEHICLE_CORNER_SIGNALS = ("road_height", "suspension_travel", "suspension_veloci
                           "body_accel_corner", "force_demand", "force_delivered")
 EHA_CORNER_SIGNALS = ("eha_current", "eha_voltage", "eha_speed", "eha_torque", "eha_torque_limit", "eha_pressure",
                       "eha_pump_flow", "eha_power", "eha_temperature", "eha_relief_flow", "eha_at_current_limit",
-                      "eha_at_speed_limit", "eha_speed_reference_clamped")
+                      "eha_at_speed_limit", "eha_speed_reference_clamped", "eha_derated", "eha_bus_voltage")
 CORNER_SIGNALS = VEHICLE_CORNER_SIGNALS + EHA_CORNER_SIGNALS
 
 # The suffix of each corner's traces and metrics, per model, in the order of ``vehicle.MODELS``.

@@ -46,11 +46,11 @@ CORNER_ROWS = len(CORNER_SIGNALS)
                                     "seat_accel"))
 (ROW_ROAD, ROW_TRAVEL, ROW_TRAVEL_V, ROW_TYRE, ROW_WHEEL, ROW_MOUNT_ACCEL, ROW_DEMAND, ROW_DELIVERED, ROW_CURRENT,
  ROW_VOLTAGE, ROW_SPEED, ROW_TORQUE, ROW_TORQUE_LIMIT, ROW_PRESSURE, ROW_PUMP_FLOW, ROW_POWER, ROW_TEMPERATURE,
- ROW_RELIEF, ROW_AT_CURRENT, ROW_AT_SPEED, ROW_SPEED_CLAMPED) = (CORNER_SIGNALS.index(n) for n in (
+ ROW_RELIEF, ROW_AT_CURRENT, ROW_AT_SPEED, ROW_SPEED_CLAMPED, ROW_DERATED, ROW_BUS_VOLTAGE) = (CORNER_SIGNALS.index(n) for n in (
     "road_height", "suspension_travel", "suspension_velocity", "tyre_load", "wheel_height", "body_accel_corner",
     "force_demand", "force_delivered", "eha_current", "eha_voltage", "eha_speed", "eha_torque", "eha_torque_limit",
     "eha_pressure", "eha_pump_flow", "eha_power", "eha_temperature", "eha_relief_flow", "eha_at_current_limit",
-    "eha_at_speed_limit", "eha_speed_reference_clamped"))
+    "eha_at_speed_limit", "eha_speed_reference_clamped", "eha_derated", "eha_bus_voltage"))
 KIND_PASSIVE, KIND_IDEAL, KIND_EHA = 0, 1, 2
 SKYHOOK, GROUNDHOOK, HYBRID, LQR, FULL_CAR_LQR, CUSTOM = 0, 1, 2, 3, 4, -1
 DOUBLE = 8  # bytes
@@ -607,6 +607,8 @@ def log_sample(qpos, qvel, car, cs, coef, eha, road_z, j, log, i, full_log):
             log[r + ROW_AT_CURRENT, i] = s["sat_current"]
             log[r + ROW_AT_SPEED, i] = 1.0 if abs(x[1]) >= c["speed_at_limit"] else 0.0
             log[r + ROW_SPEED_CLAMPED, i] = s["sat_speed"]
+            log[r + ROW_DERATED, i] = s["derated"]
+            log[r + ROW_BUS_VOLTAGE, i] = s["voltage_limit"]  # the bus voltage the drive had in its last step
 
 
 @jit
