@@ -201,3 +201,22 @@ def test_list_names_every_shipped_scenario_and_sweep(capsys):
     for name in ("iso8608_c_72kmh", "half_car_speed_bump_20kmh", "paper_grid_class_c", "cluster_lhs_500"):
         assert f"  {name} " in out
     assert "The default scenario" in out
+
+
+def test_a_full_car_sweep_gives_each_row_its_case_run_alone(tmp_path):
+    """Full cars batched into fleets (bars and track modes as axes): each row equals its case alone."""
+    sweep = tmp_path / "full.yaml"
+    sweep.write_text(f"base: {ROADS / 'full_car_pothole_left_40kmh.yaml'}\nvariants: [improved]\n"
+                     "set: {duration_s: 1.0, 'road.events.0.x_m': 8}\naxes:\n"
+                     "  vehicle.front_anti_roll_n_m_per_rad: [0, 1.0e+5]\n  road.left_right: [coherent, independent]\n")
+    rows = _strip(run_sweep(sweep, tmp_path / "f.parquet", workers=2, batch_size=None, progress=False,
+                            log=lambda *_: None))
+    assert len(rows) == 4 and all(r["status"] == "ok" for r in rows)
+    assert len({r["roll_angle_rms"] for r in rows}) == 4  # every axis moves the roll
+    spec, base = load_sweep(sweep)
+    for row in rows:
+        case = {k: row[k] for k in ("vehicle.front_anti_roll_n_m_per_rad", "road.left_right")}
+        alone = run_case(str(base), [f"{k}={v}" for k, v in {**spec.set, **case}.items()], row["variant"])
+        for key, value in alone.items():
+            if isinstance(value, float) and key != "wall_s":
+                assert row[key] == value, key
