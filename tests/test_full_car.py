@@ -70,7 +70,7 @@ def seven_dof_rms(p: VehicleParams, road: ISO8608, coherence) -> dict[str, float
         for name, value in zip(names, spectra):
             power[name] += value
     df = f[1] - f[0]
-    return {k: math.sqrt(v * df) for k, v in power.items()}
+    return {k: math.sqrt(max(v, 0.0) * df) for k, v in power.items()}  # (a nil spectrum may round below 0)
 
 
 @pytest.mark.slow
