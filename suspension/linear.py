@@ -5,7 +5,8 @@ left side up). Generalised coordinates q = [z, θ, φ, w_fl, w_fr, w_rl, w_rr].
 
 The body's inertias are the sprung body's (``vehicle.pitch_inertia``, ``roll_inertia_kg_m2``); the
 MuJoCo model matches them by taking the wheels' pendulum terms off its own body
-(``vehicle.body_inertia``). Used to design the full car's LQR (``control``) and, in the tests, for
+(``vehicle.body_inertia``); the stiffness has the sprung weight's geometric term, which the MuJoCo
+car has by its geometry (see ``full_car``), so this is the MuJoCo car linearised. Used to design the full car's LQR (``control``) and, in the tests, for
 the 7-DOF spectral closed form.
 """
 
@@ -15,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .vehicle import VehicleParams, corners, pitch_inertia
+from .vehicle import GRAVITY, WHEEL_DROP_M, VehicleParams, corners, pitch_inertia
 
 
 @dataclass(frozen=True)
@@ -63,6 +64,13 @@ def full_car(params: VehicleParams, strut_damping: bool = True) -> LinearCar:
     c_t = np.array([c.tyre_damping_n_s_per_m for c in struts])
     stiffness = travel.T @ (k_s + bar.T @ k_bar @ bar) @ travel
     stiffness[3:, 3:] += np.diag(k_t)
+    # The sprung weight's geometric stiffness: the struts hold the wheels WHEEL_DROP_M below the
+    # pitch and roll axes, so as the body tilts by θ the tyres' support moves under it by drop·θ and
+    # the weight W tips it further: −W·drop in pitch and in roll. The MuJoCo car has it by
+    # construction; the textbook half and full car leave it out (2 % of the pitch stiffness here).
+    tip = 4 * params.sprung_mass_kg * GRAVITY * WHEEL_DROP_M
+    stiffness[1, 1] -= tip
+    stiffness[2, 2] -= tip
     damping = travel.T @ c_s @ travel
     damping[3:, 3:] += np.diag(c_t)
     mass = np.diag([4 * params.sprung_mass_kg, pitch_inertia("full_car", params), params.roll_inertia_kg_m2,
