@@ -21,7 +21,7 @@ import numpy as np
 
 from . import records
 from .control import CornerState
-from .signals import BODY_SIGNALS, CORNER_SIGNALS, VEHICLE_CORNER_SIGNALS
+from .signals import BODY_SIGNALS, CORNER_SIGNALS, VEHICLE_CORNER_SIGNALS, comfort_rows
 from .vehicle import WHEEL_DROP_M, Fleet
 
 
@@ -173,9 +173,7 @@ class FleetRun:
             for corner, e in enumerate(setup.ehas):
                 self.coef[k, corner] = e.coef[0]
                 self.eha[k, corner] = e.record[0]
-        # Each car's DC bus, shared by its motors (its first EHA's bus parameters); idle without EHAs.
-        self.bus = records.fresh_buses([e.params.motor.bus_voltage_v if (e := (s.ehas or (None,))[0]) else 0.0
-                                        for s in setups])
+        self.bus = records.fresh_buses(self.coef)  # each car's DC bus, shared by its motors
         rows = len(BODY_SIGNALS) + (len(CORNER_SIGNALS) * nc if full_log else 0)
         self.log = np.zeros((n, rows, chunk_samples))
         d = fleet.data
@@ -210,12 +208,7 @@ class FleetRun:
         pitch; and on the full car the seat's) acceleration, samples ``start`` … ``start + m`` of
         the chunk (views)."""
         log = self.log[k]
-        names = {"body_accel": "heave_accel"}
-        if model != "quarter_car":
-            names["pitch_accel"] = "pitch_accel"
-        if model == "full_car":
-            names["seat_accel"] = "seat_accel"
-        return {key: log[BODY_SIGNALS.index(row), start:start + m] for key, row in names.items()}
+        return {key: log[BODY_SIGNALS.index(row), start:start + m] for key, row in comfort_rows(model).items()}
 
     def signals(self, k: int, start: int, m: int, suffixes: list[str], eha: bool) -> dict[str, np.ndarray]:
         """Car k's traces, samples ``start`` … ``start + m`` of the chunk (views)."""

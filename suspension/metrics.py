@@ -343,16 +343,11 @@ def comfort_metrics(result: Result, accel: str = "body_accel", prefix: str = "bo
 @lru_cache(maxsize=8)
 def _metric_names(model: str, motors: bool) -> tuple[str, ...]:
     from .eha.model import BusAccount, DutyAccount, EnergyAccount  # the accounts a run hands to finish()
-    from .signals import SUFFIXES
+    from .signals import SUFFIXES, comfort_rows
 
     suffixes = SUFFIXES[model]
     acc = MetricsAccumulator(1000.0)
-    signals = {"body_accel": np.zeros(1)}
-    if model != "quarter_car":
-        signals["pitch_accel"] = np.zeros(1)
-    if model == "full_car":
-        signals["seat_accel"] = np.zeros(1)
-    acc.update(signals)
+    acc.update({name: np.zeros(1) for name in comfort_rows(model)})
     struts = [StrutTotals(steps=1.0) for _ in suffixes]
     motor = [Motor(DutyAccount(steps=1.0), EnergyAccount(), 1.0) for _ in suffixes] if motors else None
     out = acc.finish(struts, [1.0] * len(suffixes), CarTotals(), 1.0, motor, suffixes, BusAccount(voltage_min=1.0))

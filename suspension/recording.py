@@ -293,6 +293,9 @@ def _every(first: int, n: int, stride: int) -> slice:
     return slice((-first) % stride, n, stride)
 
 
+ALL_SUFFIXES = tuple(sorted({c for model in SUFFIXES.values() for c in model}))  # every model's corners
+
+
 def thin_block(first: int, time_s: np.ndarray, signals: Mapping[str, np.ndarray], *, scalar_hz: float,
                view_hz: float, speed_m_s: float) -> dict:
     """What a recording keeps of a block of log samples ``first`` … (times ``time_s``, s): the series
@@ -305,7 +308,7 @@ def thin_block(first: int, time_s: np.ndarray, signals: Mapping[str, np.ndarray]
         keep = _every(first, time_s.size, stride)
         return time_s[keep], {k: np.asarray(signals[k])[keep] for k in keys if k in signals}
 
-    suffixes = sorted({c for model in SUFFIXES.values() for c in model})
+    suffixes = ALL_SUFFIXES
     series = [s.format(c=c) for s, *_ in VEHICLE_SERIES for c in suffixes] + ["body_accel_wk"]
     return {"series": pick(max(1, int(round(1.0 / (scalar_hz * dt)))), dict.fromkeys(series)),
             "view": pick(max(1, int(round(1.0 / (view_hz * dt)))),

@@ -56,10 +56,11 @@ BUS = np.dtype([("voltage", f8), ("voltage_min", f8), *((n, f8) for n in BUS_FIE
 
 
 
-def fresh_buses(source_voltages) -> np.ndarray:
-    """Buses at rest: at their source voltages (V), their accounts at zero."""
-    buses = np.zeros(len(source_voltages), BUS)
-    buses["voltage"] = buses["voltage_min"] = source_voltages
+def fresh_buses(coef: np.ndarray) -> np.ndarray:
+    """One bus at rest per row of ``EHA_COEF`` records (a car's EHAs; its first one's bus
+    parameters): at its source voltage (V; 0 for a car without EHAs), its accounts at zero."""
+    buses = np.zeros(coef.shape[0], BUS)
+    buses["voltage"] = buses["voltage_min"] = coef[:, 0]["bus_source_v"]
     return buses
 
 

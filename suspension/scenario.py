@@ -118,6 +118,12 @@ class RoadSpec(_EventFields):
     coherence_length_m: float = Field(5.0, gt=0, le=1e4, description="L_c of the coherence γ(n) = exp(−B·n/(L_c·n0))")
     events: list[EventSpec] = []
 
+    def sides(self) -> list[tuple[str, str]]:
+        """Where each event of the road lies, ``(field, side)``: the road's own (a road of an event
+        type) and ``events``."""
+        own = [("road", self.side)] if self.type not in ("iso8608", "csv", "flat") else []
+        return own + [(f"road.events.{i}", e.side) for i, e in enumerate(self.events)]
+
     @model_validator(mode="after")
     def _band(self) -> "RoadSpec":
         if self.n_min_cycles_per_m >= self.n_max_cycles_per_m:
@@ -222,9 +228,7 @@ class ScenarioSpec(_Strict):
     def _one_track(self) -> "ScenarioSpec":
         """A side-specific event needs two wheel tracks: a one-track car meets every event."""
         if self.model != "full_car":
-            sided = [("road", self.road.side)] if self.road.type not in ("iso8608", "csv", "flat") else []
-            sided += [(f"road.events.{i}", e.side) for i, e in enumerate(self.road.events)]
-            for where, side in sided:
+            for where, side in self.road.sides():
                 if side != "both":
                     raise ValueError(f"{where}.side = {side!r} needs model full_car (a {self.model} has one wheel "
                                      f"track); allowed here: both")
@@ -478,7 +482,7 @@ def two_tracks(spec: ScenarioSpec) -> bool:
     r = spec.road
     if spec.model != "full_car":
         return False
-    sided = any(e.side != "both" for e in r.events) or (r.type not in ("iso8608", "csv", "flat") and r.side != "both")
+    sided = any(side != "both" for _, side in r.sides())
     random = r.type == "iso8608" and r.left_right != "identical"
     measured = r.type == "csv" and len(profile_columns(r.csv)) == 2
     return sided or random or measured

@@ -15,3 +15,15 @@ CORNER_SIGNALS = VEHICLE_CORNER_SIGNALS + EHA_CORNER_SIGNALS
 
 # The suffix of each corner's traces and metrics, per model, in the order of ``vehicle.MODELS``.
 SUFFIXES = {"quarter_car": ("",), "half_car": ("_front", "_rear"), "full_car": ("_fl", "_fr", "_rl", "_rr")}
+
+
+def comfort_rows(model: str) -> dict[str, str]:
+    """The accelerations a model's comfort filters take (``metrics.MetricsAccumulator.update``'s
+    names), each with its log row: the body's at the CG, and the pitch and the seat where the model
+    has them."""
+    rows = {"body_accel": "heave_accel"}
+    if model != "quarter_car":
+        rows["pitch_accel"] = "pitch_accel"
+    if model == "full_car":
+        rows["seat_accel"] = "seat_accel"
+    return rows

@@ -261,6 +261,10 @@ def simulate_fleet(cfgs: list[SimConfig], variants: list[Variant], *, keep_trace
     accumulators = [MetricsAccumulator(cfg.log_hz) for _ in range(n_cars)]
     kept: list[list[dict[str, np.ndarray]]] = [[] for _ in range(n_cars)]
     bar = progress_bar(cfg.progress, n_log_samples * n_log, variants[0].name)
+    # Each wheel's road (its track's) and how far behind the front axle it runs (m).
+    wheel_roads = [[(c.road_right if strut.track == "right" and c.road_right is not None else c.road,
+                     c.vehicle.wheelbase_m if strut.axle == "rear" else 0.0) for strut in fleet.corners_of(k)]
+                   for k, c in enumerate(cfgs)]
     step0 = 0
     for chunk0 in range(0, n_log_samples, chunk):
         m_chunk = min(chunk, n_log_samples - chunk0)
@@ -271,9 +275,7 @@ def simulate_fleet(cfgs: list[SimConfig], variants: list[Variant], *, keep_trace
         road_v = np.zeros((n_cars, nc, n_chunk))
         sampled: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}  # cars of a sweep often share a road
         for k, c in enumerate(cfgs):
-            for corner, strut in enumerate(fleet.corners_of(k)):
-                road = c.road_right if strut.track == "right" and c.road_right is not None else c.road
-                offset = c.vehicle.wheelbase_m if strut.axle == "rear" else 0.0
+            for corner, (road, offset) in enumerate(wheel_roads[k]):
                 key = (id(road), c.speed_m_s, offset)
                 if key not in sampled:
                     sampled[key] = road.sample(t_chunk, c.speed_m_s, offset_m=offset)

@@ -60,29 +60,17 @@ class VehicleParams:
     rear_anti_roll_n_m_per_rad: float = 0.0
 
     def __post_init__(self) -> None:
-        positive = ("sprung_mass_kg", "unsprung_mass_kg", "spring_stiffness_n_per_m", "tyre_stiffness_n_per_m",
-                    "stroke_half_m", "wheelbase_m", "pitch_inertia_kg_m2", "track_width_m", "roll_inertia_kg_m2",
-                    "front_spring_stiffness_n_per_m", "rear_spring_stiffness_n_per_m",
-                    "front_tyre_stiffness_n_per_m", "rear_tyre_stiffness_n_per_m")
-        for name in positive:
-            v = getattr(self, name)
-            if v is None and name not in ("sprung_mass_kg", "unsprung_mass_kg", "spring_stiffness_n_per_m",
-                                          "tyre_stiffness_n_per_m", "stroke_half_m", "wheelbase_m",
-                                          "track_width_m", "roll_inertia_kg_m2"):
-                continue
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise VehicleError(f"vehicle.{name} must be a number > 0, got {v!r}")
-        for name in ("damping_n_s_per_m", "tyre_damping_n_s_per_m", "front_damping_n_s_per_m",
-                     "rear_damping_n_s_per_m", "front_anti_roll_n_m_per_rad", "rear_anti_roll_n_m_per_rad",
-                     "cg_lateral_m"):
-            v = getattr(self, name)
-            if v is None and name.startswith(("front_damping", "rear_damping")):
-                continue
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and (v >= 0 or name == "cg_lateral_m")):
-                raise VehicleError(f"vehicle.{name} must be a number >= 0, got {v!r}")
+        optional = {n for n, f in type(self).__dataclass_fields__.items() if f.default is None}  # None: a rule
+        for names, allowed, ok in ((_POSITIVE, "> 0", lambda v: v > 0), (_NON_NEGATIVE, ">= 0", lambda v: v >= 0)):
+            for name in names:
+                v = getattr(self, name)
+                if v is None and name in optional:
+                    continue
+                if not (isinstance(v, (int, float)) and math.isfinite(v) and ok(v)):
+                    raise VehicleError(f"vehicle.{name} must be a number {allowed}, got {v!r}")
         if self.cg_to_front_m is not None and not 0 < self.cg_to_front_m < self.wheelbase_m:
             raise VehicleError(f"vehicle.cg_to_front_m must lie in (0, wheelbase_m), got {self.cg_to_front_m!r}")
-        if not abs(self.cg_lateral_m) < self.track_width_m / 2:
+        if not (isinstance(self.cg_lateral_m, (int, float)) and abs(self.cg_lateral_m) < self.track_width_m / 2):
             raise VehicleError(f"vehicle.cg_lateral_m must lie within ±track_width_m/2 = "
                                f"±{self.track_width_m / 2:g} m, got {self.cg_lateral_m!r}")
 
@@ -96,6 +84,12 @@ class VehicleParams:
         return getattr(self, name) if override is None else override
 
 
+_POSITIVE = ("sprung_mass_kg", "unsprung_mass_kg", "spring_stiffness_n_per_m", "tyre_stiffness_n_per_m",
+             "stroke_half_m", "wheelbase_m", "pitch_inertia_kg_m2", "track_width_m", "roll_inertia_kg_m2",
+             "front_spring_stiffness_n_per_m", "rear_spring_stiffness_n_per_m", "front_tyre_stiffness_n_per_m",
+             "rear_tyre_stiffness_n_per_m")
+_NON_NEGATIVE = ("damping_n_s_per_m", "tyre_damping_n_s_per_m", "front_damping_n_s_per_m", "rear_damping_n_s_per_m",
+                 "front_anti_roll_n_m_per_rad", "rear_anti_roll_n_m_per_rad")
 PITCH_INERTIA_PER_TRACK_KG_M2 = 1.2e4  # ≈ 0.83·m·a·b for 4000 kg on 3.8 m: the half car's body
 
 MODELS = {"quarter_car": ("corner",), "half_car": ("front", "rear"), "full_car": ("fl", "fr", "rl", "rr")}
