@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+ROOT = Path(__file__).resolve().parent.parent
+
 
 def _rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # Linux: kB
@@ -235,21 +237,63 @@ def sweep_throughput(duration: float, physics_dt: float) -> dict:
             "car_s_per_wall_s": 256 * duration / wall}
 
 
+def _tiny_sweep(folder: Path) -> Path:
+    """A sweep file of two cases of 10 ms (``duration`` 0.01 s each), nearly all fixed cost."""
+    sweep = folder / "tiny.yaml"
+    sweep.write_text(f"base: {ROOT / 'roads' / 'iso8608_c_72kmh.yaml'}\nvariants: [baseline]\n"
+                     "set: {duration_s: 0.01}\naxes:\n  eha.inertia_scale: [1.0, 0.5]\n")
+    return sweep
+
+
 def sweep_fixed_cost(duration: float) -> dict:
-    """A sweep of two cases of 10 ms, the whole command in a fresh process: start-up, imports, the
-    local workers and the compiled code's load — what every sweep pays before its cases."""
+    """The tiny sweep, the whole command in a fresh process: start-up, imports, the local workers
+    and the compiled code's load — what every sweep from the command line pays before its cases."""
     import subprocess
 
-    root = Path(__file__).resolve().parent.parent
     with tempfile.TemporaryDirectory() as d:
-        sweep = Path(d) / "tiny.yaml"
-        sweep.write_text(f"base: {root / 'roads' / 'iso8608_c_72kmh.yaml'}\nvariants: [baseline]\n"
-                         "set: {duration_s: 0.01}\naxes:\n  eha.inertia_scale: [1.0, 0.5]\n")
+        sweep = _tiny_sweep(Path(d))
         t0 = time.perf_counter()
         subprocess.run([sys.executable, "-m", "suspension", "sweep", str(sweep), "--out", str(Path(d) / "t.parquet")],
-                       check=True, capture_output=True, cwd=root)
+                       check=True, capture_output=True, cwd=ROOT)
         wall = time.perf_counter() - t0
     return {"wall_s": wall, "sim_s": 0.02}
+
+
+def sweep_fixed_cost_warm(duration: float) -> dict:
+    """The tiny sweep from Python (``sweep.run_sweep``) in a process that has run one before (a
+    notebook, a service, a warm worker): what a sweep costs beyond its cases once the imports, the
+    worker threads' code and numba's compiled step are loaded."""
+    from suspension.sweep import run_sweep
+
+    with tempfile.TemporaryDirectory() as d:
+        sweep = _tiny_sweep(Path(d))
+        run_sweep(sweep, Path(d) / "first.parquet", progress=False, log=lambda *a: None)
+        t0 = time.perf_counter()
+        run_sweep(sweep, Path(d) / "second.parquet", progress=False, log=lambda *a: None)
+        wall = time.perf_counter() - t0
+    return {"wall_s": wall, "sim_s": 0.02}
+
+
+def dependency_floor(duration: float) -> dict:
+    """What any process of ours pays before its first line: importing the core dependencies a sweep
+    needs (numpy, scipy.linalg, mujoco, numba, pydantic, pyyaml, pyarrow) and numba's first call of
+    a function from its on-disk cache (its one-time target set-up), in a fresh process (the second
+    of two, so the cache exists)."""
+    import subprocess
+
+    code = ("import time\nt0 = time.perf_counter()\n"
+            "import numpy, scipy.linalg, mujoco, pydantic, yaml, pyarrow.parquet, numba\n"
+            "t1 = time.perf_counter()\n\n\n@numba.njit(cache=True)\ndef one_more(x):\n    return x + 1.0\n\n\n"
+            "one_more(1.0)\nprint(t1 - t0, time.perf_counter() - t1)\n")
+    with tempfile.TemporaryDirectory() as d:
+        script = Path(d) / "floor.py"
+        script.write_text(code)
+        subprocess.run([sys.executable, str(script)], check=True, capture_output=True)  # fills the cache
+        t0 = time.perf_counter()
+        out = subprocess.run([sys.executable, str(script)], check=True, capture_output=True, text=True)
+        wall = time.perf_counter() - t0
+    imports, numba_setup = map(float, out.stdout.split())
+    return {"wall_s": wall, "sim_s": 0.0, "imports_s": imports, "numba_setup_s": numba_setup}
 
 
 CASES = {
@@ -257,6 +301,8 @@ CASES = {
     "sweep_throughput_multirate": lambda d: sweep_throughput(d, MULTIRATE_DT_S),
     "sweep_throughput_default_step": lambda d: sweep_throughput(d, 2e-4),
     "sweep_fixed_cost": lambda d: sweep_fixed_cost(d),
+    "sweep_fixed_cost_warm": lambda d: sweep_fixed_cost_warm(d),
+    "dependency_floor": lambda d: dependency_floor(d),
     **{f"batch_{n}": (lambda d, n=n: batch(n, d)) for n in (1, 16, 256)},
     "floor_python": lambda d: floor_python(d),
     "floor_rollout": lambda d: floor_rollout(d),

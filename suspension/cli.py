@@ -170,10 +170,9 @@ def _run_and_write(args: argparse.Namespace, sc, spec, text: str, cfg, variants)
 def _write_traces(path: Path, suffix: str, columns: dict[str, "object"]) -> None:
     """``columns`` (name → array, one row per log sample) as Parquet or CSV at ``path``."""
     if suffix == ".parquet":
-        import pyarrow as pa
-        import pyarrow.parquet as pq
+        from .tables import write_columns
 
-        pq.write_table(pa.table(columns), path)
+        write_columns(path, columns)
     else:
         import numpy as np
 

@@ -428,17 +428,9 @@ def _write_part(out: Path, row: dict[str, Any]) -> None:
 
 def write_table(out: Path, rows: list[dict[str, Any]]) -> None:
     """All rows, sorted by case and variant, as one Parquet file (atomic rename)."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
+    from .tables import write_rows
 
-    rows = sorted(rows, key=lambda r: (r["case_index"], r["variant"]))
-    keys: list[str] = []
-    for r in rows:
-        keys += [k for k in r if k not in keys]
-    table = pa.Table.from_pylist([{k: r.get(k) for k in keys} for r in rows])
-    tmp = out.with_name(f".{out.name}.tmp")
-    pq.write_table(table, tmp)
-    os.replace(tmp, out)
+    write_rows(out, sorted(rows, key=lambda r: (r["case_index"], r["variant"])))
 
 
 def read_table(path: str | Path) -> list[dict[str, Any]]:

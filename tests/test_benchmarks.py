@@ -22,15 +22,18 @@ def test_benchmark_command_writes_every_figure(tmp_path):
                      "recording_quarter_improved", "hybrid_peer_improved",
                      "peer_lsoda_1e-03_improved", "peer_radau_1e-06_improved", "batch_1", "batch_16", "batch_256",
                      "fleet_floor_1", "fleet_floor_256", "sweep_throughput_multirate", "sweep_throughput_default_step",
-                     "sweep_fixed_cost"):
+                     "sweep_fixed_cost", "sweep_fixed_cost_warm", "dependency_floor"):
         assert expected in names, expected
     for case in data["cases"]:
-        assert case["wall_s"] > 0 and case["peak_rss_mb"] > 0 and case["real_time_factor"] > 0
+        assert case["wall_s"] > 0 and case["peak_rss_mb"] > 0
+        assert case["real_time_factor"] > 0 or case["sim_s"] == 0  # the dependency floor simulates nothing
     ratios = data["ratios"]
     for key in ("ours_over_floor_per_sim_s", "full_over_half_per_sim_s", "python_loop_over_floor", "recording_overhead", "hybrid_peer_over_ours",
                 "batch_256_cheaper_than_1", "loosest_peer_over_ours", "loosest_peer_over_ours_multirate",
                 "multirate_rms_deviation", "batch_256_over_mujoco_floor_256", "sweep_car_s_per_wall_s_multirate",
-                "sweep_car_s_per_wall_s_default_step", "sweep_default_step_over_mujoco_floor", "sweep_fixed_cost_s"):
+                "sweep_car_s_per_wall_s_default_step", "sweep_default_step_over_mujoco_floor", "sweep_fixed_cost_s",
+                "sweep_fixed_cost_warm_s", "dependency_floor_s", "dependency_floor_imports_s",
+                "dependency_floor_numba_setup_s"):
         assert isinstance(ratios[key], float)
     assert set(ratios["peer_over_ours"]) == {c for c in names if c.startswith("peer_")}
 
