@@ -400,6 +400,17 @@ def load(name_or_path: str, sets: list[str] | None = None) -> tuple[ScenarioSpec
     """Validated scenario and its text (after ``--set``) from a path or shipped name."""
     path = resolve_path(name_or_path)
     raw = apply_sets(load_raw(path), sets or [])
+    return _checked(raw, path), yaml.safe_dump(raw, sort_keys=False)
+
+
+def load_spec(name_or_path: str, sets: list[str] | None = None) -> ScenarioSpec:
+    """``load`` without the text (a sweep's cases: the YAML dump was a third of a case's set-up)."""
+    path = resolve_path(name_or_path)
+    return _checked(apply_sets(load_raw(path), sets or []), path)
+
+
+def _checked(raw: dict, path: Path) -> ScenarioSpec:
+    """The scenario validated and checked as ``load`` promises: fields, rates, CSV road, expect keys."""
     spec = validate(raw, str(path))
     check_rates(spec, str(path))
     if spec.road.csv and not Path(spec.road.csv).is_absolute():
@@ -410,7 +421,7 @@ def load(name_or_path: str, sets: list[str] | None = None) -> tuple[ScenarioSpec
         except RoadError as exc:
             raise ScenarioError(str(exc)) from None
     check_expect_metrics(spec, str(path))
-    return spec, yaml.safe_dump(raw, sort_keys=False)
+    return spec
 
 
 def check_rates(spec: ScenarioSpec, source: str = "scenario") -> None:

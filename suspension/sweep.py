@@ -178,7 +178,7 @@ def load_sweep(path: str | Path, sets: list[str] | None = None) -> tuple[SweepSp
                         for value in _probe_values(values)[1:]]
     for probe in probes:
         try:
-            sc.load(str(base), _assignments({**spec.set, **probe}))
+            sc.load_spec(str(base), _assignments({**spec.set, **probe}))
         except sc.ScenarioError as exc:
             raise SweepError(f"{path}: {exc}") from None
     for v in spec.variants or []:
@@ -302,7 +302,7 @@ def run_case(base: str, assignments: list[str], variant: str) -> dict[str, Any]:
 
 def _case_inputs(base: str, assignments: list[str], variant: str):
     """The run inputs of one case: its config and variant (raises what the case's faults raise)."""
-    spec, _ = sc.load(base, assignments)
+    spec = sc.load_spec(base, assignments)
     if variant not in spec.variants:
         spec = spec.model_copy(update={"variants": [variant], "expect": []})
     roads = _roads(json.dumps(spec.road.model_dump(by_alias=True), sort_keys=True), spec.model, spec.duration_s,
@@ -455,7 +455,7 @@ def run_sweep(sweep_path: str | Path, out: str | Path, *, workers: int | None = 
     out = Path(out)
     if out.is_dir():
         raise SweepError(f"--out {out}: is a folder; give a file path such as results.parquet")
-    base_spec, _ = sc.load(str(base), _assignments(spec.set))
+    base_spec = sc.load_spec(str(base), _assignments(spec.set))
     base_raw = sc.load_raw(base)
     variants = spec.variants or base_spec.variants
     cases = expand_cases(spec)

@@ -7,6 +7,7 @@ peak torque 20 N·m) and the paper's intermediate sweep points.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field, fields, replace
 
@@ -234,14 +235,14 @@ class EHAParams:
         groups = {"hydraulic": self.hydraulic, "motor": self.motor, "thermal": self.thermal, "drive": self.drive,
                   "bus": self.bus}
         changes: dict[str, dict[str, float]] = {g: {} for g in groups}
-        numeric = set(override_names())
+        table = _override_table()
         for key, value in overrides.items():
-            owner = [g for g, obj in groups.items() if key in {f.name for f in fields(obj)} and key in numeric]
-            if not owner:
-                raise ParameterError(f"unknown EHA parameter {key!r}; allowed: {', '.join(sorted(override_names()))}")
-            _check_range(key, value, getattr(type(groups[owner[0]])(), key))
-            changes[owner[0]][key] = value
-        return EHAParams(**{g: replace(obj, **changes[g]) for g, obj in groups.items()})
+            if key not in table:
+                raise ParameterError(f"unknown EHA parameter {key!r}; allowed: {', '.join(override_names())}")
+            group, default = table[key]
+            _check_range(key, value, default)
+            changes[group][key] = value
+        return EHAParams(**{g: replace(obj, **changes[g]) if changes[g] else obj for g, obj in groups.items()})
 
 
 OVERRIDE_DECADES = 6  # an override may lie at most this many decades from the paper's (default) value
@@ -259,10 +260,25 @@ def _check_range(key: str, value: object, default: object) -> None:
                                  f"[{lo:.3g}, {hi:.3g}] ({OVERRIDE_DECADES} decades either side of {default:g})")
 
 
+@functools.cache
+def _override_table() -> dict[str, tuple[str, float]]:
+    """Each flat name ``with_overrides`` accepts (the numeric fields) → its group in EHAParams and
+    its default. Derived from the dataclasses once (building them per call was most of a sweep
+    case's set-up)."""
+    table: dict[str, tuple[str, float]] = {}
+    for group in fields(EHAParams):
+        default = group.default_factory()
+        for f in fields(default):
+            value = getattr(default, f.name)
+            if type(value) in (int, float):
+                assert f.name not in table, f"EHA parameter {f.name} is in two groups: flat names must be unique"
+                table[f.name] = (group.name, value)
+    return table
+
+
 def override_names() -> list[str]:
     """Every flat EHA parameter name that ``with_overrides`` accepts: the numeric ones."""
-    return sorted(f.name for cls in (HydraulicParams, MotorParams, ThermalParams, DriveParams, BusParams)
-                  for f in fields(cls) if type(getattr(cls(), f.name)) in (int, float))
+    return sorted(_override_table())
 
 
 PRESETS: dict[str, dict[str, float]] = {
