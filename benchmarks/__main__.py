@@ -63,7 +63,7 @@ def main(argv: list[str] | None = None) -> int:
              ("hybrid_peer_improved", dp)]
     cases += [(f"peer_{m}_{r}_improved", dp) for m in ("lsoda", "radau") for r in PEER_RTOLS]
     cases += [(f"batch_{n}", s) for n, s in batch_s.items()]
-    cases += [("fleet_floor_1", dp), ("fleet_floor_256", dp / 4)]
+    cases += [("fleet_floor_1", dp), ("fleet_floor_256", dp / 4), ("fleet_floor_256_all_cores", dp / 4)]
     sweep_s = min(20.0, d)  # simulated seconds per case of the throughput sweep (its file says 20)
     cases += [("sweep_throughput_multirate", sweep_s), ("sweep_throughput_default_step", sweep_s),
               ("sweep_fixed_cost", 0.01), ("sweep_fixed_cost_warm", 0.01), ("dependency_floor", 0.0)]
@@ -127,12 +127,19 @@ def main(argv: list[str] | None = None) -> int:
     ratios["fleet_floor_us_per_vehicle_step"] = {1: by[("fleet_floor_1", dp)]["us_per_step"], 256: floor_256}
     ratios["batch_256_over_mujoco_floor_256"] = ratios["batch_us_per_vehicle_step"][256] / floor_256
     cpus = os.cpu_count() or 1
-    # MuJoCo's own floor for the throughput sweep's cars at 0.2 ms: every core stepping fleets of 256.
-    ratios["mujoco_floor_car_s_per_wall_s_default_step"] = cpus / (floor_256 * 1e-6 * 5000.0)
+    # MuJoCo's own floor for the throughput sweep's cars at 0.2 ms: every core stepping fleets of 256,
+    # measured with every core busy at once (this VM's two cores do not give twice one core's
+    # rate), and, as the issue first put it, one core's rate times the cores.
+    all_cores = by[("fleet_floor_256_all_cores", dp / 4 * 256 * cpus)]
+    ratios["mujoco_floor_car_s_per_wall_s_default_step"] = all_cores["sim_s"] / all_cores["wall_s"]
+    ratios["mujoco_floor_car_s_per_wall_s_default_step_one_core_times_cores"] = cpus / (floor_256 * 1e-6 * 5000.0)
     for step in ("multirate", "default_step"):
         ratios[f"sweep_car_s_per_wall_s_{step}"] = by[(f"sweep_throughput_{step}", 256 * sweep_s)]["car_s_per_wall_s"]
     ratios["sweep_default_step_over_mujoco_floor"] = (ratios["sweep_car_s_per_wall_s_default_step"]
                                                       / ratios["mujoco_floor_car_s_per_wall_s_default_step"])
+    ratios["sweep_default_step_over_mujoco_floor_one_core_times_cores"] = (
+        ratios["sweep_car_s_per_wall_s_default_step"]
+        / ratios["mujoco_floor_car_s_per_wall_s_default_step_one_core_times_cores"])
     ratios["sweep_fixed_cost_s"] = by[("sweep_fixed_cost", 0.02)]["wall_s"]
     ratios["sweep_fixed_cost_warm_s"] = by[("sweep_fixed_cost_warm", 0.02)]["wall_s"]
     floor_process = by[("dependency_floor", 0.0)]
@@ -176,7 +183,9 @@ def main(argv: list[str] | None = None) -> int:
           f"wall-s (target ≥ 1000)")
     print(f"sweep throughput_256, 0.2 ms step: {ratios['sweep_car_s_per_wall_s_default_step']:.0f} car-s per wall-s, "
           f"{ratios['sweep_default_step_over_mujoco_floor'] * 100:.0f} % of MuJoCo's own floor "
-          f"({ratios['mujoco_floor_car_s_per_wall_s_default_step']:.0f} on {cpus} cores; target ≥ 80 %)")
+          f"({ratios['mujoco_floor_car_s_per_wall_s_default_step']:.0f} on {cpus} cores at once; target ≥ 80 %); "
+          f"{ratios['sweep_default_step_over_mujoco_floor_one_core_times_cores'] * 100:.0f} % of one core's floor "
+          f"times {cpus} ({ratios['mujoco_floor_car_s_per_wall_s_default_step_one_core_times_cores']:.0f})")
     print(f"sweep fixed cost (2 cases of 10 ms, whole command): {ratios['sweep_fixed_cost_s']:.2f} s (target ≤ 1 s); "
           f"of which a process that only imports the dependencies and sets numba up: {ratios['dependency_floor_s']:.2f} s "
           f"(imports {ratios['dependency_floor_imports_s']:.2f} s, numba {ratios['dependency_floor_numba_setup_s']:.2f} s)")

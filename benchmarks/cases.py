@@ -7,6 +7,7 @@ time (s), physics steps, peak RSS (MB) and case-specific figures.
 from __future__ import annotations
 
 import json
+import os
 import resource
 import sys
 import tempfile
@@ -68,9 +69,13 @@ def floor_python(duration: float) -> dict:
     return {"wall_s": wall, "sim_s": duration, "steps": n, "constraints_active": int(data.nefc)}
 
 
-def _mujoco_steps_alone(model, data, steps: int) -> float:
-    """Wall time (s) of ``steps`` calls of ``mj_step1`` + ``mj_step2`` from a numba loop, as the
-    compiled step calls them, and nothing else."""
+def _mujoco_steps_alone(model, data, steps: int, threads: int = 1) -> float:
+    """Wall time (s) of ``steps`` calls of ``mj_step1`` + ``mj_step2`` from a numba loop (``nogil``),
+    as the compiled step calls them, and nothing else; with ``threads`` > 1, that many threads at
+    once, each stepping its own copy of the data."""
+    import threading
+
+    import mujoco
     import numba
 
     from suspension.engine import c_calls
@@ -83,9 +88,16 @@ def _mujoco_steps_alone(model, data, steps: int) -> float:
             f1(m_ptr, d_ptr)
             f2(m_ptr, d_ptr)
 
+    copies = [data] + [mujoco.MjData(model) for _ in range(threads - 1)]
+    for d in copies[1:]:
+        d.xfrc_applied[:] = data.xfrc_applied
     loop(step1, step2, model._address, data._address, 1)  # compiles; not timed
+    workers = [threading.Thread(target=loop, args=(step1, step2, model._address, d._address, steps)) for d in copies]
     t0 = time.perf_counter()
-    loop(step1, step2, model._address, data._address, steps)
+    for w in workers:
+        w.start()
+    for w in workers:
+        w.join()
     return time.perf_counter() - t0
 
 
@@ -201,10 +213,11 @@ def batch(n: int, duration: float) -> dict:
     return {"wall_s": wall, "sim_s": duration * n, "steps": steps * n, "vehicles": n}
 
 
-def fleet_floor(n: int, duration: float, physics_dt: float = 2e-4) -> dict:
+def fleet_floor(n: int, duration: float, physics_dt: float = 2e-4, threads: int = 1) -> dict:
     """MuJoCo's own floor for a fleet: N quarter cars in one model (``vehicle.Fleet``), resting at
     mid-stroke on a constant wheel force equal to their weight, stepped by ``mj_step1`` +
-    ``mj_step2`` from a numba loop and nothing else."""
+    ``mj_step2`` from a numba loop and nothing else; ``threads`` such fleets at once (every core
+    busy, as in a sweep), counted together."""
     import mujoco
 
     from suspension.vehicle import GRAVITY, Fleet, VehicleParams
@@ -216,9 +229,9 @@ def fleet_floor(n: int, duration: float, physics_dt: float = 2e-4) -> dict:
         wheel = mujoco.mj_name2id(fleet.model, mujoco.mjtObj.mjOBJ_BODY, f"v{k}_wheel_corner")
         data.xfrc_applied[wheel, 2] = (p.sprung_mass_kg + p.unsprung_mass_kg) * GRAVITY
     steps = int(round(duration / physics_dt))
-    wall = _mujoco_steps_alone(fleet.model, data, steps)
-    return {"wall_s": wall, "sim_s": duration * n, "steps": steps * n, "vehicles": n,
-            "constraints_active": int(data.nefc)}
+    wall = _mujoco_steps_alone(fleet.model, data, steps, threads)
+    return {"wall_s": wall, "sim_s": duration * n * threads, "steps": steps * n * threads, "vehicles": n * threads,
+            "threads": threads, "constraints_active": int(data.nefc)}
 
 
 def sweep_throughput(duration: float, physics_dt: float) -> dict:
@@ -298,6 +311,7 @@ def dependency_floor(duration: float) -> dict:
 
 CASES = {
     **{f"fleet_floor_{n}": (lambda d, n=n: fleet_floor(n, d)) for n in (1, 256)},
+    "fleet_floor_256_all_cores": lambda d: fleet_floor(256, d, threads=os.cpu_count() or 1),
     "sweep_throughput_multirate": lambda d: sweep_throughput(d, MULTIRATE_DT_S),
     "sweep_throughput_default_step": lambda d: sweep_throughput(d, 2e-4),
     "sweep_fixed_cost": lambda d: sweep_fixed_cost(d),
