@@ -65,7 +65,8 @@ def main(argv: list[str] | None = None) -> int:
     cases += [(f"batch_{n}", s) for n, s in batch_s.items()]
     cases += [("fleet_floor_1", dp), ("fleet_floor_256", dp / 4), ("fleet_floor_256_all_cores", dp / 4)]
     sweep_s = min(20.0, d)  # simulated seconds per case of the throughput sweep (its file says 20)
-    cases += [("sweep_throughput_multirate", sweep_s), ("sweep_throughput_default_step", sweep_s),
+    cases += [("sweep_throughput_multirate", sweep_s), ("sweep_throughput_multirate_one_worker", sweep_s),
+              ("sweep_throughput_default_step", sweep_s),
               ("sweep_fixed_cost", 0.01), ("sweep_fixed_cost_warm", 0.01), ("dependency_floor", 0.0)]
     if args.long:
         cases.append(("ours_quarter_improved", 3600.0))
@@ -74,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
     for name, dur in cases:
         # The short cases run three times and keep the median: one stray process on a 2-core machine
         # moves a 1 s case by 10-30 %, and the ratios quoted are between such cases.
-        reps = 3 if dur <= 60.0 and not name.startswith(("ours_python", "peer", "hybrid", "batch", "sweep_through")) else 1
+        reps = 3 if dur <= 60.0 and not name.startswith(("ours_python", "peer", "hybrid", "batch")) else 1
         runs = sorted((run_case(name, dur) for _ in range(reps)), key=lambda x: x["wall_s"])
         r = runs[len(runs) // 2]
         r["wall_s_runs"] = [x["wall_s"] for x in runs]
@@ -135,6 +136,9 @@ def main(argv: list[str] | None = None) -> int:
     ratios["mujoco_floor_car_s_per_wall_s_default_step_one_core_times_cores"] = cpus / (floor_256 * 1e-6 * 5000.0)
     for step in ("multirate", "default_step"):
         ratios[f"sweep_car_s_per_wall_s_{step}"] = by[(f"sweep_throughput_{step}", 256 * sweep_s)]["car_s_per_wall_s"]
+    ratios["sweep_multirate_all_workers_over_one"] = (
+        ratios["sweep_car_s_per_wall_s_multirate"]
+        / by[("sweep_throughput_multirate_one_worker", 256 * sweep_s)]["car_s_per_wall_s"])
     ratios["sweep_default_step_over_mujoco_floor"] = (ratios["sweep_car_s_per_wall_s_default_step"]
                                                       / ratios["mujoco_floor_car_s_per_wall_s_default_step"])
     ratios["sweep_default_step_over_mujoco_floor_one_core_times_cores"] = (
@@ -180,7 +184,7 @@ def main(argv: list[str] | None = None) -> int:
           f"{ratios['batch_256_over_mujoco_floor_256']:.2f}× (target ≤ 1.3×); vs a single run "
           f"{ratios['batch_256_cheaper_than_single_run']:.1f}× cheaper (target ≥ 3×)")
     print(f"sweep throughput_256, 1 ms multirate step: {ratios['sweep_car_s_per_wall_s_multirate']:.0f} car-s per "
-          f"wall-s (target ≥ 1000)")
+          f"wall-s (target ≥ 1000); {ratios['sweep_multirate_all_workers_over_one']:.2f}× its rate on one worker")
     print(f"sweep throughput_256, 0.2 ms step: {ratios['sweep_car_s_per_wall_s_default_step']:.0f} car-s per wall-s, "
           f"{ratios['sweep_default_step_over_mujoco_floor'] * 100:.0f} % of MuJoCo's own floor "
           f"({ratios['mujoco_floor_car_s_per_wall_s_default_step']:.0f} on {cpus} cores at once; target ≥ 80 %); "

@@ -234,19 +234,19 @@ def fleet_floor(n: int, duration: float, physics_dt: float = 2e-4, threads: int 
             "threads": threads, "constraints_active": int(data.nefc)}
 
 
-def sweep_throughput(duration: float, physics_dt: float) -> dict:
+def sweep_throughput(duration: float, physics_dt: float, workers: int | None = None) -> dict:
     """``suspension sweep throughput_256`` (256 EHA quarter cars, batched into fleets, on local
-    worker threads), the whole command in a fresh process; the cases' duration is ``duration``."""
+    worker threads: every core, or ``workers``), the whole command in a fresh process; the cases'
+    duration is ``duration``."""
     import subprocess
 
-    root = Path(__file__).resolve().parent.parent
     with tempfile.TemporaryDirectory() as d:
         t0 = time.perf_counter()
         subprocess.run([sys.executable, "-m", "suspension", "sweep", "throughput_256", "--out", str(Path(d) / "t.parquet"),
-                        "--set", f"duration_s={duration}", "--set", f"physics_dt_s={physics_dt}"], check=True,
-                       capture_output=True, cwd=root)
+                        "--set", f"duration_s={duration}", "--set", f"physics_dt_s={physics_dt}"]
+                       + (["--workers", str(workers)] if workers else []), check=True, capture_output=True, cwd=ROOT)
         wall = time.perf_counter() - t0
-    return {"wall_s": wall, "sim_s": 256 * duration, "vehicles": 256,
+    return {"wall_s": wall, "sim_s": 256 * duration, "vehicles": 256, "workers": workers or os.cpu_count() or 1,
             "car_s_per_wall_s": 256 * duration / wall}
 
 
@@ -313,6 +313,7 @@ CASES = {
     **{f"fleet_floor_{n}": (lambda d, n=n: fleet_floor(n, d)) for n in (1, 256)},
     "fleet_floor_256_all_cores": lambda d: fleet_floor(256, d, threads=os.cpu_count() or 1),
     "sweep_throughput_multirate": lambda d: sweep_throughput(d, MULTIRATE_DT_S),
+    "sweep_throughput_multirate_one_worker": lambda d: sweep_throughput(d, MULTIRATE_DT_S, workers=1),
     "sweep_throughput_default_step": lambda d: sweep_throughput(d, 2e-4),
     "sweep_fixed_cost": lambda d: sweep_fixed_cost(d),
     "sweep_fixed_cost_warm": lambda d: sweep_fixed_cost_warm(d),

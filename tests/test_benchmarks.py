@@ -21,7 +21,8 @@ def test_benchmark_command_writes_every_figure(tmp_path):
                      "ours_multirate_quarter_improved", "ours_multirate_half_improved",
                      "recording_quarter_improved", "hybrid_peer_improved",
                      "peer_lsoda_1e-03_improved", "peer_radau_1e-06_improved", "batch_1", "batch_16", "batch_256",
-                     "fleet_floor_1", "fleet_floor_256", "fleet_floor_256_all_cores", "sweep_throughput_multirate", "sweep_throughput_default_step",
+                     "fleet_floor_1", "fleet_floor_256", "fleet_floor_256_all_cores", "sweep_throughput_multirate", "sweep_throughput_multirate_one_worker",
+                     "sweep_throughput_default_step",
                      "sweep_fixed_cost", "sweep_fixed_cost_warm", "dependency_floor"):
         assert expected in names, expected
     for case in data["cases"]:
@@ -34,7 +35,7 @@ def test_benchmark_command_writes_every_figure(tmp_path):
                 "sweep_car_s_per_wall_s_default_step", "sweep_default_step_over_mujoco_floor", "sweep_fixed_cost_s",
                 "sweep_fixed_cost_warm_s", "dependency_floor_s", "dependency_floor_imports_s",
                 "dependency_floor_numba_setup_s", "mujoco_floor_car_s_per_wall_s_default_step_one_core_times_cores",
-                "sweep_default_step_over_mujoco_floor_one_core_times_cores"):
+                "sweep_default_step_over_mujoco_floor_one_core_times_cores", "sweep_multirate_all_workers_over_one"):
         assert isinstance(ratios[key], float)
     assert set(ratios["peer_over_ours"]) == {c for c in names if c.startswith("peer_")}
 
