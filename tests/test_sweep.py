@@ -220,3 +220,25 @@ def test_a_full_car_sweep_gives_each_row_its_case_run_alone(tmp_path):
         for key, value in alone.items():
             if isinstance(value, float) and key != "wall_s":
                 assert row[key] == value, key
+
+
+def test_a_preloaded_dask_worker_is_warm_before_its_first_task(tmp_path):
+    """``--preload suspension.worker``: the worker has loaded the compiled step as it starts, and a
+    sweep on it gives the rows of local threads."""
+    from dask.distributed import Client, LocalCluster
+
+    def loaded() -> list[str]:
+        import sys
+
+        step = sys.modules.get("suspension.step")
+        return [] if step is None else [str(s) for s in step.run_fleet.signatures]
+
+    sweep = _sweep_file(tmp_path, AXES)
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None,
+                      preload=["suspension.worker"]) as cluster, Client(cluster.scheduler_address) as client:
+        client.wait_for_workers(1)
+        assert all(signatures for signatures in client.run(loaded).values())  # before any task
+        remote = run_sweep(sweep, tmp_path / "b.parquet", dask_address=cluster.scheduler_address, progress=False,
+                           log=lambda *_: None)
+    local = run_sweep(sweep, tmp_path / "a.parquet", workers=1, progress=False, log=lambda *_: None)
+    assert _strip(local) == _strip(remote)
