@@ -21,7 +21,7 @@ SOURCE = Path(__file__).resolve().parent.parent / "suspension" / "step.py"
 MUJOCO = [("        mj_step1(m_ptr, d_ptr)\n", ""), ("        mj_step2(m_ptr, d_ptr)\n", "")]
 EHA = [("            actuate(qpos, qvel, qacc, car, cs, coef[n], eha[n], bus[n])\n", "")]
 TOTALS = [("            count_step(qpos, qvel, car, cs)\n", "")]
-LOG = [("                log_sample(qpos, qvel, car, cs, coef[n], eha[n], road_z[n], j, log[n], (j + 1) // n_log - 1,"
+LOG = [("                log_sample(qpos, qvel, car, cs, coef[n], eha[n], road_z, j, log[n], (j + 1) // n_log - 1,"
         " full_log)\n", "")]
 CONTROLLER = [("                        cs[\"demand\"][k] = shipped_force(car, k, travel, travel_v, body_v, wheel_v, "
                "deflection)\n", "                        cs[\"demand\"][k] = 0.0\n")]
@@ -70,17 +70,17 @@ def main(argv: list[str] | None = None) -> int:
     steps = int(round(args.seconds / dt))
     n_log = int(round(1e-3 / dt))
     z, v = cfg.road.sample(np.arange(steps + 10) * dt, cfg.speed_m_s)
-    road_z, road_v = np.broadcast_to(z, (n, 1, z.size)).copy(), np.broadcast_to(v, (n, 1, v.size)).copy()
+    road_z, road_v = z[None, :], v[None, :]  # one road row, under every car
     print(f"{n} EHA quarter cars, physics step {dt:g} s, {args.seconds:g} s timed per stage")
     for k, (label, replacements) in enumerate(STAGES):
         functions = variant(str(k), replacements)
         mujoco.mj_resetData(fleet.model, fleet.data)
-        run = engine.FleetRun(functions, fleet, [car_setup(cfg, x) for x in variants], n_log=n_log,
+        run = engine.FleetRun(functions, fleet, [car_setup(cfg, x) for x in variants], road_rows=[[0]] * n, n_log=n_log,
                               chunk_samples=steps // n_log + 10, full_log=False,
                               travel_bound_factor=DIVERGED_TRAVEL_FACTOR * 1e3, end_stop_fraction=END_STOP_FRACTION)
-        run.run(road_z[:, :, :10].copy(), road_v[:, :, :10].copy(), 0, 10)  # compiles; not timed
+        run.run(road_z[:, :10].copy(), road_v[:, :10].copy(), 0, 10)  # compiles; not timed
         t0 = time.perf_counter()
-        run.run(road_z[:, :, 10:].copy(), road_v[:, :, 10:].copy(), 10, steps)
+        run.run(road_z[:, 10:].copy(), road_v[:, 10:].copy(), 10, steps)
         wall = time.perf_counter() - t0
         print(f"  {label:50s} {wall / (steps * n) * 1e6:6.3f} µs per car-step")
     return 0

@@ -128,8 +128,9 @@ class CarSetup:
 class FleetRun:
     """N cars stepped in lockstep through ``functions.run_fleet``."""
 
-    def __init__(self, functions, fleet: Fleet, setups: list[CarSetup], *, n_log: int, chunk_samples: int,
-                 full_log: bool, travel_bound_factor: float, end_stop_fraction: float) -> None:
+    def __init__(self, functions, fleet: Fleet, setups: list[CarSetup], *, road_rows: list[list[int]], n_log: int,
+                 chunk_samples: int, full_log: bool, travel_bound_factor: float, end_stop_fraction: float) -> None:
+        """``road_rows[n][k]``: the row of ``run``'s road arrays under wheel k of car n."""
         self.functions, self.fleet, self.setups = functions, fleet, setups
         self.n_log, self.full_log = n_log, full_log
         n, nc = len(setups), len(fleet.corners)
@@ -154,6 +155,7 @@ class FleetRun:
             car["tyre_k"][:nc] = [c.tyre_n_per_m for c in struts]
             car["tyre_c"][:nc] = [c.tyre_damping_n_s_per_m for c in struts]
             car["c_bypass"][:nc] = setup.c_bypass
+            car["road"][:nc] = road_rows[k]
             car["tyre_static"][:nc] = tyre_static
             car["deflection0"][:nc] = [f / c.tyre_n_per_m for f, c in zip(tyre_static, struts)]
             self.state[k]["tyre_load"][:nc] = tyre_static
@@ -190,7 +192,8 @@ class FleetRun:
                          d.ctrl.ctypes.data, d.xfrc_applied.ctypes.data, d.warning.lastinfo.ctypes.data], np.int64)
 
     def run(self, road_z: np.ndarray, road_v: np.ndarray, step0: int, n_block: int) -> int:
-        """``n_block`` steps from step ``step0``; ``road_z``/``road_v``: car × corner × step. Returns
+        """``n_block`` steps from step ``step0``; ``road_z``/``road_v``: road × step (rows as in
+        ``road_rows``). Returns
         -1 or the step at which a car diverged (``diverged_car``)."""
         d, m = self.fleet.data, self.fleet.model
         step1, step2, move = c_calls()

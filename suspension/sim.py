@@ -254,32 +254,39 @@ def simulate_fleet(cfgs: list[SimConfig], variants: list[Variant], *, keep_trace
     # A single compiled run hands back every COMPILED_CHUNK_BLOCKS seconds (fewer waits for the GIL
     # while a recording's sender runs); a fleet every second, so its road and log arrays stay small.
     chunk = block * (COMPILED_CHUNK_BLOCKS if n_cars == 1 and functions is step_engine.compiled() else 1)
-    check_bytes(8 * n_cars * chunk * (n_log * 2 * nc + len(BODY_SIGNALS) + len(CORNER_SIGNALS) * nc),
+    # Each wheel's road (its track's) and how far behind the front axle it runs (m); wheels on the
+    # same road at the same speed and offset read one row of the chunk's road arrays (the cars of a
+    # sweep often share a road).
+    rows: dict[tuple, int] = {}
+    row_roads: list[tuple] = []  # (road, speed m/s, offset m) of each row
+    road_rows: list[list[int]] = []
+    for k, c in enumerate(cfgs):
+        road_rows.append([])
+        for strut in fleet.corners_of(k):
+            road = c.road_right if strut.track == "right" and c.road_right is not None else c.road
+            wheel = (road, c.speed_m_s, c.vehicle.wheelbase_m if strut.axle == "rear" else 0.0)
+            key = (id(road), *wheel[1:])
+            if key not in rows:
+                rows[key] = len(row_roads)
+                row_roads.append(wheel)
+            road_rows[-1].append(rows[key])
+    check_bytes(8 * chunk * (2 * n_log * len(row_roads) + n_cars * (len(BODY_SIGNALS) + len(CORNER_SIGNALS) * nc)),
                 f"a fleet of {n_cars} cars at physics_dt_s = {dt:g} s", "run fewer cars at once")
-    run = FleetRun(functions, fleet, setups, n_log=n_log, chunk_samples=chunk, full_log=full_log,
+    run = FleetRun(functions, fleet, setups, road_rows=road_rows, n_log=n_log, chunk_samples=chunk, full_log=full_log,
                    travel_bound_factor=DIVERGED_TRAVEL_FACTOR, end_stop_fraction=END_STOP_FRACTION)
     accumulators = [MetricsAccumulator(cfg.log_hz) for _ in range(n_cars)]
     kept: list[list[dict[str, np.ndarray]]] = [[] for _ in range(n_cars)]
     bar = progress_bar(cfg.progress, n_log_samples * n_log, variants[0].name)
-    # Each wheel's road (its track's) and how far behind the front axle it runs (m).
-    wheel_roads = [[(c.road_right if strut.track == "right" and c.road_right is not None else c.road,
-                     c.vehicle.wheelbase_m if strut.axle == "rear" else 0.0) for strut in fleet.corners_of(k)]
-                   for k, c in enumerate(cfgs)]
     step0 = 0
     for chunk0 in range(0, n_log_samples, chunk):
         m_chunk = min(chunk, n_log_samples - chunk0)
         n_chunk = m_chunk * n_log
-        # The road under each wheel for this chunk: its track's, the rear wheels the wheelbase behind.
+        # Each road row for this chunk: its track's, the rear wheels the wheelbase behind.
         t_chunk = (step0 + np.arange(n_chunk)) * dt
-        road_z = np.zeros((n_cars, nc, n_chunk))
-        road_v = np.zeros((n_cars, nc, n_chunk))
-        sampled: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}  # cars of a sweep often share a road
-        for k, c in enumerate(cfgs):
-            for corner, (road, offset) in enumerate(wheel_roads[k]):
-                key = (id(road), c.speed_m_s, offset)
-                if key not in sampled:
-                    sampled[key] = road.sample(t_chunk, c.speed_m_s, offset_m=offset)
-                road_z[k, corner], road_v[k, corner] = sampled[key]
+        road_z = np.zeros((len(row_roads), n_chunk))
+        road_v = np.zeros((len(row_roads), n_chunk))
+        for row, (road, speed, offset) in enumerate(row_roads):
+            road_z[row], road_v[row] = road.sample(t_chunk, speed, offset_m=offset)
         stop = run.run(road_z, road_v, step0, n_chunk)
         if stop >= 0:
             k = run.diverged_car()

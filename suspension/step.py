@@ -384,11 +384,13 @@ def mount_velocity(q, v, car, k):
 @jit
 def apply_tyres(q, v, xfrc, car, cs, road_z, road_v, j):
     """Point-follower tyres that can only push: F = k·(static deflection + z_road − z_wheel) +
-    c·(ż_road − ż_wheel), floored at 0, on each wheel body (N)."""
+    c·(ż_road − ż_wheel), floored at 0, on each wheel body (N); wheel k's road is row
+    ``car["road"][k]`` of ``road_z``/``road_v`` (road × step)."""
     for k in range(car["n_corners"]):
         zw = wheel_height(q, car, k)
         vw = wheel_velocity(q, v, car, k)
-        f = car["tyre_k"][k] * (car["deflection0"][k] + road_z[k, j] - zw) + car["tyre_c"][k] * (road_v[k, j] - vw)
+        row = car["road"][k]
+        f = car["tyre_k"][k] * (car["deflection0"][k] + road_z[row, j] - zw) + car["tyre_c"][k] * (road_v[row, j] - vw)
         f = f if f > 0.0 else 0.0
         cs["tyre_load"][k] = f
         xfrc[car["b0"] + car["wheel"][k], 2] = f
@@ -582,7 +584,7 @@ def log_sample(qpos, qvel, car, cs, coef, eha, road_z, j, log, i, full_log):
     for k in range(car["n_corners"]):
         r = BODY_ROWS + CORNER_ROWS * k
         mount_v = mount_velocity(qpos, qvel, car, k)
-        log[r + ROW_ROAD, i] = road_z[k, j]
+        log[r + ROW_ROAD, i] = road_z[car["road"][k], j]
         log[r + ROW_TRAVEL, i] = qpos[car["q0"] + car["q_strut"][k]]
         log[r + ROW_TRAVEL_V, i] = qvel[car["v0"] + car["v_strut"][k]]
         log[r + ROW_TYRE, i] = cs["tyre_load"][k]
@@ -636,8 +638,9 @@ def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, xfrc, 
     """Advance every car of the fleet ``n_block`` physics steps in lockstep; return -1, or the step
     j at which a car diverged (its ``car_state["diverged_at"]`` says which).
 
-    Each step: the fleet's kinematics (mj_step1); per car its tyres on its road (``road_z[n]``,
-    ``road_v[n]``: corner × step), its controller at its rate, its actuators; the fleet's
+    Each step: the fleet's kinematics (mj_step1); per car its tyres on its roads (``road_z``,
+    ``road_v``: road × step, wheel k of car n on row ``cars[n]["road"][k]``), its controller at its
+    rate, its actuators; the fleet's
     integration (mj_step2). The fleet model has no end stops: a car that starts a step near one is
     integrated on its own model instead (``impact_steps``), so a car's numbers do not depend on the
     fleet it is in. Then each car's totals, and every ``n_log`` steps its log column and checks."""
@@ -652,7 +655,7 @@ def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, xfrc, 
         mj_step1(m_ptr, d_ptr)
         for n in range(n_cars):
             car, cs = cars[n], car_state[n]
-            apply_tyres(qpos, qvel, xfrc, car, cs, road_z[n], road_v[n], j)
+            apply_tyres(qpos, qvel, xfrc, car, cs, road_z, road_v, j)
             if step0 + j == cs["next_control"] and car["controller"] == FULL_CAR_LQR:
                 cs["next_control"] += car["n_ctrl"]
                 full_car_lqr(qpos, qvel, car, cs)
@@ -677,13 +680,13 @@ def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, xfrc, 
         for n in range(n_cars):
             if car_state[n]["near"]:
                 impact_steps(mj_step1, mj_step2, memcpy, own_model[n], own_data[n], own_addr[n], fleet_addr, qpos,
-                             qvel, xfrc, cars[n], car_state[n], road_z[n], road_v[n], j, own_warning[n])
+                             qvel, xfrc, cars[n], car_state[n], road_z, road_v, j, own_warning[n])
         log_now = (j + 1) % n_log == 0
         for n in range(n_cars):
             car, cs = cars[n], car_state[n]
             count_step(qpos, qvel, car, cs)
             if log_now:
-                log_sample(qpos, qvel, car, cs, coef[n], eha[n], road_z[n], j, log[n], (j + 1) // n_log - 1, full_log)
+                log_sample(qpos, qvel, car, cs, coef[n], eha[n], road_z, j, log[n], (j + 1) // n_log - 1, full_log)
                 if diverged(qacc, car, cs, warnings, own_warning[n]):
                     cs["diverged_at"] = j
                     return j
