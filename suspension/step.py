@@ -640,10 +640,10 @@ def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, xfrc, 
 
     Each step: the fleet's kinematics (mj_step1); per car its tyres on its roads (``road_z``,
     ``road_v``: road × step, wheel k of car n on row ``cars[n]["road"][k]``), its controller at its
-    rate, its actuators; the fleet's
-    integration (mj_step2). The fleet model has no end stops: a car that starts a step near one is
-    integrated on its own model instead (``impact_steps``), so a car's numbers do not depend on the
-    fleet it is in. Then each car's totals, and every ``n_log`` steps its log column and checks."""
+    rate, its actuators; the fleet's integration (mj_step2). The fleet model has no end stops: a car
+    that starts a step near one is integrated on its own model instead (``impact_steps``), so a
+    car's numbers do not depend on the fleet it is in. Then each car's totals, and every ``n_log``
+    steps its log column and checks."""
     n_cars = cars.shape[0]
     for j in range(n_block):
         for n in range(n_cars):
