@@ -357,12 +357,13 @@ def cmd_road(args: argparse.Namespace) -> int:
     x = np.arange(0.0, length + 1e-9, 0.01)
     z = prof.height(x)
     # A full car on two tracks: both, in the two-track CSV a scenario reads back (road.type csv).
+    both = sc.two_tracks(spec)
     columns, header = [x, z], "x_m,z_m"
-    if sc.two_tracks(spec):
+    if both:
         columns, header = [x, z, sc.build_road(spec, length_m=length, track="right").height(x)], "x_m,z_left_m,z_right_m"
     _atomic_write(args.out, lambda p: np.savetxt(p, np.column_stack(columns), delimiter=",", header=header,
                                                  comments="", fmt="%.12g"))
-    print(f"wrote {x.size} points over {length:.0f} m to {args.out}" + (" (left and right tracks)" if len(columns) == 3 else ""))
+    print(f"wrote {x.size} points over {length:.0f} m to {args.out}" + (" (left and right tracks)" if both else ""))
     if args.plot:
         from .plots import plot_road_psd
 

@@ -193,8 +193,7 @@ class FleetRun:
 
     def run(self, road_z: np.ndarray, road_v: np.ndarray, step0: int, n_block: int) -> int:
         """``n_block`` steps from step ``step0``; ``road_z``/``road_v``: road × step (rows as in
-        ``road_rows``). Returns
-        -1 or the step at which a car diverged (``diverged_car``)."""
+        ``road_rows``). Returns -1 or the step at which a car diverged (``diverged_car``)."""
         d, m = self.fleet.data, self.fleet.model
         step1, step2, move = c_calls()
         return int(self.functions.run_fleet(

@@ -6,8 +6,8 @@ left side up). Generalised coordinates q = [z, θ, φ, w_fl, w_fr, w_rl, w_rr].
 The body's inertias are the sprung body's (``vehicle.pitch_inertia``, ``roll_inertia_kg_m2``); the
 MuJoCo model matches them by taking the wheels' pendulum terms off its own body
 (``vehicle.body_inertia``); the stiffness has the sprung weight's geometric term, which the MuJoCo
-car has by its geometry (see ``full_car``), so this is the MuJoCo car linearised. Used to design the full car's LQR (``control``) and, in the tests, for
-the 7-DOF spectral closed form.
+car has by its geometry (see ``full_car``), so this is the MuJoCo car linearised. Used to design
+the full car's LQR (``control``) and, in the tests, for the 7-DOF spectral closed form.
 """
 
 from __future__ import annotations

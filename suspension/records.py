@@ -55,7 +55,6 @@ BUS_FIELDS = ("energy_load", "energy_source", "loss_source", "loss_battery", "en
 BUS = np.dtype([("voltage", f8), ("voltage_min", f8), *((n, f8) for n in BUS_FIELDS)])
 
 
-
 def fresh_buses(coef: np.ndarray) -> np.ndarray:
     """One bus at rest per row of ``EHA_COEF`` records (a car's EHAs; its first one's bus
     parameters): at its source voltage (V; 0 for a car without EHAs), its accounts at zero."""

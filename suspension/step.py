@@ -46,11 +46,12 @@ CORNER_ROWS = len(CORNER_SIGNALS)
                                     "seat_accel"))
 (ROW_ROAD, ROW_TRAVEL, ROW_TRAVEL_V, ROW_TYRE, ROW_WHEEL, ROW_MOUNT_ACCEL, ROW_DEMAND, ROW_DELIVERED, ROW_CURRENT,
  ROW_VOLTAGE, ROW_SPEED, ROW_TORQUE, ROW_TORQUE_LIMIT, ROW_PRESSURE, ROW_PUMP_FLOW, ROW_POWER, ROW_TEMPERATURE,
- ROW_RELIEF, ROW_AT_CURRENT, ROW_AT_SPEED, ROW_SPEED_CLAMPED, ROW_DERATED, ROW_BUS_VOLTAGE) = (CORNER_SIGNALS.index(n) for n in (
-    "road_height", "suspension_travel", "suspension_velocity", "tyre_load", "wheel_height", "body_accel_corner",
-    "force_demand", "force_delivered", "eha_current", "eha_voltage", "eha_speed", "eha_torque", "eha_torque_limit",
-    "eha_pressure", "eha_pump_flow", "eha_power", "eha_temperature", "eha_relief_flow", "eha_at_current_limit",
-    "eha_at_speed_limit", "eha_speed_reference_clamped", "eha_derated", "eha_bus_voltage"))
+ ROW_RELIEF, ROW_AT_CURRENT, ROW_AT_SPEED, ROW_SPEED_CLAMPED, ROW_DERATED, ROW_BUS_VOLTAGE) = (
+    CORNER_SIGNALS.index(n) for n in (
+        "road_height", "suspension_travel", "suspension_velocity", "tyre_load", "wheel_height", "body_accel_corner",
+        "force_demand", "force_delivered", "eha_current", "eha_voltage", "eha_speed", "eha_torque", "eha_torque_limit",
+        "eha_pressure", "eha_pump_flow", "eha_power", "eha_temperature", "eha_relief_flow", "eha_at_current_limit",
+        "eha_at_speed_limit", "eha_speed_reference_clamped", "eha_derated", "eha_bus_voltage"))
 KIND_PASSIVE, KIND_IDEAL, KIND_EHA = 0, 1, 2
 SKYHOOK, GROUNDHOOK, HYBRID, LQR, FULL_CAR_LQR, CUSTOM = 0, 1, 2, 3, 4, -1
 DOUBLE = 8  # bytes
@@ -633,8 +634,8 @@ def diverged(qacc, car, cs, warnings, own_warning):
 
 @jit
 def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, xfrc, ctrl, warnings, fleet_addr, cars,
-              car_state, coef, eha, bus, own_model, own_data, own_addr, own_warning, road_z, road_v, step0, n_block, n_log,
-              log, full_log):
+              car_state, coef, eha, bus, own_model, own_data, own_addr, own_warning, road_z, road_v, step0, n_block,
+              n_log, log, full_log):
     """Advance every car of the fleet ``n_block`` physics steps in lockstep; return -1, or the step
     j at which a car diverged (its ``car_state["diverged_at"]`` says which).
 

@@ -21,7 +21,8 @@ def test_benchmark_command_writes_every_figure(tmp_path):
                      "ours_multirate_quarter_improved", "ours_multirate_half_improved",
                      "recording_quarter_improved", "hybrid_peer_improved",
                      "peer_lsoda_1e-03_improved", "peer_radau_1e-06_improved", "batch_1", "batch_16", "batch_256",
-                     "fleet_floor_1", "fleet_floor_256", "fleet_floor_256_all_cores", "sweep_throughput_multirate", "sweep_throughput_multirate_one_worker",
+                     "fleet_floor_1", "fleet_floor_256", "fleet_floor_256_all_cores", "sweep_throughput_multirate",
+                     "sweep_throughput_multirate_one_worker",
                      "sweep_throughput_default_step",
                      "sweep_fixed_cost", "sweep_fixed_cost_warm", "dependency_floor"):
         assert expected in names, expected
