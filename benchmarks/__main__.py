@@ -6,7 +6,8 @@ floor (bare mj_step loop, mujoco.rollout, and MuJoCo's own cost for fleets of 1 
 baseline and improved; and the improved EHA with a 1 ms multirate physics step), peer (solve_ivp
 LSODA/Radau on a smoothed ODE of the same system, and solve_ivp between the discrete drive's ticks),
 batches (fleets of 1, 16 and 256 cars), the throughput sweep (roads/sweeps/throughput_256.yaml at
-the 1 ms and the 0.2 ms step) and a sweep's fixed cost (a fresh command, a warm process, and the
+the 1 ms and the 0.2 ms step) and a sweep's fixed cost (a fresh command with and without our
+bytecode, a warm process, and the
 floor of a process that only imports the dependencies), recording (--rrd on), start-up of the CLI, and with
 ``--long`` a one-hour drive for the memory target. Prints a table and writes JSON.
 """
@@ -67,7 +68,8 @@ def main(argv: list[str] | None = None) -> int:
     sweep_s = min(20.0, d)  # simulated seconds per case of the throughput sweep (its file says 20)
     cases += [("sweep_throughput_multirate", sweep_s), ("sweep_throughput_multirate_one_worker", sweep_s),
               ("sweep_throughput_default_step", sweep_s),
-              ("sweep_fixed_cost", 0.01), ("sweep_fixed_cost_warm", 0.01), ("dependency_floor", 0.0)]
+              ("sweep_fixed_cost_no_bytecode", 0.01), ("sweep_fixed_cost", 0.01), ("sweep_fixed_cost_warm", 0.01),
+              ("dependency_floor", 0.0)]
     if args.long:
         cases.append(("ours_quarter_improved", 3600.0))
         cases.append(("recording_quarter_improved", 600.0))  # memory of a streamed recording, flat in duration
@@ -145,6 +147,7 @@ def main(argv: list[str] | None = None) -> int:
         ratios["sweep_car_s_per_wall_s_default_step"]
         / ratios["mujoco_floor_car_s_per_wall_s_default_step_one_core_times_cores"])
     ratios["sweep_fixed_cost_s"] = by[("sweep_fixed_cost", 0.02)]["wall_s"]
+    ratios["sweep_fixed_cost_no_bytecode_s"] = by[("sweep_fixed_cost_no_bytecode", 0.02)]["wall_s"]
     ratios["sweep_fixed_cost_warm_s"] = by[("sweep_fixed_cost_warm", 0.02)]["wall_s"]
     floor_process = by[("dependency_floor", 0.0)]
     ratios["dependency_floor_s"] = floor_process["wall_s"]
@@ -190,7 +193,9 @@ def main(argv: list[str] | None = None) -> int:
           f"({ratios['mujoco_floor_car_s_per_wall_s_default_step']:.0f} on {cpus} cores at once; target ≥ 80 %); "
           f"{ratios['sweep_default_step_over_mujoco_floor_one_core_times_cores'] * 100:.0f} % of one core's floor "
           f"times {cpus} ({ratios['mujoco_floor_car_s_per_wall_s_default_step_one_core_times_cores']:.0f})")
-    print(f"sweep fixed cost (2 cases of 10 ms, whole command): {ratios['sweep_fixed_cost_s']:.2f} s (target ≤ 1 s); "
+    print(f"sweep fixed cost (2 cases of 10 ms, whole command, our package byte-compiled): "
+          f"{ratios['sweep_fixed_cost_s']:.2f} s (target ≤ 1 s); {ratios['sweep_fixed_cost_no_bytecode_s']:.2f} s "
+          f"compiling our sources in the command (PYTHONDONTWRITEBYTECODE, a checkout); "
           f"of which a process that only imports the dependencies and sets numba up: {ratios['dependency_floor_s']:.2f} s "
           f"(imports {ratios['dependency_floor_imports_s']:.2f} s, numba {ratios['dependency_floor_numba_setup_s']:.2f} s)")
     print(f"sweep fixed cost in a warm process (sweep.run_sweep, second sweep): {ratios['sweep_fixed_cost_warm_s']:.3f} s")

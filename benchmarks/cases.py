@@ -258,11 +258,21 @@ def _tiny_sweep(folder: Path) -> Path:
     return sweep
 
 
-def sweep_fixed_cost(duration: float) -> dict:
+def sweep_fixed_cost(duration: float, bytecode: bool = True) -> dict:
     """The tiny sweep, the whole command in a fresh process: start-up, imports, the local workers
-    and the compiled code's load — what every sweep from the command line pays before its cases."""
+    and the compiled code's load — what every sweep from the command line pays before its cases.
+
+    ``bytecode``: our package byte-compiled first, as ``pip install`` does and as any Python writes
+    on the first import; without it, every source is compiled again in the command, as on a
+    machine that sets ``PYTHONDONTWRITEBYTECODE`` (this one) and runs from a checkout."""
     import subprocess
 
+    package = ROOT / "suspension"
+    if bytecode:
+        subprocess.run([sys.executable, "-m", "compileall", "-q", str(package)], check=True, capture_output=True)
+    else:
+        for compiled in package.rglob("*.pyc"):
+            compiled.unlink()
     with tempfile.TemporaryDirectory() as d:
         sweep = _tiny_sweep(Path(d))
         t0 = time.perf_counter()
@@ -316,6 +326,7 @@ CASES = {
     "sweep_throughput_multirate_one_worker": lambda d: sweep_throughput(d, MULTIRATE_DT_S, workers=1),
     "sweep_throughput_default_step": lambda d: sweep_throughput(d, 2e-4),
     "sweep_fixed_cost": lambda d: sweep_fixed_cost(d),
+    "sweep_fixed_cost_no_bytecode": lambda d: sweep_fixed_cost(d, bytecode=False),
     "sweep_fixed_cost_warm": lambda d: sweep_fixed_cost_warm(d),
     "dependency_floor": lambda d: dependency_floor(d),
     **{f"batch_{n}": (lambda d, n=n: batch(n, d)) for n in (1, 16, 256)},

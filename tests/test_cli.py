@@ -1,6 +1,7 @@
 """The CLI contract: commands, JSON keys, exit codes, one-line errors, no half-written files."""
 
 import json
+import os
 import subprocess
 import sys
 
@@ -121,6 +122,21 @@ def test_python_dash_m_entry_point():
     r = subprocess.run([sys.executable, "-m", "suspension", "eha", "bench", "--test", "cube"], capture_output=True,
                        text=True)
     assert r.returncode == 2 and "invalid choice" in r.stderr and "Traceback" not in r.stderr
+
+
+@pytest.mark.parametrize("user_choice", [None, "egl"])
+def test_the_command_line_does_not_load_mujocos_opengl_unless_asked(user_choice):
+    """The command line never renders with MuJoCo, so it skips GLFW's load (MUJOCO_GL=disable);
+    a MUJOCO_GL the user set is kept."""
+    script = ("import sys\nfrom suspension.__main__ import main\n"
+              "sys.argv = ['suspension', 'run', 'iso8608_c_72kmh', '--variant', 'passive', '--duration', '0.01', "
+              "'--skip-expect']\nmain()\nimport os\n"
+              "print(os.environ['MUJOCO_GL'], 'mujoco' in sys.modules, 'glfw' in sys.modules, file=sys.stderr)\n")
+    env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
+    if user_choice:
+        env["MUJOCO_GL"] = user_choice
+    r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, check=True)
+    assert r.stderr.split()[-3:] == [user_choice or "disable", "True", "False"]
 
 
 def test_bench_passes_its_arguments_to_the_benchmark_command(capfd):
