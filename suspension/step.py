@@ -35,8 +35,10 @@ else:
     import numba
 
     # inline="always": every helper is inlined into its caller (numba IR level), which saves about a
-    # sixth of a fleet's step in call overhead; the arithmetic is unchanged.
-    jit = numba.njit(cache=True, nogil=True, inline="always")
+    # sixth of a fleet's step in call overhead; the arithmetic is unchanged. error_model="numpy":
+    # no zero-divisor test and branch before each division (3 % of a fleet's step; no divisor here
+    # can be zero, as the parameters are validated, and a zero would give inf, caught as divergence).
+    jit = numba.njit(cache=True, nogil=True, inline="always", error_model="numpy")
 
 # Log rows: the car's, then CORNER_ROWS per corner, in the order of ``signals``.
 BODY_ROWS = len(BODY_SIGNALS)
@@ -647,15 +649,14 @@ def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, xfrc, 
     steps its log column and checks."""
     n_cars = cars.shape[0]
     for j in range(n_block):
+        # mj_step1 computes the kinematics only: qpos and qvel are the step's start still below
+        mj_step1(m_ptr, d_ptr)
         for n in range(n_cars):
             car, cs = cars[n], car_state[n]
             cs["near"] = 1 if near_end_stop(qpos, qvel, car) else 0
             cs["heave_v0"] = qvel[car["v0"] + car["v_heave"]]
             cs["pitch_v0"] = qvel[car["v0"] + car["v_pitch"]] if car["v_pitch"] >= 0 else 0.0
             cs["roll_v0"] = qvel[car["v0"] + car["v_roll"]] if car["v_roll"] >= 0 else 0.0
-        mj_step1(m_ptr, d_ptr)
-        for n in range(n_cars):
-            car, cs = cars[n], car_state[n]
             apply_tyres(qpos, qvel, xfrc, car, cs, road_z, road_v, j)
             if step0 + j == cs["next_control"] and car["controller"] == FULL_CAR_LQR:
                 cs["next_control"] += car["n_ctrl"]
