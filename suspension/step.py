@@ -327,7 +327,11 @@ def bench_run(coef, state, bus, command, load_force, out):
 # -- the car: readouts of one corner (vehicle.Fleet's conventions) ---------------------------------
 @jit
 def attitude(q, car):
-    """sin θ, cos θ of the pitch and sin φ, cos φ of the roll (0 and 1 where the car has no roll)."""
+    """sin θ, cos θ of the pitch and sin φ, cos φ of the roll (0 and 1 where the car has no pitch or
+    no roll). The readouts below take it as an argument: computed once per car and state, not per
+    corner and readout (the full car's step made 30 sin/cos pairs of the same two angles)."""
+    if car["q_pitch"] < 0:
+        return 0.0, 1.0, 0.0, 1.0
     th = q[car["q0"] + car["q_pitch"]]
     if car["q_roll"] < 0:
         return math.sin(th), math.cos(th), 0.0, 1.0
@@ -342,26 +346,26 @@ def roll_rate(v, car):
 
 
 @jit
-def wheel_height(q, car, k):
+def wheel_height(q, car, k, att):
     """Wheel centre height from its static position (m): the body's heave z, pitch θ and roll φ carry
     the strut top at (x, y) from the CG, the wheel hangs drop + travel s below it along the body's
-    −z: z − x·sin θ + cos θ·(y·sin φ − (drop + s)·cos φ) + drop."""
+    −z: z − x·sin θ + cos θ·(y·sin φ − (drop + s)·cos φ) + drop. ``att``: ``attitude(q, car)``."""
     q0 = car["q0"]
     if car["q_pitch"] < 0:
         return q[q0 + car["q_heave"]] - q[q0 + car["q_strut"][k]]
-    sth, cth, sph, cph = attitude(q, car)
+    sth, cth, sph, cph = att
     h = car["wheel_drop"] + q[q0 + car["q_strut"][k]]
     return q[q0 + car["q_heave"]] - car["arm"][k] * sth - h * cth * cph + car["lateral"][k] * sph * cth + car[
         "wheel_drop"]
 
 
 @jit
-def wheel_velocity(q, v, car, k):
+def wheel_velocity(q, v, car, k, att):
     """Absolute vertical velocity of wheel k (m/s): the time derivative of ``wheel_height``."""
     q0, v0 = car["q0"], car["v0"]
     if car["q_pitch"] < 0:
         return v[v0 + car["v_heave"]] - v[v0 + car["v_strut"][k]]
-    sth, cth, sph, cph = attitude(q, car)
+    sth, cth, sph, cph = att
     w, wr = v[v0 + car["v_pitch"]], roll_rate(v, car)
     h, sd, y = car["wheel_drop"] + q[q0 + car["q_strut"][k]], v[v0 + car["v_strut"][k]], car["lateral"][k]
     return (v[v0 + car["v_heave"]] - car["arm"][k] * cth * w + h * sth * w * cph - sd * cth * cph
@@ -369,29 +373,29 @@ def wheel_velocity(q, v, car, k):
 
 
 @jit
-def point_velocity(q, v, car, x, y):
+def point_velocity(v, car, x, y, att):
     """Absolute vertical velocity of the body's point (x, y) from the CG at its height (m/s)."""
     if car["q_pitch"] < 0:
         return v[car["v0"] + car["v_heave"]]
-    sth, cth, sph, cph = attitude(q, car)
+    sth, cth, sph, cph = att
     w, wr = v[car["v0"] + car["v_pitch"]], roll_rate(v, car)
     return v[car["v0"] + car["v_heave"]] - x * cth * w + y * (cth * cph * wr - sth * w * sph)
 
 
 @jit
-def mount_velocity(q, v, car, k):
+def mount_velocity(v, car, k, att):
     """Absolute vertical velocity of the body above strut k (m/s)."""
-    return point_velocity(q, v, car, car["arm"][k], car["lateral"][k])
+    return point_velocity(v, car, car["arm"][k], car["lateral"][k], att)
 
 
 @jit
-def apply_tyres(q, v, xfrc, car, cs, road_z, road_v, j):
+def apply_tyres(q, v, xfrc, car, cs, road_z, road_v, j, att):
     """Point-follower tyres that can only push: F = k·(static deflection + z_road − z_wheel) +
     c·(ż_road − ż_wheel), floored at 0, on each wheel body (N); wheel k's road is row
-    ``car["road"][k]`` of ``road_z``/``road_v`` (road × step)."""
+    ``car["road"][k]`` of ``road_z``/``road_v`` (road × step); ``att``: ``attitude(q, car)``."""
     for k in range(car["n_corners"]):
-        zw = wheel_height(q, car, k)
-        vw = wheel_velocity(q, v, car, k)
+        zw = wheel_height(q, car, k, att)
+        vw = wheel_velocity(q, v, car, k, att)
         row = car["road"][k]
         f = car["tyre_k"][k] * (car["deflection0"][k] + road_z[row, j] - zw) + car["tyre_c"][k] * (road_v[row, j] - vw)
         f = f if f > 0.0 else 0.0
@@ -414,7 +418,7 @@ def shipped_force(car, k, travel, travel_velocity, body_velocity, wheel_velocity
 
 
 @jit
-def full_car_lqr(qpos, qvel, car, cs):
+def full_car_lqr(qpos, qvel, car, cs, att):
     """The full car's LQR: every strut's demand u = −G·y from the car's measures y (records.LQR_MEASURES:
     travels, tyre deflections, heave, pitch and roll rates, wheel velocities; ``control``)."""
     n = car["n_corners"]
@@ -425,7 +429,7 @@ def full_car_lqr(qpos, qvel, car, cs):
     for j in range(n):
         travel = qpos[q0 + car["q_strut"][j]]
         deflection = (cs["tyre_load"][j] - car["tyre_static"][j]) / car["tyre_k"][j]
-        wheel_v = wheel_velocity(qpos, qvel, car, j)
+        wheel_v = wheel_velocity(qpos, qvel, car, j, att)
         for k in range(n):
             cs["demand"][k] -= g[k, j] * travel + g[k, n + j] * deflection + g[k, 2 * n + 3 + j] * wheel_v
     rates = (qvel[v0 + car["v_heave"]], qvel[v0 + car["v_pitch"]], qvel[v0 + car["v_roll"]])
@@ -519,7 +523,7 @@ def impact_steps(mj_step1, mj_step2, memcpy, own_m, own_d, own_addr, fleet_addr,
     mj_step2(own_m, own_d)
     for _ in range(car["impact_k"] - 1):
         move_state(memcpy, fleet_addr, own_addr, False, car, (A_QPOS, A_QVEL))
-        apply_tyres(qpos, qvel, xfrc, car, cs, road_z, road_v, j)
+        apply_tyres(qpos, qvel, xfrc, car, cs, road_z, road_v, j, attitude(qpos, car))
         move_state(memcpy, own_addr, fleet_addr, True, car, (A_XFRC,))
         mj_step1(own_m, own_d)
         mj_step2(own_m, own_d)
@@ -565,6 +569,7 @@ def log_sample(qpos, qvel, car, cs, coef, eha, road_z, j, log, i, full_log):
     """Log column i: accelerations as the mean over the log interval (velocity change over it), the
     rest sampled now; with ``full_log`` every corner's traces, else the car's rows only."""
     interval = car["interval"]
+    att = attitude(qpos, car)
     heave_v = qvel[car["v0"] + car["v_heave"]]
     log[ROW_HEAVE_ACCEL, i] = (heave_v - cs["heave_v_logged"]) / interval
     log[ROW_BODY_HEIGHT, i] = qpos[car["q0"] + car["q_heave"]]
@@ -579,19 +584,19 @@ def log_sample(qpos, qvel, car, cs, coef, eha, road_z, j, log, i, full_log):
         log[ROW_ROLL_ACCEL, i] = (roll_v - cs["roll_v_logged"]) / interval
         log[ROW_ROLL, i] = qpos[car["q0"] + car["q_roll"]]
         cs["roll_v_logged"] = roll_v
-        seat_v = point_velocity(qpos, qvel, car, car["seat_x"], car["seat_y"])
+        seat_v = point_velocity(qvel, car, car["seat_x"], car["seat_y"], att)
         log[ROW_SEAT_ACCEL, i] = (seat_v - cs["seat_v_logged"]) / interval
         cs["seat_v_logged"] = seat_v
     if not full_log:
         return
     for k in range(car["n_corners"]):
         r = BODY_ROWS + CORNER_ROWS * k
-        mount_v = mount_velocity(qpos, qvel, car, k)
+        mount_v = mount_velocity(qvel, car, k, att)
         log[r + ROW_ROAD, i] = road_z[car["road"][k], j]
         log[r + ROW_TRAVEL, i] = qpos[car["q0"] + car["q_strut"][k]]
         log[r + ROW_TRAVEL_V, i] = qvel[car["v0"] + car["v_strut"][k]]
         log[r + ROW_TYRE, i] = cs["tyre_load"][k]
-        log[r + ROW_WHEEL, i] = wheel_height(qpos, car, k)
+        log[r + ROW_WHEEL, i] = wheel_height(qpos, car, k, att)
         log[r + ROW_MOUNT_ACCEL, i] = (mount_v - cs["mount_v_logged"][k]) / interval
         cs["mount_v_logged"][k] = mount_v
         log[r + ROW_DEMAND, i] = cs["demand"][k]
@@ -657,17 +662,18 @@ def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, xfrc, 
             cs["heave_v0"] = qvel[car["v0"] + car["v_heave"]]
             cs["pitch_v0"] = qvel[car["v0"] + car["v_pitch"]] if car["v_pitch"] >= 0 else 0.0
             cs["roll_v0"] = qvel[car["v0"] + car["v_roll"]] if car["v_roll"] >= 0 else 0.0
-            apply_tyres(qpos, qvel, xfrc, car, cs, road_z, road_v, j)
+            att = attitude(qpos, car)
+            apply_tyres(qpos, qvel, xfrc, car, cs, road_z, road_v, j, att)
             if step0 + j == cs["next_control"] and car["controller"] == FULL_CAR_LQR:
                 cs["next_control"] += car["n_ctrl"]
-                full_car_lqr(qpos, qvel, car, cs)
+                full_car_lqr(qpos, qvel, car, cs, att)
             elif step0 + j == cs["next_control"]:  # the controller's rate
                 cs["next_control"] += car["n_ctrl"]
                 for k in range(car["n_corners"]):
                     travel = qpos[car["q0"] + car["q_strut"][k]]
                     travel_v = qvel[car["v0"] + car["v_strut"][k]]
-                    body_v = mount_velocity(qpos, qvel, car, k)
-                    wheel_v = wheel_velocity(qpos, qvel, car, k)
+                    body_v = mount_velocity(qvel, car, k, att)
+                    wheel_v = wheel_velocity(qpos, qvel, car, k, att)
                     deflection = (cs["tyre_load"][k] - car["tyre_static"][k]) / car["tyre_k"][k]
                     if car["controller"] == CUSTOM:
                         cs["demand"][k] = custom_force(n, k, travel, travel_v, body_v, wheel_v, deflection)
