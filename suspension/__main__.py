@@ -1,5 +1,6 @@
 """The command line: ``python -m suspension`` and the ``suspension`` script (``cli.main``)."""
 
+import gc
 import os
 import sys
 
@@ -10,7 +11,12 @@ def main() -> int:
     os.environ.setdefault("MUJOCO_GL", "disable")
     from .cli import main as cli_main
 
-    return cli_main()
+    code = cli_main()
+    # Python's exit runs full garbage collections over every object left, and numba and LLVM leave
+    # hundreds of thousands: 0.15-0.2 s of every command. The command's files are closed and its
+    # threads and child processes joined by now, so the walk only frees memory the exit frees anyway.
+    gc.freeze()
+    return code
 
 
 if __name__ == "__main__":
