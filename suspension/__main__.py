@@ -14,7 +14,8 @@ def main() -> int:
     code = cli_main()
     # Python's exit runs full garbage collections over every object left, and numba and LLVM leave
     # hundreds of thousands: 0.15-0.2 s of every command. The command's files are closed and its
-    # threads and child processes joined by now, so the walk only frees memory the exit frees anyway.
+    # threads and child processes joined by now, so the walk would only free memory that the
+    # process hands back to the system as it ends.
     gc.freeze()
     return code
 
