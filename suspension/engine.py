@@ -198,9 +198,9 @@ class FleetRun:
         step1, step2, move = c_calls()
         return int(self.functions.run_fleet(
             step1, step2, move, m._address, d._address, d.qpos, d.qvel, d.qacc, d.xfrc_applied, d.ctrl,
-            d.warning.number, self.fleet_addr, self.cars, self.state, self.coef, self.eha, self.bus, self.own_ptr,
-            self.own_data_ptr, self.own_addr, self.own_warning, road_z, road_v, step0, n_block, self.n_log, self.log,
-            self.full_log))
+            d.warning.number, d.warning.lastinfo, self.fleet_addr, self.cars, self.state, self.coef, self.eha,
+            self.bus, self.own_ptr, self.own_data_ptr, self.own_addr, self.own_warning, road_z, road_v, step0,
+            n_block, self.n_log, self.log, self.full_log))
 
     def diverged_car(self) -> int:
         return int(np.flatnonzero(self.state["diverged_at"] >= 0)[0])

@@ -55,6 +55,7 @@ CORNER_ROWS = len(CORNER_SIGNALS)
         "eha_pressure", "eha_pump_flow", "eha_power", "eha_temperature", "eha_relief_flow", "eha_at_current_limit",
         "eha_at_speed_limit", "eha_speed_reference_clamped", "eha_derated", "eha_bus_voltage"))
 KIND_PASSIVE, KIND_IDEAL, KIND_EHA = 0, 1, 2
+WARN_BADQPOS, WARN_BADQVEL, WARN_BADQACC, WARN_BADCTRL = 3, 4, 5, 6  # mujoco.mjtWarning (tested)
 SKYHOOK, GROUNDHOOK, HYBRID, LQR, FULL_CAR_LQR, CUSTOM = 0, 1, 2, 3, 4, -1
 DOUBLE = 8  # bytes
 
@@ -622,13 +623,28 @@ def log_sample(qpos, qvel, car, cs, coef, eha, road_z, j, log, i, full_log):
 
 
 @jit
-def diverged(qacc, car, cs, warnings, own_warning):
-    """Non-finite acceleration, a MuJoCo instability warning (it resets the state), or a strut past
-    its end stop by far (its peak covers every step since the last check)."""
+def warning_is_cars(w, index, car):
+    """Whether MuJoCo's fleet warning ``w`` concerns this car: a bad position, velocity, acceleration
+    or control names the first bad element (``index``: a qpos, dof or actuator index of the fleet),
+    which lies in one car's block; any other warning concerns the whole fleet, so every car."""
+    if w == WARN_BADQPOS:
+        return car["q0"] <= index < car["q0"] + car["nq"]
+    if w == WARN_BADQVEL or w == WARN_BADQACC:
+        return car["v0"] <= index < car["v0"] + car["nv"]
+    if w == WARN_BADCTRL:
+        return car["u0"] <= index < car["u0"] + car["nu"]
+    return True
+
+
+@jit
+def diverged(qacc, car, cs, warnings, warning_index, own_warning):
+    """Non-finite acceleration, a MuJoCo instability warning of this car (it resets the state), or
+    a strut past its end stop by far (its peak covers every step since the last check).
+    ``warnings``/``warning_index``: the fleet's warning counts and each one's last index."""
     if not math.isfinite(qacc[car["v0"] + car["v_heave"]]):
         return True
     for w in range(warnings.shape[0]):
-        if warnings[w] > 0:
+        if warnings[w] > 0 and warning_is_cars(w, warning_index[w], car):
             return True
     for w in range(own_warning.shape[0] // 2):
         if own_warning[2 * w + 1] > 0:
@@ -640,7 +656,8 @@ def diverged(qacc, car, cs, warnings, own_warning):
 
 
 @jit
-def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, xfrc, ctrl, warnings, fleet_addr, cars,
+def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, xfrc, ctrl, warnings, warning_index,
+              fleet_addr, cars,
               car_state, coef, eha, bus, own_model, own_data, own_addr, own_warning, road_z, road_v, step0, n_block,
               n_log, log, full_log):
     """Advance every car of the fleet ``n_block`` physics steps in lockstep; return -1, or the step
@@ -695,7 +712,7 @@ def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, xfrc, 
             count_step(qpos, qvel, car, cs)
             if log_now:
                 log_sample(qpos, qvel, car, cs, coef[n], eha[n], road_z, j, log[n], (j + 1) // n_log - 1, full_log)
-                if diverged(qacc, car, cs, warnings, own_warning[n]):
+                if diverged(qacc, car, cs, warnings, warning_index, own_warning[n]):
                     cs["diverged_at"] = j
                     return j
     return -1

@@ -114,3 +114,33 @@ def test_the_explicit_tyre_must_fit_the_physics_step():
     with pytest.raises(sc.ScenarioError, match=r"tyre_stiffness_n_per_m = 1e\+10 .* allowed: k <= 7\.5e\+07"):
         sc.load("iso8608_c_72kmh", ["vehicle.tyre_stiffness_n_per_m=1e10", "physics_dt_s=1e-3"])
     sc.load("iso8608_c_72kmh", ["vehicle.tyre_stiffness_n_per_m=1e8"])  # fine at 0.2 ms
+
+
+@pytest.mark.parametrize("engine", ["python", "compiled"])
+@pytest.mark.parametrize("bad_first", [False, True])
+def test_a_fleet_names_the_car_that_diverged_not_the_first(engine, bad_first):
+    """MuJoCo's warnings belong to the whole fleet's data, but a bad control names its actuator: the
+    error must name the car that made it, wherever it sits in the fleet, as that car's run alone does."""
+    import dataclasses
+
+    from suspension.sim import simulate_fleet
+
+    good = SimConfig(model="quarter_car", vehicle=VehicleParams(), controller=Skyhook(),
+                     road=RoadProfile([ISO8608(seed=1)], -10, 100), speed_m_s=20.0, duration_s=1.0)
+    bad = dataclasses.replace(good, controller=Skyhook(sky_damping_n_s_per_m=1e15))  # a control past 1e10 N
+    names = ["bad", "good", "good too"] if bad_first else ["good", "good too", "bad"]
+    cfgs = [bad if n == "bad" else good for n in names]
+    with pytest.raises(DivergenceError, match=r"^bad: simulation diverged at t = .*mjWARN_BADCTRL"):
+        simulate_fleet(cfgs, [Variant(n, "ideal") for n in names], engine=engine)
+    with pytest.raises(DivergenceError, match=r"^bad: simulation diverged at t = .*mjWARN_BADCTRL"):
+        simulate(bad, Variant("bad", "ideal"), engine=engine)
+
+
+def test_the_step_knows_mujocos_warning_numbers():
+    import mujoco
+
+    from suspension import step
+
+    assert (step.WARN_BADQPOS, step.WARN_BADQVEL, step.WARN_BADQACC, step.WARN_BADCTRL) == (
+        mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC,
+        mujoco.mjtWarning.mjWARN_BADCTRL)
