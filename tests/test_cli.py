@@ -139,6 +139,14 @@ def test_the_command_line_does_not_load_mujocos_opengl_unless_asked(user_choice)
     assert r.stderr.split()[-3:] == [user_choice or "disable", "True", "False"]
 
 
+def test_a_mujoco_gl_that_mujoco_refuses_is_bad_input(tmp_path):
+    out = tmp_path / "run.json"
+    r = subprocess.run([sys.executable, "-m", "suspension", "run", "iso8608_c_72kmh", "--duration", "0.1", "--json",
+                        str(out)], capture_output=True, text=True, env={**os.environ, "MUJOCO_GL": "no-such-gl"})
+    assert r.returncode == 2 and "Traceback" not in r.stderr and not out.exists()
+    assert r.stderr.strip().count("\n") == 0 and "MUJOCO_GL='no-such-gl'" in r.stderr and "disable" in r.stderr
+
+
 def test_bench_passes_its_arguments_to_the_benchmark_command(capfd):
     assert main(["bench", "--duration"]) == 2  # python -m benchmarks's own usage error
     assert "--duration: expected one argument" in capfd.readouterr().err
