@@ -234,18 +234,23 @@ def fleet_floor(n: int, duration: float, physics_dt: float = 2e-4, threads: int 
             "threads": threads, "constraints_active": int(data.nefc)}
 
 
+def _command_wall_s(*args: str) -> float:
+    """Wall time (s) of ``python -m suspension ARGS`` in a fresh process, run from the checkout."""
+    import subprocess
+
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "suspension", *args], check=True, capture_output=True, cwd=ROOT)
+    return time.perf_counter() - t0
+
+
 def sweep_throughput(duration: float, physics_dt: float, workers: int | None = None) -> dict:
     """``suspension sweep throughput_256`` (256 EHA quarter cars, batched into fleets, on local
     worker threads: every core, or ``workers``), the whole command in a fresh process; the cases'
     duration is ``duration``."""
-    import subprocess
-
     with tempfile.TemporaryDirectory() as d:
-        t0 = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "suspension", "sweep", "throughput_256", "--out", str(Path(d) / "t.parquet"),
-                        "--set", f"duration_s={duration}", "--set", f"physics_dt_s={physics_dt}"]
-                       + (["--workers", str(workers)] if workers else []), check=True, capture_output=True, cwd=ROOT)
-        wall = time.perf_counter() - t0
+        wall = _command_wall_s("sweep", "throughput_256", "--out", str(Path(d) / "t.parquet"),
+                               "--set", f"duration_s={duration}", "--set", f"physics_dt_s={physics_dt}",
+                               *(["--workers", str(workers)] if workers else []))
     return {"wall_s": wall, "sim_s": 256 * duration, "vehicles": 256, "workers": workers or os.cpu_count() or 1,
             "car_s_per_wall_s": 256 * duration / wall}
 
@@ -274,11 +279,7 @@ def sweep_fixed_cost(duration: float, bytecode: bool = True) -> dict:
         for compiled in package.rglob("*.pyc"):
             compiled.unlink()
     with tempfile.TemporaryDirectory() as d:
-        sweep = _tiny_sweep(Path(d))
-        t0 = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "suspension", "sweep", str(sweep), "--out", str(Path(d) / "t.parquet")],
-                       check=True, capture_output=True, cwd=ROOT)
-        wall = time.perf_counter() - t0
+        wall = _command_wall_s("sweep", str(_tiny_sweep(Path(d))), "--out", str(Path(d) / "t.parquet"))
     return {"wall_s": wall, "sim_s": 0.02}
 
 

@@ -657,9 +657,8 @@ def diverged(qacc, car, cs, warnings, warning_index, own_warning):
 
 @jit
 def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, xfrc, ctrl, warnings, warning_index,
-              fleet_addr, cars,
-              car_state, coef, eha, bus, own_model, own_data, own_addr, own_warning, road_z, road_v, step0, n_block,
-              n_log, log, full_log):
+              fleet_addr, cars, car_state, coef, eha, bus, own_model, own_data, own_addr, own_warning, road_z, road_v,
+              step0, n_block, n_log, log, full_log):
     """Advance every car of the fleet ``n_block`` physics steps in lockstep; return -1, or the step
     j at which a car diverged (its ``car_state["diverged_at"]`` says which).
 
