@@ -20,7 +20,6 @@ import os
 import platform
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -41,10 +40,9 @@ def run_case(name: str, duration: float) -> dict:
 
 def startup_s() -> float:
     """Wall time of `suspension run` on a 1 s scenario, whole process."""
-    t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "suspension", "run", "iso8608_c_72kmh", "--variant", "improved",
-                    "--duration", "1", "--skip-expect"], capture_output=True, check=True, cwd=ROOT)
-    return time.perf_counter() - t0
+    from .cases import _command_wall_s
+
+    return _command_wall_s("run", "iso8608_c_72kmh", "--variant", "improved", "--duration", "1", "--skip-expect")
 
 
 def main(argv: list[str] | None = None) -> int:
