@@ -31,8 +31,33 @@ except NameError:
 if INTERPRETED:
     def jit(function):
         return function
+
+    def borrowed(array):
+        return array
 else:
     import numba
+    from numba.core import cgutils
+    from numba.core import types as numba_types
+    from numba.extending import intrinsic
+
+    @intrinsic
+    def borrowed(typingctx, array):
+        """The same array without its reference count (no NRT meminfo): a view that the compiled
+        code neither counts nor frees, for an array that its caller holds while it is used.
+
+        Why: numba counts every array handed to an inlined helper with an atomic increment and
+        decrement, which its pruning pass cannot remove across the helpers' loops: in a fleet's step,
+        10 atomic operations per car-step, 13 % of the step (0.455 → 0.396 µs per car-step for 256
+        EHA quarter cars) and 40 % of our arithmetic's share of it."""
+        if not isinstance(array, numba_types.Array):
+            return None
+
+        def codegen(context, builder, signature, args):
+            view = context.make_array(array)(context, builder, value=args[0])
+            view.meminfo = cgutils.get_null_value(view.meminfo.type)
+            view.parent = cgutils.get_null_value(view.parent.type)
+            return view._getvalue()
+        return array(array), codegen
 
     # inline="always": every helper is inlined into its caller (numba IR level), which saves about a
     # sixth of a fleet's step in call overhead; the arithmetic is unchanged. error_model="numpy":
@@ -669,6 +694,12 @@ def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, xfrc, 
     car's numbers do not depend on the fleet it is in. Then each car's totals, and every ``n_log``
     steps its log column and checks."""
     n_cars = cars.shape[0]
+    # The caller holds every array until this returns: the loop need not count references to them.
+    qpos, qvel, qacc, xfrc, ctrl = borrowed(qpos), borrowed(qvel), borrowed(qacc), borrowed(xfrc), borrowed(ctrl)
+    warnings, warning_index, fleet_addr = borrowed(warnings), borrowed(warning_index), borrowed(fleet_addr)
+    cars, car_state, coef, eha, bus = borrowed(cars), borrowed(car_state), borrowed(coef), borrowed(eha), borrowed(bus)
+    own_model, own_data, own_addr = borrowed(own_model), borrowed(own_data), borrowed(own_addr)
+    own_warning, road_z, road_v, log = borrowed(own_warning), borrowed(road_z), borrowed(road_v), borrowed(log)
     for j in range(n_block):
         # mj_step1 computes the kinematics only: qpos and qvel are the step's start still below
         mj_step1(m_ptr, d_ptr)

@@ -70,3 +70,45 @@ def test_a_user_force_law_runs_on_the_interpreted_loop_with_a_note():
     assert mine.metrics == shipped.metrics
     with pytest.raises(ValueError, match="shipped controllers only"):
         simulate(type(cfg)(**{**cfg.__dict__, "controller": MySkyhook()}), v, keep_traces=False, engine="compiled")
+
+
+def test_a_borrowed_array_is_the_same_memory_without_a_reference_count():
+    """``step.borrowed`` (the fleet loop's arrays): the compiled view reads and writes the caller's
+    array, shape and strides intact, and carries no NRT meminfo, so the loop counts no references."""
+    import numba
+
+    from suspension import engine
+
+    step = engine.compiled()
+    if step is None:
+        pytest.skip("numba is not installed")
+    borrowed = step.borrowed
+
+    @numba.njit
+    def fill_through_view(a):
+        view = borrowed(a)[::2]  # a strided view of the borrowed array
+        for i in range(view.shape[0]):
+            view[i, 1] = i + 0.5
+        return view.shape[0], view.strides[0]
+
+    a = np.zeros((7, 3))
+    assert fill_through_view(a) == (4, 2 * a.strides[0])
+    assert np.array_equal(a[::2, 1], np.arange(4) + 0.5) and not a[1::2].any()
+
+    # The NRT structure of the view: numba's own array model, read field by field.
+    from numba.core import types
+    from numba.extending import intrinsic
+
+    @intrinsic
+    def meminfo_of(typingctx, array):
+        def codegen(context, builder, signature, args):
+            view = context.make_array(array)(context, builder, value=args[0])
+            return builder.ptrtoint(view.meminfo, context.get_value_type(types.intp))
+        return types.intp(array), codegen
+
+    @numba.njit
+    def meminfos(a):
+        return meminfo_of(a), meminfo_of(borrowed(a))
+
+    counted, view = meminfos(a)
+    assert counted != 0 and view == 0
