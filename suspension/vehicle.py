@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import functools
 import math
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -288,19 +289,33 @@ class Fleet:
         self.corners = MODELS[model]
         self.timestep = timestep
         self.impact_substeps = impact_substeps
-        parent = mujoco.MjSpec()
         template = configured_spec(model, params[0], timestep=timestep, strut_damping=strut_damping[0])
-        for key in ("timestep", "integrator", "gravity", "disableflags"):
-            setattr(parent.option, key, getattr(template.option, key))
-        for k, (p, damped) in enumerate(zip(params, strut_damping)):
-            child = configured_spec(model, p, timestep=timestep, strut_damping=damped)
-            for c in self.corners:
-                child.joint(f"strut_{c}").limited = mujoco.mjtLimited.mjLIMITED_FALSE
-            # Every car at the same place (contacts are off, so they do not meet): a car's world
-            # coordinates, and so MuJoCo's rounding of its roll and pitch lever arms, are the same
-            # in any fleet as in its own model.
-            parent.worldbody.add_frame(pos=[0.0, 0.0, 0.0]).attach_body(child.body("body"), f"v{k}_", "")
-        self.model = parent.compile()
+
+        def empty_spec() -> mujoco.MjSpec:
+            spec = mujoco.MjSpec()
+            for key in ("timestep", "integrator", "gravity", "disableflags"):
+                setattr(spec.option, key, getattr(template.option, key))
+            return spec
+
+        # The cars go into groups of about √N, and the groups into the fleet (unprefixed, so car k's
+        # elements are v{k}_… either way): an attach costs in proportion to the spec it goes into,
+        # so N cars attached one by one cost O(N²) — 0.23 s for 256 cars, against 0.06 s grouped.
+        # The compiled model is the same, array for array.
+        parent, group_size = empty_spec(), max(1, math.isqrt(len(params)))
+        for first in range(0, len(params), group_size):
+            group = empty_spec()
+            for k in range(first, min(len(params), first + group_size)):
+                child = configured_spec(model, params[k], timestep=timestep, strut_damping=strut_damping[k])
+                for c in self.corners:
+                    child.joint(f"strut_{c}").limited = mujoco.mjtLimited.mjLIMITED_FALSE
+                # Every car at the same place (contacts are off, so they do not meet): a car's world
+                # coordinates, and so MuJoCo's rounding of its roll and pitch lever arms, are the same
+                # in any fleet as in its own model.
+                group.worldbody.add_frame(pos=[0.0, 0.0, 0.0]).attach_body(child.body("body"), f"v{k}_", "")
+            parent.attach(group, frame=parent.worldbody.add_frame(pos=[0.0, 0.0, 0.0]), prefix="")
+        with warnings.catch_warnings():  # the fleet model is never saved as MJCF
+            warnings.filterwarnings("ignore", message="Attaching a spec with an empty prefix")
+            self.model = parent.compile()
         self.data = mujoco.MjData(self.model)
         # Each car's own model: end stops on, the fine step of an impact; its arena is small (its
         # MjData holds one car for a step at a time, with at most a few end-stop constraints).
