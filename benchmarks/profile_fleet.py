@@ -20,9 +20,9 @@ import numpy as np
 SOURCE = Path(__file__).resolve().parent.parent / "suspension" / "step.py"
 MUJOCO = [("        mj_step1(m_ptr, d_ptr)\n", ""), ("        mj_step2(m_ptr, d_ptr)\n", "")]
 EHA = [("            actuate(qpos, qvel, qacc, car, cs, coef[n], eha[n], bus[n])\n", "")]
-TOTALS = [("            count_step(qpos, qvel, car, cs)\n", "")]
-LOG = [("                log_sample(qpos, qvel, car, cs, coef[n], eha[n], road_z, j, log[n], (j + 1) // n_log - 1,"
-        " full_log)\n", "")]
+TOTALS = [("                count_step(qpos, qvel, car, cs)\n", "                pass\n")]  # both places
+LOG = [("                    log_sample(qpos, qvel, car, cs, coef[n], eha[n], road_z, j, log[n], (j + 1) // n_log - 1,"
+        "\n                               full_log)\n", "                    pass\n")]
 CONTROLLER = [("                        cs[\"demand\"][k] = shipped_force(car, k, travel, travel_v, body_v, wheel_v, "
                "deflection)\n", "                        cs[\"demand\"][k] = 0.0\n")]
 # What remains with MuJoCo's calls taken out, then each further part.

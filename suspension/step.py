@@ -691,8 +691,8 @@ def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, xfrc, 
     ``road_v``: road × step, wheel k of car n on row ``cars[n]["road"][k]``), its controller at its
     rate, its actuators; the fleet's integration (mj_step2). The fleet model has no end stops: a car
     that starts a step near one is integrated on its own model instead (``impact_steps``), so a
-    car's numbers do not depend on the fleet it is in. Then each car's totals, and every ``n_log``
-    steps its log column and checks."""
+    car's numbers do not depend on the fleet it is in. Then each car's totals (counted in the next
+    step's pass where no log falls), and every ``n_log`` steps its log column and checks."""
     n_cars = cars.shape[0]
     # The caller holds every array until this returns: the loop need not count references to them.
     qpos, qvel, qacc, xfrc, ctrl = borrowed(qpos), borrowed(qvel), borrowed(qacc), borrowed(xfrc), borrowed(ctrl)
@@ -700,11 +700,14 @@ def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, xfrc, 
     cars, car_state, coef, eha, bus = borrowed(cars), borrowed(car_state), borrowed(coef), borrowed(eha), borrowed(bus)
     own_model, own_data, own_addr = borrowed(own_model), borrowed(own_data), borrowed(own_addr)
     own_warning, road_z, road_v, log = borrowed(own_warning), borrowed(road_z), borrowed(road_v), borrowed(log)
+    counted = True  # the step before this block, if any, ended one and was counted there
     for j in range(n_block):
         # mj_step1 computes the kinematics only: qpos and qvel are the step's start still below
         mj_step1(m_ptr, d_ptr)
         for n in range(n_cars):
             car, cs = cars[n], car_state[n]
+            if not counted:  # the last step's totals: its end state is this one's start
+                count_step(qpos, qvel, car, cs)
             cs["near"] = 1 if near_end_stop(qpos, qvel, car) else 0
             cs["heave_v0"] = qvel[car["v0"] + car["v_heave"]]
             cs["pitch_v0"] = qvel[car["v0"] + car["v_pitch"]] if car["v_pitch"] >= 0 else 0.0
@@ -737,12 +740,17 @@ def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, xfrc, 
                 impact_steps(mj_step1, mj_step2, memcpy, own_model[n], own_data[n], own_addr[n], fleet_addr, qpos,
                              qvel, xfrc, cars[n], car_state[n], road_z, road_v, j, own_warning[n])
         log_now = (j + 1) % n_log == 0
-        for n in range(n_cars):
-            car, cs = cars[n], car_state[n]
-            count_step(qpos, qvel, car, cs)
-            if log_now:
-                log_sample(qpos, qvel, car, cs, coef[n], eha[n], road_z, j, log[n], (j + 1) // n_log - 1, full_log)
-                if diverged(qacc, car, cs, warnings, warning_index, own_warning[n]):
-                    cs["diverged_at"] = j
-                    return j
+        # A step's totals are counted in the next step's pass over the cars (one pass per step, not
+        # two: 3 % of the step), except where it logs, as the checks read them, or ends the block.
+        counted = log_now or j == n_block - 1
+        if counted:
+            for n in range(n_cars):
+                car, cs = cars[n], car_state[n]
+                count_step(qpos, qvel, car, cs)
+                if log_now:
+                    log_sample(qpos, qvel, car, cs, coef[n], eha[n], road_z, j, log[n], (j + 1) // n_log - 1,
+                               full_log)
+                    if diverged(qacc, car, cs, warnings, warning_index, own_warning[n]):
+                        cs["diverged_at"] = j
+                        return j
     return -1
