@@ -148,45 +148,40 @@ def comfort_label(weighted_rms: float) -> str:
 
 class _Channel:
     """Streaming statistics of one acceleration signal: raw RMS and peak, weighted RMS, VDV,
-    crest factor and MTVV (1 s running RMS), exact across block boundaries."""
+    crest factor and MTVV (1 s running RMS), exact across block boundaries (``step.comfort_block``,
+    compiled when numba is there)."""
 
     def __init__(self, fs_hz: float, weighting: str, window_s: float = 1.0) -> None:
-        self.sos = weighting_sos(float(fs_hz), weighting)
+        from . import records
+
+        self.sos = np.ascontiguousarray(weighting_sos(float(fs_hz), weighting))
         self.zi = np.zeros((self.sos.shape[0], 2))
         self.last_weighted = np.zeros(0)  # the latest block's weighted signal, for runs that keep traces
         self.dt = 1.0 / fs_hz
         self.window = max(1, int(round(window_s * fs_hz)))
-        self.tail = np.zeros(0)
-        self.n = 0
-        self.sum_sq = self.sum_w_sq = self.sum_w4 = self.peak = self.peak_w = 0.0
-        self.mtvv_sq = 0.0
+        self.tail = np.zeros(self.window - 1)  # the last aw² values, for the windows that span blocks
+        self.stats = np.zeros(1, records.COMFORT)
 
     def update(self, a: np.ndarray) -> None:
-        aw, self.zi = sosfilt(self.sos, a, zi=self.zi)
-        self.last_weighted = aw
-        self.n += a.size
-        self.sum_sq += float(np.dot(a, a))
-        sq = aw * aw
-        self.sum_w_sq += float(np.sum(sq))
-        self.sum_w4 += float(np.dot(sq, sq))
-        self.peak = max(self.peak, float(np.max(np.abs(a))))
-        self.peak_w = max(self.peak_w, float(np.max(np.abs(aw))))
-        joined = np.concatenate([self.tail, sq])
-        if joined.size >= self.window:
-            c = np.concatenate([[0.0], np.cumsum(joined)])
-            self.mtvv_sq = max(self.mtvv_sq, float(np.max(c[self.window:] - c[:-self.window])) / self.window)
-        self.tail = joined[-(self.window - 1):] if self.window > 1 else np.zeros(0)
+        from . import engine
+
+        a = np.ascontiguousarray(a, float)
+        self.last_weighted = np.empty_like(a)
+        engine.fastest().comfort_block(self.sos, self.zi, a, self.last_weighted, self.tail, self.window,
+                                       self.stats[0])
 
     def finish(self, prefix: str, w: str) -> dict[str, float]:
-        aw_rms = math.sqrt(self.sum_w_sq / self.n)
-        mtvv_value = math.sqrt(self.mtvv_sq) if self.n >= self.window else aw_rms
+        st = self.stats[0]
+        n = int(st["n"])
+        aw_rms = math.sqrt(st["sum_w_sq"] / n)
+        mtvv_value = math.sqrt(st["mtvv_sq"]) if n >= self.window else aw_rms
         return {
-            f"{prefix}_rms": math.sqrt(self.sum_sq / self.n),
+            f"{prefix}_rms": math.sqrt(st["sum_sq"] / n),
             f"{prefix}_{w}_rms": aw_rms,
-            f"{prefix}_vdv": (self.sum_w4 * self.dt) ** 0.25,
-            f"{prefix}_crest_factor": self.peak_w / aw_rms if aw_rms > 0 else 0.0,
+            f"{prefix}_vdv": float(st["sum_w4"] * self.dt) ** 0.25,
+            f"{prefix}_crest_factor": float(st["peak_w"] / aw_rms) if aw_rms > 0 else 0.0,
             f"{prefix}_mtvv": mtvv_value,
-            f"{prefix}_peak": self.peak,
+            f"{prefix}_peak": float(st["peak"]),
         }
 
 

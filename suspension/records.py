@@ -101,3 +101,9 @@ CAR_STATE = np.dtype([
     ("next_control", i8),
     *((n, f8, C4) for n in STRUT_TOTALS), *((n, f8) for n in CAR_TOTALS), ("diverged_at", i8),
 ])
+
+# One comfort channel's running figures (``step.comfort_block``, ``metrics._Channel``): samples so
+# far, the sums of a², aw² and aw⁴ (a raw, aw ISO-weighted), the peaks of |a| and |aw|, the peak
+# of the windowed mean of aw² (MTVV²), and how many of the last aw² values its tail holds.
+COMFORT = np.dtype([("n", i8), ("sum_sq", f8), ("sum_w_sq", f8), ("sum_w4", f8), ("peak", f8), ("peak_w", f8),
+                    ("mtvv_sq", f8), ("n_tail", i8)])

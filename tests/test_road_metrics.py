@@ -193,6 +193,30 @@ def test_streaming_sosfilt_is_scipys_recursion():
     assert np.max(np.abs(np.concatenate([y1, y2]) - expected)) <= 1e-12 * np.max(np.abs(expected))
 
 
+@pytest.mark.parametrize("blocks", [[4000], [1000] * 4, [1, 7, 499, 999, 1500, 994], [250] * 16])
+def test_streamed_comfort_figures_do_not_depend_on_the_blocks(blocks):
+    """The channel fed in blocks of any size (some shorter than its 1 s window) gives the figures of
+    the whole signal: its weighted signal is scipy's, its MTVV the peak of the 1 s running RMS
+    computed at once, its sums and peaks those of numpy."""
+    fs = 1000.0
+    a = np.random.default_rng(11).normal(size=sum(blocks)) * np.linspace(0.2, 3.0, sum(blocks))
+    channel = metrics._Channel(fs, "Wk")
+    weighted, first = [], 0
+    for size in blocks:
+        channel.update(a[first:first + size])
+        weighted.append(channel.last_weighted)
+        first += size
+    aw = signal.sosfilt(weighting_sos(fs, "Wk"), a)
+    assert np.max(np.abs(np.concatenate(weighted) - aw)) <= 1e-12 * np.max(np.abs(aw))
+    got = channel.finish("x", "wk")
+    assert got["x_mtvv"] == pytest.approx(mtvv(aw, 1 / fs), rel=1e-12)
+    assert got["x_rms"] == pytest.approx(rms(a), rel=1e-12)
+    assert got["x_wk_rms"] == pytest.approx(rms(aw), rel=1e-12)
+    assert got["x_vdv"] == pytest.approx(vdv(aw, 1 / fs), rel=1e-12)
+    assert got["x_peak"] == np.max(np.abs(a))
+    assert got["x_crest_factor"] == pytest.approx(np.max(np.abs(aw)) / rms(aw), rel=1e-12)
+
+
 def test_rms_vdv_of_analytic_signals():
     dt = 1e-3
     t = np.arange(0, 10, dt)
