@@ -1,7 +1,8 @@
 """``python -m benchmarks [--duration S] [--peer-duration S] [--long] [--json PATH]``
 
 Measures, in one run on this machine, each case in a fresh process (so peak RSS is its own; the
-short cases three times, keeping the median):
+short cases three times, keeping the median, and the cases of the ratios to MuJoCo's fleet floor
+three times in turn):
 floor (bare mj_step loop, mujoco.rollout, and MuJoCo's own cost for fleets of 1 and 256 cars), ours (coupled default scenario: quarter and half car,
 baseline and improved; and the improved EHA with a 1 ms multirate physics step), peer (solve_ivp
 LSODA/Radau on a smoothed ODE of the same system, and solve_ivp between the discrete drive's ticks),
@@ -61,28 +62,43 @@ def main(argv: list[str] | None = None) -> int:
              ("recording_quarter_improved", d), ("ours_quarter_improved", dp), ("ours_multirate_quarter_improved", dp),
              ("hybrid_peer_improved", dp)]
     cases += [(f"peer_{m}_{r}_improved", dp) for m in ("lsoda", "radau") for r in PEER_RTOLS]
-    cases += [(f"batch_{n}", s) for n, s in batch_s.items()]
-    cases += [("fleet_floor_1", dp), ("fleet_floor_256", dp / 4), ("fleet_floor_256_all_cores", dp / 4)]
+    cases += [(f"batch_{n}", s) for n, s in batch_s.items() if n != 256]
+    cases += [("fleet_floor_1", dp)]
     sweep_s = min(20.0, d)  # simulated seconds per case of the throughput sweep (its file says 20)
     cases += [("sweep_throughput_multirate", sweep_s), ("sweep_throughput_multirate_one_worker", sweep_s),
-              ("sweep_throughput_default_step", sweep_s),
               ("sweep_fixed_cost_no_bytecode", 0.01), ("sweep_fixed_cost", 0.01), ("sweep_fixed_cost_warm", 0.01),
               ("dependency_floor", 0.0)]
     if args.long:
         cases.append(("ours_quarter_improved", 3600.0))
         cases.append(("recording_quarter_improved", 600.0))  # memory of a streamed recording, flat in duration
+    # The cases of the two ratios to MuJoCo's fleet floor (the batch of 256 against the floor on one
+    # core, the 0.2 ms sweep against the floor on every core) run in turn, three rounds, each keeping
+    # its median: this VM's speed drifts by 10-25 % over minutes, and a ratio of two cases timed
+    # minutes apart would carry that drift.
+    paired = [("batch_256", batch_s[256]), ("fleet_floor_256", dp / 4), ("sweep_throughput_default_step", sweep_s),
+              ("fleet_floor_256_all_cores", dp / 4)]
     results = []
-    for name, dur in cases:
-        # The short cases run three times and keep the median: one stray process on a 2-core machine
-        # moves a 1 s case by 10-30 %, and the ratios quoted are between such cases.
-        reps = 3 if dur <= 60.0 and not name.startswith(("ours_python", "peer", "hybrid", "batch")) else 1
-        runs = sorted((run_case(name, dur) for _ in range(reps)), key=lambda x: x["wall_s"])
+
+    def keep_median(name: str, dur: float, runs: list[dict]) -> None:
+        runs = sorted(runs, key=lambda x: x["wall_s"])
         r = runs[len(runs) // 2]
         r["wall_s_runs"] = [x["wall_s"] for x in runs]
         results.append(r)
         print(f"  {name:32s} {dur:7.0f} s  wall {r['wall_s']:8.3f} s  RTF {r['real_time_factor']:8.1f}"
               + (f"  {r['us_per_step']:6.2f} µs/step" if "us_per_step" in r else "")
               + f"  RSS {r['peak_rss_mb']:6.0f} MB", flush=True)
+
+    for name, dur in cases:
+        # The short cases run three times and keep the median: one stray process on a 2-core machine
+        # moves a 1 s case by 10-30 %, and the ratios quoted are between such cases.
+        reps = 3 if dur <= 60.0 and not name.startswith(("ours_python", "peer", "hybrid", "batch")) else 1
+        keep_median(name, dur, [run_case(name, dur) for _ in range(reps)])
+    rounds: dict[str, list[dict]] = {name: [] for name, _ in paired}
+    for _ in range(3):
+        for name, dur in paired:
+            rounds[name].append(run_case(name, dur))
+    for name, dur in paired:
+        keep_median(name, dur, rounds[name])
     by = {(r["case"], r["sim_s"]): r for r in results}
     floor = by[("floor_python", d)]
     ours_q = by[("ours_quarter_improved", d)]
