@@ -1,4 +1,4 @@
-"""``python -m benchmarks [--duration S] [--peer-duration S] [--long] [--json PATH]``
+"""``python -m benchmarks [--duration S] [--peer-duration S] [--long] [--json PATH] [--rounds N]``
 
 Measures, in one run on this machine, each case in a fresh process (so peak RSS is its own; the
 short cases three times, keeping the median, and the cases of the ratios to MuJoCo's fleet floor
@@ -52,6 +52,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--peer-duration", type=float, default=20.0, help="simulated seconds for the solve_ivp peers")
     ap.add_argument("--long", action="store_true", help="also a one-hour drive (memory target)")
     ap.add_argument("--json", default="benchmarks/results.json")
+    ap.add_argument("--rounds", type=int, default=3, help="rounds of the cases timed in turn for the fleet ratios")
     args = ap.parse_args(argv)
     d, dp = args.duration, args.peer_duration
     batch_s = {1: dp, 16: dp, 256: dp}  # simulated seconds per car: as long as a sweep case, so set-up is amortised as there
@@ -72,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
         cases.append(("ours_quarter_improved", 3600.0))
         cases.append(("recording_quarter_improved", 600.0))  # memory of a streamed recording, flat in duration
     # The cases of the two ratios to MuJoCo's fleet floor (the batch of 256 against the floor on one
-    # core, the 0.2 ms sweep against the floor on every core) run in turn, three rounds, each keeping
+    # core, the 0.2 ms sweep against the floor on every core) run in turn, ``--rounds`` times, each keeping
     # its median: this VM's speed drifts by 10-25 % over minutes, and a ratio of two cases timed
     # minutes apart would carry that drift.
     paired = [("batch_256", batch_s[256]), ("fleet_floor_256", dp / 4), ("sweep_throughput_default_step", sweep_s),
@@ -94,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
         reps = 3 if dur <= 60.0 and not name.startswith(("ours_python", "peer", "hybrid", "batch")) else 1
         keep_median(name, dur, [run_case(name, dur) for _ in range(reps)])
     rounds: dict[str, list[dict]] = {name: [] for name, _ in paired}
-    for _ in range(3):
+    for _ in range(args.rounds):
         for name, dur in paired:
             rounds[name].append(run_case(name, dur))
     for name, dur in paired:
