@@ -118,7 +118,7 @@ def comfort_block(sos, state, a, aw, tail, window, stats):
     ``records.COMFORT`` record): the sums of a², aw² and aw⁴, the peaks of |a| and |aw|, and the peak
     of the mean of aw² over ``window`` consecutive samples (the MTVV's), the first windows reaching
     back into ``tail``: the last ``window`` − 1 values of aw² before this block, oldest first, of which
-    ``stats["n_tail"]`` are filled (fewer at the start of a run). One pass, no temporaries."""
+    ``stats["n_tail"]`` are filled (fewer at the start of a run). One pass over the block."""
     biquad_cascade(sos, a, state, aw)
     n = a.shape[0]
     sum_sq = sum_w_sq = sum_w4 = 0.0
