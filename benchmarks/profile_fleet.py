@@ -4,7 +4,8 @@ A sampling profiler cannot see inside one compiled function, so this removes one
 per-step work at a time from a copy of ``suspension/step.py`` (compiled the same way, not cached)
 and times ``run_fleet`` on the same fleet of EHA quarter cars (a 1 kHz log, as the runs use): the
 difference is that part's cost. MuJoCo's share is the time its two calls take alone. Prints µs per
-car-step and writes nothing else. The parts interact (a removed tyre lets the car fall onto its
+car-step, and the number of numba's reference-count increments left in the compiled loop (0
+expected), and writes nothing else. The parts interact (a removed tyre lets the car fall onto its
 stops), so the shares are estimates; the rows are each measured on the whole remaining loop.
 """
 
@@ -83,6 +84,11 @@ def main(argv: list[str] | None = None) -> int:
         run.run(road_z[:, 10:].copy(), road_v[:, 10:].copy(), 10, steps)
         wall = time.perf_counter() - t0
         print(f"  {label:50s} {wall / (steps * n) * 1e6:6.3f} µs per car-step")
+        if not replacements:
+            # numba's reference counting of arrays, an atomic operation each, once cost 13 % of the
+            # step; the loop borrows its arrays (step.borrowed), so the compiled loop should have none.
+            ir = functions.run_fleet.inspect_llvm(functions.run_fleet.signatures[0])
+            print(f"  {'  (reference-count increments in the compiled loop)':50s} {ir.count('@NRT_incref('):6d}")
     return 0
 
 
