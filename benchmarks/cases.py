@@ -226,7 +226,7 @@ def fleet_floor(n: int, duration: float, physics_dt: float = 2e-4, threads: int 
     fleet = Fleet("quarter_car", [p] * n, timestep=physics_dt, strut_damping=[False] * n)
     data = fleet.data
     for k in range(n):
-        wheel = mujoco.mj_name2id(fleet.model, mujoco.mjtObj.mjOBJ_BODY, f"v{k}_wheel_corner")
+        wheel = mujoco.mj_name2id(fleet.model, mujoco.mjtObj.mjOBJ_BODY, fleet.element_name(k, "wheel_corner"))
         data.xfrc_applied[wheel, 2] = (p.sprung_mass_kg + p.unsprung_mass_kg) * GRAVITY
     steps = int(round(duration / physics_dt))
     wall = _mujoco_steps_alone(fleet.model, data, steps, threads)

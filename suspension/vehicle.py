@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import functools
 import math
-import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -264,8 +263,9 @@ def silence_mujoco_warnings() -> None:
 
 
 class Fleet:
-    """N cars of one model in one ``MjModel`` (prefixes ``v0_``, ``v1_``, …, all at the origin), each with
-    its own parameters, and each car's own model with its end stops for the steps it starts near one.
+    """N cars of one model in one ``MjModel`` (car k's elements named ``element_name(k, …)``, all at
+    the origin), each with its own parameters, and each car's own model with its end stops for the
+    steps it starts near one.
 
     The fleet model has no end stops (its strut joints are unlimited): a step with no stop engaged
     is the same arithmetic for a car in any fleet, so a car's numbers never depend on its
@@ -297,14 +297,14 @@ class Fleet:
                 setattr(spec.option, key, getattr(template.option, key))
             return spec
 
-        # The cars go into groups of about √N, and the groups into the fleet (unprefixed, so car k's
-        # elements are v{k}_… either way): an attach costs in proportion to the spec it goes into,
-        # so N cars attached one by one cost O(N²) — 0.23 s for 256 cars, against 0.06 s grouped.
-        # The compiled model is the same, array for array.
-        parent, group_size = empty_spec(), max(1, math.isqrt(len(params)))
-        for first in range(0, len(params), group_size):
+        # The cars go into groups of about √N, and the groups into the fleet (car k's elements are
+        # named ``element_name(k, …)``): an attach costs in proportion to the spec it goes into, so N
+        # cars attached one by one cost O(N²) — 0.23 s for 256 cars, against 0.06 s grouped. The
+        # compiled model's numbers are the same, array for array.
+        parent, self._group_size = empty_spec(), max(1, math.isqrt(len(params)))
+        for first in range(0, len(params), self._group_size):
             group = empty_spec()
-            for k in range(first, min(len(params), first + group_size)):
+            for k in range(first, min(len(params), first + self._group_size)):
                 child = configured_spec(model, params[k], timestep=timestep, strut_damping=strut_damping[k])
                 for c in self.corners:
                     child.joint(f"strut_{c}").limited = mujoco.mjtLimited.mjLIMITED_FALSE
@@ -312,10 +312,9 @@ class Fleet:
                 # coordinates, and so MuJoCo's rounding of its roll and pitch lever arms, are the same
                 # in any fleet as in its own model.
                 group.worldbody.add_frame(pos=[0.0, 0.0, 0.0]).attach_body(child.body("body"), f"v{k}_", "")
-            parent.attach(group, frame=parent.worldbody.add_frame(pos=[0.0, 0.0, 0.0]), prefix="")
-        with warnings.catch_warnings():  # the fleet model is never saved as MJCF
-            warnings.filterwarnings("ignore", message="Attaching a spec with an empty prefix")
-            self.model = parent.compile()
+            parent.attach(group, frame=parent.worldbody.add_frame(pos=[0.0, 0.0, 0.0]),
+                          prefix=f"g{first // self._group_size}_")
+        self.model = parent.compile()
         self.data = mujoco.MjData(self.model)
         # Each car's own model: end stops on, the fine step of an impact; its arena is small (its
         # MjData holds one car for a step at a time, with at most a few end-stop constraints).
@@ -323,21 +322,25 @@ class Fleet:
                            for p, damped in zip(params, strut_damping)]
         self.own_data = [mujoco.MjData(m) for m in self.own_models]
 
+    def element_name(self, k: int, name: str) -> str:
+        """The fleet model's name of car k's element ``name`` (its name in the car's own model)."""
+        return f"g{k // self._group_size}_v{k}_{name}"
+
     def layout(self, k: int) -> dict[str, object]:
         """Car k's entries of ``records.CAR`` that say where its state lives: indices in its own
         model, and the offsets of its block in the fleet model (checked to be one contiguous block)."""
         own, fleet = self.own_models[k], self.model
         joint = lambda m, name: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)  # noqa: E731
         local = lambda name: joint(own, name)  # noqa: E731
-        prefixed = lambda name: joint(fleet, f"v{k}_{name}")  # noqa: E731
+        prefixed = lambda name: joint(fleet, self.element_name(k, name))  # noqa: E731
         out: dict[str, object] = {"n_corners": len(self.corners), "nq": own.nq, "nv": own.nv, "nu": own.nu,
                                   "nb": own.nbody - 1}
         out["q0"] = int(fleet.jnt_qposadr[prefixed("body_z")] - own.jnt_qposadr[local("body_z")])
         out["v0"] = int(fleet.jnt_dofadr[prefixed("body_z")] - own.jnt_dofadr[local("body_z")])
         body = lambda m, name: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)  # noqa: E731
-        out["b0"] = body(fleet, f"v{k}_body") - body(own, "body")
+        out["b0"] = body(fleet, self.element_name(k, "body")) - body(own, "body")
         act = lambda m, name: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, name)  # noqa: E731
-        out["u0"] = act(fleet, f"v{k}_eha_{self.corners[0]}") - act(own, f"eha_{self.corners[0]}")
+        out["u0"] = act(fleet, self.element_name(k, f"eha_{self.corners[0]}")) - act(own, f"eha_{self.corners[0]}")
         out["q_heave"], out["v_heave"] = int(own.jnt_qposadr[local("body_z")]), int(own.jnt_dofadr[local("body_z")])
         for axis in ("pitch", "roll"):
             j = local(f"body_{axis}")
