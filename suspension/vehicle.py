@@ -311,9 +311,8 @@ class Fleet:
                 # Every car at the same place (contacts are off, so they do not meet): a car's world
                 # coordinates, and so MuJoCo's rounding of its roll and pitch lever arms, are the same
                 # in any fleet as in its own model.
-                group.worldbody.add_frame(pos=[0.0, 0.0, 0.0]).attach_body(child.body("body"), f"v{k}_", "")
-            parent.attach(group, frame=parent.worldbody.add_frame(pos=[0.0, 0.0, 0.0]),
-                          prefix=f"g{first // self._group_size}_")
+                group.worldbody.add_frame(pos=[0.0, 0.0, 0.0]).attach_body(child.body("body"), self._prefixes(k)[1], "")
+            parent.attach(group, frame=parent.worldbody.add_frame(pos=[0.0, 0.0, 0.0]), prefix=self._prefixes(first)[0])
         self.model = parent.compile()
         self.data = mujoco.MjData(self.model)
         # Each car's own model: end stops on, the fine step of an impact; its arena is small (its
@@ -322,9 +321,13 @@ class Fleet:
                            for p, damped in zip(params, strut_damping)]
         self.own_data = [mujoco.MjData(m) for m in self.own_models]
 
+    def _prefixes(self, k: int) -> tuple[str, str]:
+        """The prefixes car k's elements get in the fleet model: its group's, then its own."""
+        return f"g{k // self._group_size}_", f"v{k}_"
+
     def element_name(self, k: int, name: str) -> str:
         """The fleet model's name of car k's element ``name`` (its name in the car's own model)."""
-        return f"g{k // self._group_size}_v{k}_{name}"
+        return "".join(self._prefixes(k)) + name
 
     def layout(self, k: int) -> dict[str, object]:
         """Car k's entries of ``records.CAR`` that say where its state lives: indices in its own

@@ -35,7 +35,8 @@ def test_benchmark_command_writes_every_figure(tmp_path):
                 "multirate_rms_deviation", "batch_256_over_mujoco_floor_256", "sweep_car_s_per_wall_s_multirate",
                 "sweep_car_s_per_wall_s_default_step", "sweep_default_step_over_mujoco_floor", "sweep_fixed_cost_s",
                 "sweep_fixed_cost_no_bytecode_s", "sweep_fixed_cost_warm_s", "dependency_floor_s",
-                "dependency_floor_imports_s", "dependency_floor_numba_setup_s", "mujoco_floor_car_s_per_wall_s_default_step_one_core_times_cores",
+                "dependency_floor_imports_s", "dependency_floor_numba_setup_s",
+                "mujoco_floor_car_s_per_wall_s_default_step_one_core_times_cores",
                 "sweep_default_step_over_mujoco_floor_one_core_times_cores", "sweep_multirate_all_workers_over_one"):
         assert isinstance(ratios[key], float)
     assert set(ratios["peer_over_ours"]) == {c for c in names if c.startswith("peer_")}

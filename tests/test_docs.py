@@ -41,7 +41,8 @@ def test_the_docs_are_the_four_pages_the_readme_lists():
 
 
 # The README's first table: its row label, the metric key and the factor from SI to the unit shown.
-README_ROWS = {"body accel RMS (m/s²)": ("body_accel_rms", 1.0), "body accel Wk RMS (m/s²)": ("body_accel_wk_rms", 1.0),
+README_ROWS = {"body accel RMS (m/s²)": ("body_accel_rms", 1.0),
+               "body accel Wk RMS (m/s²)": ("body_accel_wk_rms", 1.0),
                "suspension travel RMS (mm)": ("suspension_travel_rms", 1e3),
                "dynamic tyre load RMS (N)": ("tyre_load_rms", 1.0), "mean electrical power (W)": ("power_mean_w", 1.0),
                "time at current limit": ("current_limit_time_fraction", 100.0),
