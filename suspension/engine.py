@@ -14,6 +14,7 @@ import functools
 import glob
 import importlib.util
 import os
+import weakref
 from dataclasses import dataclass
 
 import mujoco
@@ -26,9 +27,9 @@ from .vehicle import WHEEL_DROP_M, Fleet
 
 
 @functools.lru_cache(maxsize=1)
-def c_calls():
-    """``mj_step1`` and ``mj_step2`` of the C library the ``mujoco`` module loaded, and ``memmove``,
-    as ctypes functions on raw addresses; None when the bindings hide their structs' addresses."""
+def _library():
+    """The C library the ``mujoco`` module loaded, or None when the bindings hide their structs'
+    addresses or the library cannot be found."""
     if not (hasattr(mujoco.MjModel, "_address") and hasattr(mujoco.MjData, "_address")):
         return None
     here = os.path.dirname(mujoco.__file__)
@@ -37,10 +38,102 @@ def c_calls():
     if not libs:
         return None
     lib = ctypes.CDLL(libs[0])
+    lib.mj_makeData.restype, lib.mj_makeData.argtypes = ctypes.c_void_p, [ctypes.c_void_p]
+    lib.mj_deleteData.restype, lib.mj_deleteData.argtypes = None, [ctypes.c_void_p]
+    return lib
+
+
+@functools.lru_cache(maxsize=1)
+def c_calls():
+    """``mj_step1`` and ``mj_step2`` of the C library the ``mujoco`` module loaded, and ``memmove``,
+    as ctypes functions on raw addresses; None when the bindings hide their structs' addresses."""
+    lib = _library()
+    if lib is None:
+        return None
     step = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)
     move = ctypes.CFUNCTYPE(ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t)
     return (*(step(ctypes.cast(f, ctypes.c_void_p).value) for f in (lib.mj_step1, lib.mj_step2)),
             move(ctypes.cast(ctypes.memmove, ctypes.c_void_p).value))
+
+
+# The MjData arrays ``step.move_state`` moves, in the order of its A_* rows; the last row is the
+# inline array of MuJoCo's warnings, (lastinfo, number) pairs.
+MOVED_ARRAYS = ("qpos", "qvel", "qacc", "qacc_warmstart", "ctrl", "xfrc_applied")
+
+
+def data_addresses(d: mujoco.MjData) -> np.ndarray:
+    """The addresses of ``d``'s ``MOVED_ARRAYS`` and of its warnings, in the order of the A_* rows."""
+    return np.array([getattr(d, name).ctypes.data for name in MOVED_ARRAYS] + [d.warning.lastinfo.ctypes.data],
+                    np.int64)
+
+
+STRUCT_BYTES_BOUND = 1 << 20  # an mjData struct (its inline statistics included) is far smaller
+
+
+class OwnData:
+    """Each car's data of its own model (``Fleet.own_models``): ``pointers`` (C ``mjData*``) and
+    ``addresses`` (``data_addresses`` of each).
+
+    The first car of each own model gets a wrapped ``mujoco.MjData``. The cars after it get a C
+    ``mjData`` from ``mj_makeData``: the wrapper builds a numpy view of each of its arrays, 0.5 ms a
+    car, where the C call takes 0.04 ms. Their arrays are found from the wrapped data of the same
+    model. An ``mjData``'s array pointers sit at the same place in every ``mjData``, and ``mj_makeData``
+    lays out the arrays the same way for every data of one model. The pointer fields follow the
+    inline ``energy`` array. Where a field is not found there, every car gets a wrapped data."""
+
+    SCAN_WORDS = 64  # pointer fields read after ``energy``: MuJoCo 3 and 4 have the moved ones in the first 16
+
+    def __init__(self, models: list[mujoco.MjModel]) -> None:
+        lib = _library()
+        fields_of: dict[int, list[int] | None] = {}  # per own model (id): its pointer fields, or None
+        self.wrapped: list[mujoco.MjData] = []  # held: their C data are freed with them
+        self._raw: list[int] = []  # freed by ``close``, or when this object goes
+        pointers, addresses = [], []
+        for m in models:
+            fields = fields_of.get(id(m))
+            if fields is None or lib is None:
+                d = mujoco.MjData(m)
+                if id(m) not in fields_of:
+                    fields_of[id(m)] = self._pointer_fields(d)
+                self.wrapped.append(d)
+                pointers.append(d._address)
+                addresses.append(data_addresses(d))
+                continue
+            raw = lib.mj_makeData(m._address)
+            if not raw:
+                raise MemoryError("mj_makeData could not allocate a car's own data")
+            self._raw.append(raw)
+            pointers.append(raw)
+            addresses.append([ctypes.c_uint64.from_address(raw + off).value for off in fields[:-1]] + [raw + fields[-1]])
+        self.pointers = np.array(pointers, np.int64)
+        self.addresses = np.array(addresses, np.int64)
+        self._finalizer = weakref.finalize(self, _delete_data, lib, self._raw)
+
+    @staticmethod
+    def _pointer_fields(d: mujoco.MjData) -> list[int] | None:
+        """Byte offsets in ``d``'s C struct of each ``MOVED_ARRAYS`` pointer, then of the warnings
+        (inline); None if one is not among the ``SCAN_WORDS`` words after ``energy``."""
+        start = d.energy.ctypes.data + d.energy.nbytes
+        if not 0 < start - d._address < STRUCT_BYTES_BOUND:  # not a view into the struct: do not guess
+            return None
+        words = np.frombuffer((ctypes.c_uint64 * OwnData.SCAN_WORDS).from_address(start), np.uint64)
+        offsets = []
+        for name in MOVED_ARRAYS:
+            hits = np.flatnonzero(words == getattr(d, name).ctypes.data)
+            if hits.size == 0:
+                return None
+            offsets.append(start - d._address + 8 * int(hits[0]))
+        return offsets + [d.warning.lastinfo.ctypes.data - d._address]
+
+    def close(self) -> None:
+        """Free the C data now (they are freed anyway when this object goes)."""
+        self._finalizer()
+
+
+def _delete_data(lib, pointers: list[int]) -> None:
+    for p in pointers:
+        lib.mj_deleteData(p)
+    pointers.clear()
 
 
 @functools.lru_cache(maxsize=1)
@@ -179,17 +272,12 @@ class FleetRun:
         rows = len(BODY_SIGNALS) + (len(CORNER_SIGNALS) * nc if full_log else 0)
         self.log = np.zeros((n, rows, chunk_samples))
         d = fleet.data
-        self.fleet_addr = self._addresses(d)
-        self.own_addr = np.array([self._addresses(o) for o in fleet.own_data], np.int64)
+        self.fleet_addr = data_addresses(d)
+        self.own_data = OwnData(fleet.own_models)
+        self.own_addr = self.own_data.addresses
         self.own_ptr = np.array([m._address for m in fleet.own_models], np.int64)
-        self.own_data_ptr = np.array([o._address for o in fleet.own_data], np.int64)
+        self.own_data_ptr = self.own_data.pointers
         self.own_warning = np.zeros((n, 2 * d.warning.number.shape[0]), np.int32)
-
-    @staticmethod
-    def _addresses(d: mujoco.MjData) -> np.ndarray:
-        """The data arrays ``step.move_state`` moves, in the order of its A_* rows."""
-        return np.array([d.qpos.ctypes.data, d.qvel.ctypes.data, d.qacc.ctypes.data, d.qacc_warmstart.ctypes.data,
-                         d.ctrl.ctypes.data, d.xfrc_applied.ctypes.data, d.warning.lastinfo.ctypes.data], np.int64)
 
     def run(self, road_z: np.ndarray, road_v: np.ndarray, step0: int, n_block: int) -> int:
         """``n_block`` steps from step ``step0``; ``road_z``/``road_v``: road × step (rows as in
@@ -201,6 +289,10 @@ class FleetRun:
             d.warning.number, d.warning.lastinfo, self.fleet_addr, self.cars, self.state, self.coef, self.eha,
             self.bus, self.own_ptr, self.own_data_ptr, self.own_addr, self.own_warning, road_z, road_v, step0,
             n_block, self.n_log, self.log, self.full_log))
+
+    def own_warning_counts(self, k: int) -> np.ndarray:
+        """Car k's count of each MuJoCo warning in its own model's data (as of its last impact)."""
+        return self.own_warning[k, 1::2]
 
     def diverged_car(self) -> int:
         return int(np.flatnonzero(self.state["diverged_at"] >= 0)[0])

@@ -323,10 +323,15 @@ def read_text_bounded(path: Path, limit: int = MAX_SCENARIO_BYTES) -> str:
 
 
 def load_raw(path: Path) -> dict[str, Any]:
-    """The scenario file's document (a fresh copy: callers may change it). Parsed once per version
-    of the file (path, size, modification time): a sweep loads its base for every case."""
+    """The scenario file's document (a fresh copy: callers may change it)."""
+    return copy.deepcopy(_shared_raw(path))
+
+
+def _shared_raw(path: Path) -> dict[str, Any]:
+    """The scenario file's document, parsed once per version of the file (path, size, modification
+    time): a sweep loads its base for every case. Shared: never change it (``apply_sets`` copies)."""
     stat = Path(path).stat()
-    return copy.deepcopy(_parsed_file(str(path), stat.st_size, stat.st_mtime_ns))
+    return _parsed_file(str(path), stat.st_size, stat.st_mtime_ns)
 
 
 @functools.lru_cache(maxsize=64)
@@ -399,14 +404,14 @@ def _one_line(exc: ValidationError) -> str:
 def load(name_or_path: str, sets: list[str] | None = None) -> tuple[ScenarioSpec, str]:
     """Validated scenario and its text (after ``--set``) from a path or shipped name."""
     path = resolve_path(name_or_path)
-    raw = apply_sets(load_raw(path), sets or [])
+    raw = apply_sets(_shared_raw(path), sets or [])
     return _checked(raw, path), yaml.safe_dump(raw, sort_keys=False)
 
 
 def load_spec(name_or_path: str, sets: list[str] | None = None) -> ScenarioSpec:
     """``load`` without the text (a sweep's cases: the YAML dump was a third of a case's set-up)."""
     path = resolve_path(name_or_path)
-    return _checked(apply_sets(load_raw(path), sets or []), path)
+    return _checked(apply_sets(_shared_raw(path), sets or []), path)
 
 
 def _checked(raw: dict, path: Path) -> ScenarioSpec:

@@ -48,9 +48,10 @@ class DivergenceError(RuntimeError):
 DIVERGED_TRAVEL_FACTOR = 1.5
 
 
-def divergence_message(name: str, time_s: float, fleet: Fleet, k: int) -> str:
-    """One line: the variant, the time of the log sample that caught it, MuJoCo's warnings, the state."""
-    warned = fleet.mujoco_warnings(k)
+def divergence_message(name: str, time_s: float, fleet: Fleet, k: int, own_counts: np.ndarray) -> str:
+    """One line: the variant, the time of the log sample that caught it, MuJoCo's warnings (the
+    fleet's, and ``own_counts`` of car k's own model), the state."""
+    warned = fleet.mujoco_warnings(k, own_counts)
     mujoco_part = f"MuJoCo: {'; '.join(warned)}; " if warned else ""
     return f"{name}: simulation diverged at t = {time_s:.4f} s ({mujoco_part}{fleet.state_summary(k)})"
 
@@ -290,7 +291,8 @@ def simulate_fleet(cfgs: list[SimConfig], variants: list[Variant], *, keep_trace
         stop = run.run(road_z, road_v, step0, n_chunk)
         if stop >= 0:
             k = run.diverged_car()
-            raise DivergenceError(divergence_message(variants[k].name, (step0 + stop + 1) * dt, fleet, k))
+            raise DivergenceError(divergence_message(variants[k].name, (step0 + stop + 1) * dt, fleet, k,
+                                                     run.own_warning_counts(k)))
         for sub0 in range(0, m_chunk, block):
             m_block = min(block, m_chunk - sub0)
             first = chunk0 + sub0

@@ -301,10 +301,9 @@ def run_case(base: str, assignments: list[str], variant: str) -> dict[str, Any]:
 
 
 def _case_inputs(base: str, assignments: list[str], variant: str):
-    """The run inputs of one case: its config and variant (raises what the case's faults raise)."""
-    spec = sc.load_spec(base, assignments)
-    if variant not in spec.variants:
-        spec = spec.model_copy(update={"variants": [variant], "expect": []})
+    """The run inputs of one case: its config and variant (raises what the case's faults raise).
+    Only the case's variant is built and checked: a row does not fail for a variant it does not run."""
+    spec = sc.load_spec(base, [*assignments, f"variants=[{variant}]", "expect=[]"])
     roads = _roads(json.dumps(spec.road.model_dump(by_alias=True), sort_keys=True), spec.model, spec.duration_s,
                    spec.vehicle.wheelbase_m, spec.vehicle.track_width_m)
     return sc.build_config(spec, roads=roads), sc.build_variant(spec, variant)

@@ -316,10 +316,10 @@ class Fleet:
         self.model = parent.compile()
         self.data = mujoco.MjData(self.model)
         # Each car's own model: end stops on, the fine step of an impact; its arena is small (its
-        # MjData holds one car for a step at a time, with at most a few end-stop constraints).
+        # data, ``engine.OwnData``, holds one car for a step at a time, with at most a few end-stop
+        # constraints).
         self.own_models = [compiled_model(model, p, timestep / impact_substeps, damped, OWN_MODEL_ARENA_BYTES)
                            for p, damped in zip(params, strut_damping)]
-        self.own_data = [mujoco.MjData(m) for m in self.own_models]
 
     def _prefixes(self, k: int) -> tuple[str, str]:
         """The prefixes car k's elements get in the fleet model: its group's, then its own."""
@@ -367,9 +367,10 @@ class Fleet:
         """Each tyre's load at rest (N): its corner's sprung weight and its wheel's."""
         return [c.static_load_n + self.params[k].unsprung_mass_kg * GRAVITY for c in self.corners_of(k)]
 
-    def mujoco_warnings(self, k: int) -> list[str]:
-        """MuJoCo's warnings raised so far in car k's run (the fleet's and its own model's), or []."""
-        counts = self.data.warning.number + self.own_data[k].warning.number
+    def mujoco_warnings(self, k: int, own_counts: np.ndarray) -> list[str]:
+        """MuJoCo's warnings raised so far in car k's run, or []: the fleet's, and ``own_counts``, the
+        counts of each warning in its own model's data."""
+        counts = self.data.warning.number + own_counts
         return [f"{mujoco.mjtWarning(w).name} ×{int(n)}" for w, n in enumerate(counts) if n > 0]
 
     def state_summary(self, k: int) -> str:

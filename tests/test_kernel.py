@@ -112,3 +112,41 @@ def test_a_borrowed_array_is_the_same_memory_without_a_reference_count():
 
     counted, view = meminfos(a)
     assert counted != 0 and view == 0
+
+
+@pytest.mark.parametrize("model", ["quarter_car", "half_car", "full_car"])
+def test_a_cars_own_data_from_mj_make_data_steps_as_a_wrapped_mjdata_does(model):
+    """The second car of an own model gets a C ``mjData`` (``engine.OwnData``), its arrays found from
+    the first car's wrapped data: through a step into an end stop (its constraint engaged, its warm
+    start used) both give the same state to the bit."""
+    import ctypes
+
+    from suspension.engine import MOVED_ARRAYS, OwnData, c_calls
+    from suspension.vehicle import OWN_MODEL_ARENA_BYTES, VehicleParams, compiled_model
+
+    m = compiled_model(model, VehicleParams(), 2e-4, False, OWN_MODEL_ARENA_BYTES)
+    own = OwnData([m, m])
+    assert len(own.wrapped) == 1 and own.pointers[1] != own.pointers[0]
+
+    def arrays(car):  # each moved array of the car's data, as numpy views of its memory
+        sizes = {"qpos": m.nq, "qvel": m.nv, "qacc": m.nv, "qacc_warmstart": m.nv, "ctrl": m.nu,
+                 "xfrc_applied": 6 * m.nbody}
+        return {name: np.ctypeslib.as_array((ctypes.c_double * sizes[name]).from_address(int(own.addresses[car, i])))
+                for i, name in enumerate(MOVED_ARRAYS)}
+
+    wrapped, raw = arrays(0), arrays(1)
+    assert np.array_equal(wrapped["qpos"], own.wrapped[0].qpos)
+    for a in (wrapped, raw):  # the strut past its stop and closing on it, a force on the strut
+        a["qpos"][-1] = 0.06
+        a["qvel"][-1] = -0.5
+        a["ctrl"][:] = 1.0e4
+    step1, step2, _ = c_calls()
+    for _ in range(3):
+        for car in (0, 1):
+            step1(int(m._address), int(own.pointers[car]))
+            step2(int(m._address), int(own.pointers[car]))
+    assert own.wrapped[0].nefc > 0  # the end stop's constraint was in the step
+    for name in MOVED_ARRAYS:
+        assert np.array_equal(wrapped[name], raw[name]), name
+    assert wrapped["qpos"][-1] != 0.06
+    own.close()
