@@ -327,11 +327,12 @@ def simulate_fleet(cfgs: list[SimConfig], variants: list[Variant], *, keep_trace
             info["engine_note"] = note
         ehas = setup.ehas
         if ehas:
-            info["eha_energy_residual_fraction"] = max(e.energy.residual_fraction for e in ehas)
+            accounts = [e.energy.as_dict() for e in ehas]
+            info["eha_energy_residual_fraction"] = max(a["residual_fraction"] for a in accounts)
             info["eha_bypass_m3_per_s_pa"] = ehas[0].params.hydraulic.bypass_m3_per_s_pa
-            for key in ehas[0].energy.as_dict():
+            for key in accounts[0]:
                 if key != "residual_fraction":
-                    info[f"eha_energy_{key}"] = float(sum(e.energy.as_dict()[key] for e in ehas))
+                    info[f"eha_energy_{key}"] = float(sum(a[key] for a in accounts))
         cs = run.state[k]
         struts = [StrutTotals(*(float(cs[f][corner]) for f in STRUT_TOTALS)) for corner in range(nc)]
         car = CarTotals(*(float(cs[f]) for f in CAR_TOTALS))
