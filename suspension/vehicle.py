@@ -149,10 +149,11 @@ def mjcf_path(model: str) -> Path:
 
 @functools.lru_cache(maxsize=16)
 def compiled_model(model: str, params: VehicleParams, timestep: float, strut_damping: bool,
-                   arena_bytes: int | None = None) -> mujoco.MjModel:
+                   arena_bytes: int | None = None, visuals: bool = True) -> mujoco.MjModel:
     """``build_model``, compiled once per parameter set in a process (an MjModel is never modified
-    here); ``arena_bytes`` sets the size of its MjData's arena (None: MuJoCo's default)."""
-    spec = configured_spec(model, params, timestep=timestep, strut_damping=strut_damping)
+    here); ``arena_bytes`` sets the size of its MjData's arena (None: MuJoCo's default); ``visuals``
+    as in ``configured_spec``."""
+    spec = configured_spec(model, params, timestep=timestep, strut_damping=strut_damping, visuals=visuals)
     if arena_bytes is not None:
         spec.memory = arena_bytes
     return spec.compile()
@@ -166,9 +167,13 @@ def build_model(model: str, params: VehicleParams, *, timestep: float, strut_dam
     return configured_spec(model, params, timestep=timestep, strut_damping=strut_damping).compile()
 
 
-def configured_spec(model: str, params: VehicleParams, *, timestep: float, strut_damping: bool) -> mujoco.MjSpec:
-    """The model's MjSpec with ``params`` applied, not yet compiled."""
+def configured_spec(model: str, params: VehicleParams, *, timestep: float, strut_damping: bool,
+                    visuals: bool = True) -> mujoco.MjSpec:
+    """The model's MjSpec with ``params`` applied, not yet compiled. ``visuals`` False drops what only
+    draws the car (``without_visuals``): the same dynamics, bit for bit, in less of MuJoCo's time."""
     spec = _parsed_spec(model).copy()
+    if not visuals:
+        without_visuals(spec)
     spec.option.timestep = timestep
     body = _find(spec.body, "body", "body")
     struts = corners(model, params)
@@ -198,6 +203,18 @@ def configured_spec(model: str, params: VehicleParams, *, timestep: float, strut
             else:  # MuJoCo before 3.8: a scalar
                 bar.stiffness = k_bar / t ** 2
     return spec
+
+
+def without_visuals(spec: mujoco.MjSpec) -> None:
+    """Delete the spec's geoms, sites and lights. They only draw the car: contacts are off (the tyre
+    is a force from the road) and the inertias are given, not taken from the geoms, so the dynamics
+    do not change. Without them MuJoCo's kinematics skip their poses: a tenth of a fleet's MuJoCo
+    step (256 quarter cars: 0.305–0.328 → 0.278–0.290 µs per car-step, four of five alternating
+    rounds)."""
+    if spec.compiler.inertiafromgeom != mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE:
+        raise VehicleError("the vehicle MJCF must give its inertias (compiler inertiafromgeom=\"false\")")
+    for element in [*spec.geoms, *spec.sites, *spec.lights]:
+        spec.delete(element)
 
 
 @functools.lru_cache(maxsize=8)
@@ -305,7 +322,8 @@ class Fleet:
         for first in range(0, len(params), self._group_size):
             group = empty_spec()
             for k in range(first, min(len(params), first + self._group_size)):
-                child = configured_spec(model, params[k], timestep=timestep, strut_damping=strut_damping[k])
+                child = configured_spec(model, params[k], timestep=timestep, strut_damping=strut_damping[k],
+                                        visuals=False)
                 for c in self.corners:
                     child.joint(f"strut_{c}").limited = mujoco.mjtLimited.mjLIMITED_FALSE
                 # Every car at the same place (contacts are off, so they do not meet): a car's world
@@ -318,8 +336,8 @@ class Fleet:
         # Each car's own model: end stops on, the fine step of an impact; its arena is small (its
         # data, ``engine.OwnData``, holds one car for a step at a time, with at most a few end-stop
         # constraints).
-        self.own_models = [compiled_model(model, p, timestep / impact_substeps, damped, OWN_MODEL_ARENA_BYTES)
-                           for p, damped in zip(params, strut_damping)]
+        self.own_models = [compiled_model(model, p, timestep / impact_substeps, damped, OWN_MODEL_ARENA_BYTES,
+                                          visuals=False) for p, damped in zip(params, strut_damping)]
 
     def _prefixes(self, k: int) -> tuple[str, str]:
         """The prefixes car k's elements get in the fleet model: its group's, then its own."""

@@ -216,3 +216,37 @@ def test_default_scenario_metrics_are_pinned(engine):
         got = simulate(cfg, sc.build_variant(spec, name), keep_traces=False, engine=engine).metrics
         for key, value in expected.items():
             assert got[key] == pytest.approx(value, rel=1e-9, abs=1e-12), (name, key)
+
+
+@pytest.mark.parametrize("model", ["quarter_car", "half_car", "full_car"])
+def test_a_car_without_its_visuals_has_the_same_dynamics_bit_for_bit(model):
+    """Fleets and own models drop the geoms, sites and lights (``vehicle.without_visuals``): through
+    a run with strut forces, wheel forces and an end stop engaged, the state is that of the MJCF's
+    model to the last bit."""
+    import mujoco
+
+    from suspension.vehicle import VehicleError, _parsed_spec, compiled_model, without_visuals
+
+    p = VehicleParams()
+    drawn, bare = (compiled_model(model, p, 2e-4, True, visuals=v) for v in (True, False))
+    assert drawn.ngeom > 0 and bare.ngeom == bare.nsite == bare.nlight == 0
+    data = [mujoco.MjData(m) for m in (drawn, bare)]
+    rng = np.random.default_rng(3)
+    engaged = 0
+    for step in range(400):
+        ctrl = rng.normal(0.0, 4e3, drawn.nu)
+        push = rng.normal(0.0, 2e3, drawn.nbody)
+        for m, d in zip((drawn, bare), data):
+            d.ctrl[:] = ctrl
+            d.xfrc_applied[:, 2] = push
+            if step == 0:
+                d.qvel[-1] = 3.0  # the last strut driven into its stop
+            mujoco.mj_step(m, d)
+            engaged = max(engaged, d.nefc)
+    assert engaged > 0  # the end stop's constraint was in the run
+    for field in ("qpos", "qvel", "qacc"):
+        assert np.array_equal(getattr(data[0], field), getattr(data[1], field)), field
+    spec = _parsed_spec(model).copy()
+    spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_TRUE
+    with pytest.raises(VehicleError, match="inertiafromgeom"):
+        without_visuals(spec)
