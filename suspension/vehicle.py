@@ -217,6 +217,17 @@ def without_visuals(spec: mujoco.MjSpec) -> None:
         spec.delete(element)
 
 
+def has_velocity_dependent_forces(model: mujoco.MjModel) -> bool:
+    """Whether any of MuJoCo's own forces depends on velocity: joint or tendon damping, or an actuator
+    whose force does (a gain or bias other than a plain motor's)."""
+    if model.dof_damping.any() or model.tendon_damping.any():
+        return True
+    plain_motor = ((model.actuator_gaintype == mujoco.mjtGain.mjGAIN_FIXED)
+                   & (model.actuator_biastype == mujoco.mjtBias.mjBIAS_NONE)
+                   & (model.actuator_dyntype == mujoco.mjtDyn.mjDYN_NONE))
+    return not plain_motor.all()
+
+
 @functools.lru_cache(maxsize=8)
 def _parsed_spec(model: str) -> mujoco.MjSpec:
     """The shipped MJCF parsed once per process (``configured_spec`` works on copies)."""
@@ -332,6 +343,11 @@ class Fleet:
                 group.worldbody.add_frame(pos=[0.0, 0.0, 0.0]).attach_body(child.body("body"), self._prefixes(k)[1], "")
             parent.attach(group, frame=parent.worldbody.add_frame(pos=[0.0, 0.0, 0.0]), prefix=self._prefixes(first)[0])
         self.model = parent.compile()
+        if not has_velocity_dependent_forces(self.model):
+            # The cars' damping is all outside MuJoCo (their EHAs): the implicit integrator's
+            # velocity derivatives are zero, so its step is semi-implicit Euler's, bit for bit, plus
+            # the work of forming and factoring them (a ninth of the fleet's MuJoCo step).
+            self.model.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
         self.data = mujoco.MjData(self.model)
         # Each car's own model: end stops on, the fine step of an impact; its arena is small (its
         # data, ``engine.OwnData``, holds one car for a step at a time, with at most a few end-stop

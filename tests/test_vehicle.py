@@ -250,3 +250,27 @@ def test_a_car_without_its_visuals_has_the_same_dynamics_bit_for_bit(model):
     spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_TRUE
     with pytest.raises(VehicleError, match="inertiafromgeom"):
         without_visuals(spec)
+
+
+@pytest.mark.parametrize("name", ["iso8608_c_72kmh", "half_car_speed_bump_20kmh", "full_car_pothole_left_40kmh"])
+def test_a_fleet_with_no_damping_in_mujoco_steps_by_euler_with_the_same_numbers(name):
+    """EHA cars leave MuJoCo no velocity-dependent force, so their fleet integrates by semi-implicit
+    Euler; beside a passive car (a damper in MuJoCo) the fleet keeps the implicit integrator. The
+    EHA car's numbers are the same to the bit either way, end-stop impacts included."""
+    import mujoco
+
+    from suspension.sim import simulate_fleet
+    from suspension.vehicle import Fleet
+
+    spec, _ = sc.load(name, ["duration_s=1.2", "expect=[]", *(["road.x_m=5"] if "bump" in name else [])])
+    cfg = sc.build_config(spec)
+    eha, passive = sc.build_variant(spec, "improved"), Variant("passive", "passive")
+    p = cfg.vehicle
+    integrators = [Fleet(cfg.model, [p] * 2, timestep=cfg.physics_dt, strut_damping=damped).model.opt.integrator
+                   for damped in ([False, False], [False, True])]
+    assert integrators == [mujoco.mjtIntegrator.mjINT_EULER, mujoco.mjtIntegrator.mjINT_IMPLICITFAST]
+    alone = simulate(cfg, eha, keep_traces=False)
+    beside = simulate_fleet([cfg, cfg], [eha, passive])[0]
+    assert beside.metrics == alone.metrics
+    if "bump" in name:
+        assert alone.metrics["end_stop_time_fraction"] > 0  # stepped on its own model at the stops
