@@ -208,24 +208,26 @@ def configured_spec(model: str, params: VehicleParams, *, timestep: float, strut
 def without_visuals(spec: mujoco.MjSpec) -> None:
     """Delete the spec's geoms, sites and lights. They only draw the car: contacts are off (the tyre
     is a force from the road) and the inertias are given, not taken from the geoms, so the dynamics
-    do not change. Without them MuJoCo's kinematics skip their poses: a tenth of a fleet's MuJoCo
-    step (256 quarter cars: 0.305–0.328 → 0.278–0.290 µs per car-step, four of five alternating
-    rounds)."""
+    do not change. Without them MuJoCo's kinematics skip their poses, about a tenth of a fleet's
+    MuJoCo step (docs/performance.md)."""
     if spec.compiler.inertiafromgeom != mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE:
         raise VehicleError("the vehicle MJCF must give its inertias (compiler inertiafromgeom=\"false\")")
     for element in [*spec.geoms, *spec.sites, *spec.lights]:
         spec.delete(element)
 
 
-def has_velocity_dependent_forces(model: mujoco.MjModel) -> bool:
-    """Whether any of MuJoCo's own forces depends on velocity: joint or tendon damping, or an actuator
-    whose force does (a gain or bias other than a plain motor's)."""
-    if model.dof_damping.any() or model.tendon_damping.any():
-        return True
-    plain_motor = ((model.actuator_gaintype == mujoco.mjtGain.mjGAIN_FIXED)
-                   & (model.actuator_biastype == mujoco.mjtBias.mjBIAS_NONE)
-                   & (model.actuator_dyntype == mujoco.mjtDyn.mjDYN_NONE))
-    return not plain_motor.all()
+def euler_is_exact(model: mujoco.MjModel) -> bool:
+    """Whether semi-implicit Euler steps ``model`` to the bit as the implicit integrator does: nothing
+    in MuJoCo depends on velocity (no joint or tendon damping, only plain motors), so the implicit
+    integrator's derivatives are zero, and nothing is constrained (no limits, friction loss or
+    equality; contacts off), so both solve the same system the same way."""
+    plain_motors = ((model.actuator_gaintype == mujoco.mjtGain.mjGAIN_FIXED)
+                    & (model.actuator_biastype == mujoco.mjtBias.mjBIAS_NONE)
+                    & (model.actuator_dyntype == mujoco.mjtDyn.mjDYN_NONE)).all()
+    unconstrained = (not model.jnt_limited.any() and not model.tendon_limited.any() and model.neq == 0
+                     and not model.dof_frictionloss.any() and not model.tendon_frictionloss.any()
+                     and (model.ngeom == 0 or model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT))
+    return bool(plain_motors and unconstrained and not model.dof_damping.any() and not model.tendon_damping.any())
 
 
 @functools.lru_cache(maxsize=8)
@@ -343,10 +345,10 @@ class Fleet:
                 group.worldbody.add_frame(pos=[0.0, 0.0, 0.0]).attach_body(child.body("body"), self._prefixes(k)[1], "")
             parent.attach(group, frame=parent.worldbody.add_frame(pos=[0.0, 0.0, 0.0]), prefix=self._prefixes(first)[0])
         self.model = parent.compile()
-        if not has_velocity_dependent_forces(self.model):
-            # The cars' damping is all outside MuJoCo (their EHAs): the implicit integrator's
-            # velocity derivatives are zero, so its step is semi-implicit Euler's, bit for bit, plus
-            # the work of forming and factoring them (a ninth of the fleet's MuJoCo step).
+        if euler_is_exact(self.model):
+            # EHA cars: their damping is the EHAs', outside MuJoCo, and the fleet has no end stops.
+            # Euler saves forming and factoring the implicit integrator's (zero) derivatives, about
+            # a ninth of the fleet's MuJoCo step (docs/performance.md).
             self.model.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
         self.data = mujoco.MjData(self.model)
         # Each car's own model: end stops on, the fine step of an impact; its arena is small (its

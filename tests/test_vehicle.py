@@ -260,15 +260,17 @@ def test_a_fleet_with_no_damping_in_mujoco_steps_by_euler_with_the_same_numbers(
     import mujoco
 
     from suspension.sim import simulate_fleet
-    from suspension.vehicle import Fleet
+    from suspension.vehicle import Fleet, euler_is_exact
 
     spec, _ = sc.load(name, ["duration_s=1.2", "expect=[]", *(["road.x_m=5"] if "bump" in name else [])])
     cfg = sc.build_config(spec)
     eha, passive = sc.build_variant(spec, "improved"), Variant("passive", "passive")
     p = cfg.vehicle
-    integrators = [Fleet(cfg.model, [p] * 2, timestep=cfg.physics_dt, strut_damping=damped).model.opt.integrator
-                   for damped in ([False, False], [False, True])]
-    assert integrators == [mujoco.mjtIntegrator.mjINT_EULER, mujoco.mjtIntegrator.mjINT_IMPLICITFAST]
+    fleets = [Fleet(cfg.model, [p] * 2, timestep=cfg.physics_dt, strut_damping=damped)
+              for damped in ([False, False], [False, True])]
+    assert [f.model.opt.integrator for f in fleets] == [mujoco.mjtIntegrator.mjINT_EULER,
+                                                        mujoco.mjtIntegrator.mjINT_IMPLICITFAST]
+    assert not euler_is_exact(fleets[0].own_models[0])  # its end stops are constraints: it stays implicit
     alone = simulate(cfg, eha, keep_traces=False)
     beside = simulate_fleet([cfg, cfg], [eha, passive])[0]
     assert beside.metrics == alone.metrics
