@@ -276,3 +276,28 @@ def test_a_fleet_with_no_damping_in_mujoco_steps_by_euler_with_the_same_numbers(
     assert beside.metrics == alone.metrics
     if "bump" in name:
         assert alone.metrics["end_stop_time_fraction"] > 0  # stepped on its own model at the stops
+
+
+def test_fleets_built_by_several_threads_at_once_do_not_deadlock():
+    """Each sweep worker builds fleets, and each fleet first keeps MuJoCo's warnings quiet. MuJoCo's
+    callback setter deadlocks two threads that call it at once (it waits for the GIL under a lock of
+    its own); forced GIL switches made that happen in 7 of 10 processes. Five processes of eight
+    threads each must all finish."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = ("import sys, threading\n"
+              "sys.setswitchinterval(1e-6)\n"
+              "from suspension import vehicle\n"
+              "barrier = threading.Barrier(8)\n"
+              "def build():\n"
+              "    barrier.wait()\n"
+              "    vehicle.silence_mujoco_warnings()\n"
+              "threads = [threading.Thread(target=build) for _ in range(8)]\n"
+              "[t.start() for t in threads]\n"
+              "[t.join() for t in threads]\n")
+    root = Path(__file__).resolve().parent.parent
+    for _ in range(5):
+        done = subprocess.run([sys.executable, "-c", script], cwd=root, timeout=60, capture_output=True)
+        assert done.returncode == 0, done.stderr.decode()[-500:]
