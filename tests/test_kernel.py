@@ -150,3 +150,25 @@ def test_a_cars_own_data_from_mj_make_data_steps_as_a_wrapped_mjdata_does(model)
         assert np.array_equal(wrapped[name], raw[name]), name
     assert wrapped["qpos"][-1] != 0.06
     own.close()
+
+
+def test_own_data_falls_back_to_wrapped_data_where_the_struct_offsets_are_not_found(monkeypatch):
+    """Where the moved arrays' pointers are not among the words read after ``energy`` (another
+    MuJoCo's layout), every car gets a wrapped ``MjData``, and a fleet's cars still give their runs
+    alone."""
+    from suspension import engine
+    from suspension.sim import simulate_fleet
+    from suspension.vehicle import Fleet
+
+    monkeypatch.setattr(engine.OwnData, "SCAN_WORDS", 0)  # nothing is read: no field is found
+    spec, _ = sc.load("speed_bump_20kmh", ["road.x_m=5", "duration_s=2", "log_hz=1000"])
+    cfg = sc.build_config(spec)
+    variants = [sc.build_variant(spec, v) for v in ("baseline", "improved")]
+    fleet = Fleet(cfg.model, [cfg.vehicle] * 2, timestep=cfg.physics_dt, strut_damping=[False, False])
+    own = engine.OwnData(fleet.own_models)
+    assert len(own.wrapped) == 2 and not own._raw
+    together = simulate_fleet([cfg, cfg], variants)
+    for v, got in zip(variants, together):
+        alone = simulate(cfg, v, keep_traces=False)
+        assert got.metrics == alone.metrics
+        assert alone.metrics["end_stop_time_fraction"] > 0  # the own data were used
