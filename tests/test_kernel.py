@@ -149,6 +149,14 @@ def test_a_cars_own_data_from_mj_make_data_steps_as_a_wrapped_mjdata_does(model)
     for name in MOVED_ARRAYS:
         assert np.array_equal(wrapped[name], raw[name]), name
     assert wrapped["qpos"][-1] != 0.06
+    # The equality above would hold trivially if the C data's arrays were the wrapped data's memory:
+    # one more step of the C data alone moves its arrays, and leaves the wrapped data's as they were.
+    before = {name: a.copy() for name, a in wrapped.items()}
+    step1(int(m._address), int(own.pointers[1]))
+    step2(int(m._address), int(own.pointers[1]))
+    assert not np.array_equal(raw["qpos"], before["qpos"])
+    for name in MOVED_ARRAYS:
+        assert np.array_equal(wrapped[name], before[name]), name
     own.close()
 
 
