@@ -286,18 +286,18 @@ def _find(getter, kind: str, name: str):
     return element
 
 
-def silence_mujoco_warnings() -> None:
-    """Keep MuJoCo's warnings off stderr and out of a ``MUJOCO_LOG.TXT`` in the working folder: a run
-    reads them from ``MjData.warning`` and stops as diverged (``Vehicle.mujoco_warnings``). Safe to
-    call from several threads at once (a sweep's workers each build fleets)."""
-    with _CALLBACK_LOCK:
-        _install_silent_warning_handler()
-
-
 # MuJoCo's callback setters hold a lock of their own while they run Python code: two threads setting
 # one at once deadlock, one holding that lock and waiting for the GIL, the other holding the GIL and
 # waiting for that lock (seen in a two-worker sweep). A Python lock waits without the GIL.
 _CALLBACK_LOCK = threading.Lock()
+
+
+def silence_mujoco_warnings() -> None:
+    """Keep MuJoCo's warnings off stderr and out of a ``MUJOCO_LOG.TXT`` in the working folder: a run
+    reads them from ``MjData.warning`` and stops as diverged (``Fleet.mujoco_warnings``). Safe to
+    call from several threads at once (a sweep's workers each build fleets)."""
+    with _CALLBACK_LOCK:
+        _install_silent_warning_handler()
 
 
 @functools.lru_cache(maxsize=1)
