@@ -91,6 +91,7 @@ def _mujoco_steps_alone(model, data, steps: int, threads: int = 1) -> float:
     copies = [data] + [mujoco.MjData(model) for _ in range(threads - 1)]
     for d in copies[1:]:
         d.xfrc_applied[:] = data.xfrc_applied
+        d.qfrc_applied[:] = data.qfrc_applied
     loop(step1, step2, model._address, data._address, 1)  # compiles; not timed
     workers = [threading.Thread(target=loop, args=(step1, step2, model._address, d._address, steps)) for d in copies]
     t0 = time.perf_counter()
@@ -215,19 +216,20 @@ def batch(n: int, duration: float) -> dict:
 
 def fleet_floor(n: int, duration: float, physics_dt: float = 2e-4, threads: int = 1) -> dict:
     """MuJoCo's own floor for a fleet: N quarter cars in one model (``vehicle.Fleet``), resting at
-    mid-stroke on a constant wheel force equal to their weight, stepped by ``mj_step1`` +
+    mid-stroke on a constant wheel force equal to their weight, given as our step gives the tyres'
+    (generalized forces: up on the heave, down on the strut), stepped by ``mj_step1`` +
     ``mj_step2`` from a numba loop and nothing else; ``threads`` such fleets at once (every core
     busy, as in a sweep), counted together."""
-    import mujoco
-
     from suspension.vehicle import GRAVITY, Fleet, VehicleParams
 
     p = VehicleParams()
     fleet = Fleet("quarter_car", [p] * n, timestep=physics_dt, strut_damping=[False] * n)
     data = fleet.data
     for k in range(n):
-        wheel = mujoco.mj_name2id(fleet.model, mujoco.mjtObj.mjOBJ_BODY, fleet.element_name(k, "wheel_corner"))
-        data.xfrc_applied[wheel, 2] = (p.sprung_mass_kg + p.unsprung_mass_kg) * GRAVITY
+        layout = fleet.layout(k)
+        weight = (p.sprung_mass_kg + p.unsprung_mass_kg) * GRAVITY
+        data.qfrc_applied[layout["v0"] + layout["v_heave"]] = weight
+        data.qfrc_applied[layout["v0"] + layout["v_strut"][0]] = -weight
     steps = int(round(duration / physics_dt))
     wall = _mujoco_steps_alone(fleet.model, data, steps, threads)
     return {"wall_s": wall, "sim_s": duration * n * threads, "steps": steps * n * threads, "vehicles": n * threads,

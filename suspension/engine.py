@@ -58,7 +58,7 @@ def c_calls():
 
 # The MjData arrays ``step.move_state`` moves, in the order of its A_* rows; the last row is the
 # inline array of MuJoCo's warnings, (lastinfo, number) pairs.
-MOVED_ARRAYS = ("qpos", "qvel", "qacc", "qacc_warmstart", "ctrl", "xfrc_applied")
+MOVED_ARRAYS = ("qpos", "qvel", "qacc", "qacc_warmstart", "qfrc_applied")
 
 
 def data_addresses(d: mujoco.MjData) -> np.ndarray:
@@ -285,7 +285,7 @@ class FleetRun:
         d, m = self.fleet.data, self.fleet.model
         step1, step2, move = c_calls()
         return int(self.functions.run_fleet(
-            step1, step2, move, m._address, d._address, d.qpos, d.qvel, d.qacc, d.xfrc_applied, d.ctrl,
+            step1, step2, move, m._address, d._address, d.qpos, d.qvel, d.qacc, d.qfrc_applied,
             d.warning.number, d.warning.lastinfo, self.fleet_addr, self.cars, self.state, self.coef, self.eha,
             self.bus, self.own_ptr, self.own_data_ptr, self.own_addr, self.own_warning, road_z, road_v, step0,
             n_block, self.n_log, self.log, self.full_log))

@@ -72,14 +72,14 @@ C4 = (MAX_CORNERS,)
 # The full car's LQR reads, per step: the four travels, the four tyre deflections, the body's
 # heave, pitch and roll rates and the four wheels' velocities (``control.design_full_car_lqr``).
 LQR_MEASURES = 15
-# One car of a fleet: where its state lives — indices in the car's own model (its bodies from 1),
-# which in the fleet model sit at the block offsets q0, v0, u0 and b0 (+ local index) — its tyres
-# and geometry, the row of the fleet's road arrays each wheel reads (cars on one road share a row),
-# its actuator kind, controller and step counts.
+# One car of a fleet: where its state lives — indices in the car's own model, which in the fleet
+# model sit at the block offsets q0 and v0 (+ local index) — its tyres and geometry, the row of the
+# fleet's road arrays each wheel reads (cars on one road share a row), its actuator kind,
+# controller and step counts.
 CAR = np.dtype([
-    ("n_corners", i8), ("q0", i8), ("v0", i8), ("u0", i8), ("b0", i8), ("nq", i8), ("nv", i8), ("nu", i8), ("nb", i8),
+    ("n_corners", i8), ("q0", i8), ("v0", i8), ("nq", i8), ("nv", i8),
     ("q_heave", i8), ("v_heave", i8), ("q_pitch", i8), ("v_pitch", i8), ("q_roll", i8), ("v_roll", i8),
-    ("q_strut", i8, C4), ("v_strut", i8, C4), ("wheel", i8, C4), ("actuator", i8, C4), ("road", i8, C4),
+    ("q_strut", i8, C4), ("v_strut", i8, C4), ("road", i8, C4),
     ("arm", f8, C4), ("lateral", f8, C4), ("deflection0", f8, C4), ("tyre_static", f8, C4),
     ("tyre_k", f8, C4), ("tyre_c", f8, C4), ("c_bypass", f8, C4),
     ("wheel_drop", f8), ("stroke", f8), ("reach", f8), ("at_stop", f8),

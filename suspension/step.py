@@ -82,7 +82,7 @@ CORNER_ROWS = len(CORNER_SIGNALS)
         "eha_pressure", "eha_pump_flow", "eha_power", "eha_temperature", "eha_relief_flow", "eha_at_current_limit",
         "eha_at_speed_limit", "eha_speed_reference_clamped", "eha_derated", "eha_bus_voltage"))
 KIND_PASSIVE, KIND_IDEAL, KIND_EHA = 0, 1, 2
-WARN_BADQPOS, WARN_BADQVEL, WARN_BADQACC, WARN_BADCTRL = 3, 4, 5, 6  # mujoco.mjtWarning (tested)
+WARN_BADQPOS, WARN_BADQVEL, WARN_BADQACC = 3, 4, 5  # mujoco.mjtWarning (tested)
 SKYHOOK, GROUNDHOOK, HYBRID, LQR, FULL_CAR_LQR, CUSTOM = 0, 1, 2, 3, 4, -1
 DOUBLE = 8  # bytes
 
@@ -437,16 +437,29 @@ def wheel_height(q, car, k, att):
 
 
 @jit
+def wheel_jacobian(q, car, k, att):
+    """The partial derivatives of ``wheel_height`` of wheel k by the pitch θ, the roll φ and the
+    strut's travel s (by the heave z it is 1): −x·cos θ + (drop + s)·sin θ·cos φ − y·sin θ·sin φ (m/rad),
+    cos θ·(y·cos φ + (drop + s)·sin φ) (m/rad) and −cos θ·cos φ. The wheel's vertical velocity is
+    this row times the velocities, and a vertical force F on the wheel is F times it in generalized
+    forces (virtual work). On the quarter car (0, 0, −1)."""
+    if car["q_pitch"] < 0:
+        return 0.0, 0.0, -1.0
+    sth, cth, sph, cph = att
+    h, y = car["wheel_drop"] + q[car["q0"] + car["q_strut"][k]], car["lateral"][k]
+    return -car["arm"][k] * cth + h * sth * cph - y * sth * sph, cth * (y * cph + h * sph), -cth * cph
+
+
+@jit
 def wheel_velocity(q, v, car, k, att):
-    """Absolute vertical velocity of wheel k (m/s): the time derivative of ``wheel_height``."""
-    q0, v0 = car["q0"], car["v0"]
+    """Absolute vertical velocity of wheel k (m/s): the time derivative of ``wheel_height``,
+    ``wheel_jacobian`` times the velocities."""
+    v0 = car["v0"]
     if car["q_pitch"] < 0:
         return v[v0 + car["v_heave"]] - v[v0 + car["v_strut"][k]]
-    sth, cth, sph, cph = att
-    w, wr = v[v0 + car["v_pitch"]], roll_rate(v, car)
-    h, sd, y = car["wheel_drop"] + q[q0 + car["q_strut"][k]], v[v0 + car["v_strut"][k]], car["lateral"][k]
-    return (v[v0 + car["v_heave"]] - car["arm"][k] * cth * w + h * sth * w * cph - sd * cth * cph
-            + (cth * wr * (y * cph + h * sph) - y * sth * w * sph))
+    by_pitch, by_roll, by_strut = wheel_jacobian(q, car, k, att)
+    return (v[v0 + car["v_heave"]] + by_pitch * v[v0 + car["v_pitch"]] + by_roll * roll_rate(v, car)
+            + by_strut * v[v0 + car["v_strut"][k]])
 
 
 @jit
@@ -466,18 +479,37 @@ def mount_velocity(v, car, k, att):
 
 
 @jit
-def apply_tyres(q, v, xfrc, car, cs, road_z, road_v, j, att):
-    """Point-follower tyres that can only push: F = k·(static deflection + z_road − z_wheel) +
-    c·(ż_road − ż_wheel), floored at 0, on each wheel body (N); wheel k's road is row
-    ``car["road"][k]`` of ``road_z``/``road_v`` (road × step); ``att``: ``attitude(q, car)``."""
+def tyre_loads(q, v, car, cs, road_z, road_v, j, att):
+    """Point-follower tyres that can only push: ``cs["tyre_load"]`` F = k·(static deflection +
+    z_road − z_wheel) + c·(ż_road − ż_wheel), floored at 0 (N, up on the wheel); wheel k's road is
+    row ``car["road"][k]`` of ``road_z``/``road_v`` (road × step); ``att``: ``attitude(q, car)``."""
     for k in range(car["n_corners"]):
         zw = wheel_height(q, car, k, att)
         vw = wheel_velocity(q, v, car, k, att)
         row = car["road"][k]
         f = car["tyre_k"][k] * (car["deflection0"][k] + road_z[row, j] - zw) + car["tyre_c"][k] * (road_v[row, j] - vw)
-        f = f if f > 0.0 else 0.0
-        cs["tyre_load"][k] = f
-        xfrc[car["b0"] + car["wheel"][k], 2] = f
+        cs["tyre_load"][k] = f if f > 0.0 else 0.0
+
+
+@jit
+def load_forces(q, qfrc, car, cs, att):
+    """The car's applied generalized forces (``qfrc``, MjData.qfrc_applied of its block): each tyre
+    load up on its wheel through ``wheel_jacobian`` (N on the heave and the struts, N·m on pitch and
+    roll), and each strut's force ``cs["forces"]`` on its strut (N, + = extension)."""
+    v0 = car["v0"]
+    heave = pitch = roll = 0.0
+    for k in range(car["n_corners"]):
+        f = cs["tyre_load"][k]
+        by_pitch, by_roll, by_strut = wheel_jacobian(q, car, k, att)
+        heave += f
+        pitch += by_pitch * f
+        roll += by_roll * f
+        qfrc[v0 + car["v_strut"][k]] = by_strut * f + cs["forces"][k]
+    qfrc[v0 + car["v_heave"]] = heave
+    if car["v_pitch"] >= 0:
+        qfrc[v0 + car["v_pitch"]] = pitch
+    if car["v_roll"] >= 0:
+        qfrc[v0 + car["v_roll"]] = roll
 
 
 @jit
@@ -567,21 +599,16 @@ def near_end_stop(qpos, qvel, car):
 
 # Rows of ``aux_addr`` / ``fleet_addr``: the data arrays moved between a car's block of the fleet and
 # its own model.
-A_QPOS, A_QVEL, A_QACC, A_WARMSTART, A_CTRL, A_XFRC, A_WARNING = range(7)
+A_QPOS, A_QVEL, A_QACC, A_WARMSTART, A_QFRC, A_WARNING = range(6)
 
 
 @jit
 def move_state(memcpy, to_addr, from_addr, to_own, car, fields):
     """Copy the listed arrays of car's block between the fleet data and its own data."""
     for f in fields:
-        if f == A_QPOS or f == A_QVEL or f == A_QACC or f == A_WARMSTART:
-            first = car["q0"] if f == A_QPOS else car["v0"]
-            size = car["nq"] if f == A_QPOS else car["nv"]
-            own, fleet = 0, first
-        elif f == A_CTRL:
-            own, fleet, size = 0, car["u0"], car["nu"]
-        else:  # xfrc_applied: 6 per body, the own model's bodies from 1
-            own, fleet, size = 6, 6 * (car["b0"] + 1), 6 * car["nb"]
+        own = 0
+        fleet = car["q0"] if f == A_QPOS else car["v0"]
+        size = car["nq"] if f == A_QPOS else car["nv"]
         # int(): the interpreted run hands ctypes plain ints, not numpy's
         if to_own:
             memcpy(int(to_addr[f] + DOUBLE * own), int(from_addr[f] + DOUBLE * fleet), int(DOUBLE * size))
@@ -590,7 +617,7 @@ def move_state(memcpy, to_addr, from_addr, to_own, car, fields):
 
 
 @jit
-def impact_steps(mj_step1, mj_step2, memcpy, own_m, own_d, own_addr, fleet_addr, qpos, qvel, xfrc, car, cs, road_z,
+def impact_steps(mj_step1, mj_step2, memcpy, own_m, own_d, own_addr, fleet_addr, qpos, qvel, qfrc, car, cs, road_z,
                  road_v, j, own_warning):
     """Integrate a car that starts near an end stop on its own model (end stops on, step dt/impact_k)
     in ``impact_k`` steps, its strut forces held and its tyres recomputed on the step's road; its
@@ -600,8 +627,10 @@ def impact_steps(mj_step1, mj_step2, memcpy, own_m, own_d, own_addr, fleet_addr,
     mj_step2(own_m, own_d)
     for _ in range(car["impact_k"] - 1):
         move_state(memcpy, fleet_addr, own_addr, False, car, (A_QPOS, A_QVEL))
-        apply_tyres(qpos, qvel, xfrc, car, cs, road_z, road_v, j, attitude(qpos, car))
-        move_state(memcpy, own_addr, fleet_addr, True, car, (A_XFRC,))
+        att = attitude(qpos, car)
+        tyre_loads(qpos, qvel, car, cs, road_z, road_v, j, att)
+        load_forces(qpos, qfrc, car, cs, att)
+        move_state(memcpy, own_addr, fleet_addr, True, car, (A_QFRC,))
         mj_step1(own_m, own_d)
         mj_step2(own_m, own_d)
     move_state(memcpy, fleet_addr, own_addr, False, car, (A_QPOS, A_QVEL, A_QACC, A_WARMSTART))
@@ -700,15 +729,13 @@ def log_sample(qpos, qvel, car, cs, coef, eha, road_z, j, log, i, full_log):
 
 @jit
 def warning_is_cars(w, index, car):
-    """Whether MuJoCo's fleet warning ``w`` concerns this car: a bad position, velocity, acceleration
-    or control names the first bad element (``index``: a qpos, dof or actuator index of the fleet),
-    which lies in one car's block; any other warning concerns the whole fleet, so every car."""
+    """Whether MuJoCo's fleet warning ``w`` concerns this car: a bad position, velocity or
+    acceleration names the first bad element (``index``: a qpos or dof index of the fleet), which
+    lies in one car's block; any other warning concerns the whole fleet, so every car."""
     if w == WARN_BADQPOS:
         return car["q0"] <= index < car["q0"] + car["nq"]
     if w == WARN_BADQVEL or w == WARN_BADQACC:
         return car["v0"] <= index < car["v0"] + car["nv"]
-    if w == WARN_BADCTRL:
-        return car["u0"] <= index < car["u0"] + car["nu"]
     return True
 
 
@@ -732,7 +759,7 @@ def diverged(qacc, car, cs, warnings, warning_index, own_warning):
 
 
 @jit
-def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, xfrc, ctrl, warnings, warning_index,
+def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, qfrc, warnings, warning_index,
               fleet_addr, cars, car_state, coef, eha, bus, own_model, own_data, own_addr, own_warning, road_z, road_v,
               step0, n_block, n_log, log, full_log):
     """Advance every car of the fleet ``n_block`` physics steps in lockstep; return -1, or the step
@@ -746,7 +773,7 @@ def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, xfrc, 
     step's pass where no log falls), and every ``n_log`` steps its log column and checks."""
     n_cars = cars.shape[0]
     # The caller holds every array until this returns: the loop need not count references to them.
-    qpos, qvel, qacc, xfrc, ctrl = borrowed(qpos), borrowed(qvel), borrowed(qacc), borrowed(xfrc), borrowed(ctrl)
+    qpos, qvel, qacc, qfrc = borrowed(qpos), borrowed(qvel), borrowed(qacc), borrowed(qfrc)
     warnings, warning_index, fleet_addr = borrowed(warnings), borrowed(warning_index), borrowed(fleet_addr)
     cars, car_state, coef, eha, bus = borrowed(cars), borrowed(car_state), borrowed(coef), borrowed(eha), borrowed(bus)
     own_model, own_data, own_addr = borrowed(own_model), borrowed(own_data), borrowed(own_addr)
@@ -764,7 +791,7 @@ def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, xfrc, 
             cs["pitch_v0"] = qvel[car["v0"] + car["v_pitch"]] if car["v_pitch"] >= 0 else 0.0
             cs["roll_v0"] = qvel[car["v0"] + car["v_roll"]] if car["v_roll"] >= 0 else 0.0
             att = attitude(qpos, car)
-            apply_tyres(qpos, qvel, xfrc, car, cs, road_z, road_v, j, att)
+            tyre_loads(qpos, qvel, car, cs, road_z, road_v, j, att)
             if step0 + j == cs["next_control"] and car["controller"] == FULL_CAR_LQR:
                 cs["next_control"] += car["n_ctrl"]
                 full_car_lqr(qpos, qvel, car, cs, att)
@@ -781,15 +808,14 @@ def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, xfrc, 
                     else:
                         cs["demand"][k] = shipped_force(car, k, travel, travel_v, body_v, wheel_v, deflection)
             actuate(qpos, qvel, qacc, car, cs, coef[n], eha[n], bus[n])
-            for k in range(car["n_corners"]):
-                ctrl[car["u0"] + car["actuator"][k]] = cs["forces"][k]
+            load_forces(qpos, qfrc, car, cs, att)
             if cs["near"]:
-                move_state(memcpy, own_addr[n], fleet_addr, True, car, (A_QPOS, A_QVEL, A_WARMSTART, A_CTRL, A_XFRC))
+                move_state(memcpy, own_addr[n], fleet_addr, True, car, (A_QPOS, A_QVEL, A_WARMSTART, A_QFRC))
         mj_step2(m_ptr, d_ptr)
         for n in range(n_cars):
             if car_state[n]["near"]:
                 impact_steps(mj_step1, mj_step2, memcpy, own_model[n], own_data[n], own_addr[n], fleet_addr, qpos,
-                             qvel, xfrc, cars[n], car_state[n], road_z, road_v, j, own_warning[n])
+                             qvel, qfrc, cars[n], car_state[n], road_z, road_v, j, own_warning[n])
         log_now = (j + 1) % n_log == 0
         # A step's totals are counted in the next step's pass over the cars (one pass per step, not
         # two: 3 % of the step), except where it logs, as the checks read them, or ends the block.

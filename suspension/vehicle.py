@@ -150,11 +150,12 @@ def mjcf_path(model: str) -> Path:
 
 @functools.lru_cache(maxsize=16)
 def compiled_model(model: str, params: VehicleParams, timestep: float, strut_damping: bool,
-                   arena_bytes: int | None = None, visuals: bool = True) -> mujoco.MjModel:
+                   arena_bytes: int | None = None, visuals: bool = True, motors: bool = True) -> mujoco.MjModel:
     """``build_model``, compiled once per parameter set in a process (an MjModel is never modified
     here); ``arena_bytes`` sets the size of its MjData's arena (None: MuJoCo's default); ``visuals``
-    as in ``configured_spec``."""
-    spec = configured_spec(model, params, timestep=timestep, strut_damping=strut_damping, visuals=visuals)
+    and ``motors`` as in ``configured_spec``."""
+    spec = configured_spec(model, params, timestep=timestep, strut_damping=strut_damping, visuals=visuals,
+                           motors=motors)
     if arena_bytes is not None:
         spec.memory = arena_bytes
     return spec.compile()
@@ -169,12 +170,16 @@ def build_model(model: str, params: VehicleParams, *, timestep: float, strut_dam
 
 
 def configured_spec(model: str, params: VehicleParams, *, timestep: float, strut_damping: bool,
-                    visuals: bool = True) -> mujoco.MjSpec:
+                    visuals: bool = True, motors: bool = True) -> mujoco.MjSpec:
     """The model's MjSpec with ``params`` applied, not yet compiled. ``visuals`` False drops what only
-    draws the car (``without_visuals``): the same dynamics, bit for bit, in less of MuJoCo's time."""
+    draws the car (``without_visuals``): the same dynamics, bit for bit, in less of MuJoCo's time.
+    ``motors`` False drops the struts' motors (``without_motors``), for a caller that applies the
+    strut forces as generalized forces."""
     spec = _parsed_spec(model).copy()
     if not visuals:
         without_visuals(spec)
+    if not motors:
+        without_motors(spec)
     spec.option.timestep = timestep
     body = _find(spec.body, "body", "body")
     struts = corners(model, params)
@@ -215,6 +220,23 @@ def without_visuals(spec: mujoco.MjSpec) -> None:
         raise VehicleError("the vehicle MJCF must give its inertias (compiler inertiafromgeom=\"false\")")
     for element in [*spec.geoms, *spec.sites, *spec.lights]:
         spec.delete(element)
+
+
+def without_motors(spec: mujoco.MjSpec) -> None:
+    """Delete the struts' motors. A motor of gear 1 on a strut joint puts its force, as it is, on
+    that joint's degree of freedom; the simulated models (``Fleet``) get the strut forces and the
+    tyres' there directly, as generalized forces (``step.load_forces``), and MuJoCo then skips its
+    actuation stage (docs/performance.md)."""
+    for actuator in list(spec.actuators):
+        if not (actuator.trntype == mujoco.mjtTrn.mjTRN_JOINT and actuator.gear[0] == 1.0
+                and not any(actuator.gear[1:]) and actuator.gaintype == mujoco.mjtGain.mjGAIN_FIXED
+                and actuator.gainprm[0] == 1.0 and actuator.biastype == mujoco.mjtBias.mjBIAS_NONE
+                and actuator.dyntype == mujoco.mjtDyn.mjDYN_NONE and actuator.target.startswith("strut_")
+                and not any(actuator.ctrlrange) and not any(actuator.forcerange)
+                and mujoco.mjtLimited.mjLIMITED_TRUE not in (actuator.ctrllimited, actuator.forcelimited)):
+            raise VehicleError(f"the vehicle MJCF's actuator {actuator.name!r} must be a plain motor of gear 1 "
+                               "on a strut joint")
+        spec.delete(actuator)
 
 
 def euler_is_exact(model: mujoco.MjModel) -> bool:
@@ -349,7 +371,7 @@ class Fleet:
             group = empty_spec()
             for k in range(first, min(len(params), first + self._group_size)):
                 child = configured_spec(model, params[k], timestep=timestep, strut_damping=strut_damping[k],
-                                        visuals=False)
+                                        visuals=False, motors=False)
                 for c in self.corners:
                     child.joint(f"strut_{c}").limited = mujoco.mjtLimited.mjLIMITED_FALSE
                 # Every car at the same place (contacts are off, so they do not meet): a car's world
@@ -368,7 +390,7 @@ class Fleet:
         # data, ``engine.OwnData``, holds one car for a step at a time, with at most a few end-stop
         # constraints).
         self.own_models = [compiled_model(model, p, timestep / impact_substeps, damped, OWN_MODEL_ARENA_BYTES,
-                                          visuals=False) for p, damped in zip(params, strut_damping)]
+                                          visuals=False, motors=False) for p, damped in zip(params, strut_damping)]
 
     def _prefixes(self, k: int) -> tuple[str, str]:
         """The prefixes car k's elements get in the fleet model: its group's, then its own."""
@@ -385,14 +407,9 @@ class Fleet:
         joint = lambda m, name: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)  # noqa: E731
         local = lambda name: joint(own, name)  # noqa: E731
         prefixed = lambda name: joint(fleet, self.element_name(k, name))  # noqa: E731
-        out: dict[str, object] = {"n_corners": len(self.corners), "nq": own.nq, "nv": own.nv, "nu": own.nu,
-                                  "nb": own.nbody - 1}
+        out: dict[str, object] = {"n_corners": len(self.corners), "nq": own.nq, "nv": own.nv}
         out["q0"] = int(fleet.jnt_qposadr[prefixed("body_z")] - own.jnt_qposadr[local("body_z")])
         out["v0"] = int(fleet.jnt_dofadr[prefixed("body_z")] - own.jnt_dofadr[local("body_z")])
-        body = lambda m, name: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)  # noqa: E731
-        out["b0"] = body(fleet, self.element_name(k, "body")) - body(own, "body")
-        act = lambda m, name: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, name)  # noqa: E731
-        out["u0"] = act(fleet, self.element_name(k, f"eha_{self.corners[0]}")) - act(own, f"eha_{self.corners[0]}")
         out["q_heave"], out["v_heave"] = int(own.jnt_qposadr[local("body_z")]), int(own.jnt_dofadr[local("body_z")])
         for axis in ("pitch", "roll"):
             j = local(f"body_{axis}")
@@ -400,11 +417,8 @@ class Fleet:
             out[f"v_{axis}"] = int(own.jnt_dofadr[j]) if j >= 0 else -1
         out["q_strut"] = [int(own.jnt_qposadr[local(f"strut_{c}")]) for c in self.corners]
         out["v_strut"] = [int(own.jnt_dofadr[local(f"strut_{c}")]) for c in self.corners]
-        out["wheel"] = [body(own, f"wheel_{c}") for c in self.corners]
-        out["actuator"] = [act(own, f"eha_{c}") for c in self.corners]
-        for name, n in (("q", own.nq), ("v", own.nv), ("u", own.nu), ("b", own.nbody - 1)):
-            first = out[name + "0"] + (1 if name == "b" else 0)
-            if not 0 <= first <= {"q": fleet.nq, "v": fleet.nv, "u": fleet.nu, "b": fleet.nbody}[name] - n:
+        for name, n in (("q", own.nq), ("v", own.nv)):
+            if not 0 <= out[name + "0"] <= {"q": fleet.nq, "v": fleet.nv}[name] - n:
                 raise VehicleError(f"car {k}'s {name} block is not contiguous in the fleet model")
         return out
 

@@ -119,20 +119,22 @@ def test_the_explicit_tyre_must_fit_the_physics_step():
 @pytest.mark.parametrize("engine", ["python", "compiled"])
 @pytest.mark.parametrize("bad_first", [False, True])
 def test_a_fleet_names_the_car_that_diverged_not_the_first(engine, bad_first):
-    """MuJoCo's warnings belong to the whole fleet's data, but a bad control names its actuator: the
-    error must name the car that made it, wherever it sits in the fleet, as that car's run alone does."""
+    """MuJoCo's warnings belong to the whole fleet's data, but a bad acceleration names its degree of
+    freedom: the error must name the car that made it, wherever it sits in the fleet, as that car's
+    run alone does."""
     import dataclasses
 
     from suspension.sim import simulate_fleet
 
     good = SimConfig(model="quarter_car", vehicle=VehicleParams(), controller=Skyhook(),
                      road=RoadProfile([ISO8608(seed=1)], -10, 100), speed_m_s=20.0, duration_s=1.0)
-    bad = dataclasses.replace(good, controller=Skyhook(sky_damping_n_s_per_m=1e15))  # a control past 1e10 N
+    # a strut force past 1e14 N at once: the car's accelerations pass MuJoCo's bound of 1e10
+    bad = dataclasses.replace(good, controller=Skyhook(sky_damping_n_s_per_m=1e20))
     names = ["bad", "good", "good too"] if bad_first else ["good", "good too", "bad"]
     cfgs = [bad if n == "bad" else good for n in names]
-    with pytest.raises(DivergenceError, match=r"^bad: simulation diverged at t = .*mjWARN_BADCTRL"):
+    with pytest.raises(DivergenceError, match=r"^bad: simulation diverged at t = .*mjWARN_BADQACC"):
         simulate_fleet(cfgs, [Variant(n, "ideal") for n in names], engine=engine)
-    with pytest.raises(DivergenceError, match=r"^bad: simulation diverged at t = .*mjWARN_BADCTRL"):
+    with pytest.raises(DivergenceError, match=r"^bad: simulation diverged at t = .*mjWARN_BADQACC"):
         simulate(bad, Variant("bad", "ideal"), engine=engine)
 
 
@@ -141,6 +143,5 @@ def test_the_step_knows_mujocos_warning_numbers():
 
     from suspension import step
 
-    assert (step.WARN_BADQPOS, step.WARN_BADQVEL, step.WARN_BADQACC, step.WARN_BADCTRL) == (
-        mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC,
-        mujoco.mjtWarning.mjWARN_BADCTRL)
+    assert (step.WARN_BADQPOS, step.WARN_BADQVEL, step.WARN_BADQACC) == (
+        mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC)

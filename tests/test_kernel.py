@@ -124,13 +124,12 @@ def test_a_cars_own_data_from_mj_make_data_steps_as_a_wrapped_mjdata_does(model)
     from suspension.engine import MOVED_ARRAYS, OwnData, c_calls
     from suspension.vehicle import OWN_MODEL_ARENA_BYTES, VehicleParams, compiled_model
 
-    m = compiled_model(model, VehicleParams(), 2e-4, False, OWN_MODEL_ARENA_BYTES)
+    m = compiled_model(model, VehicleParams(), 2e-4, False, OWN_MODEL_ARENA_BYTES, visuals=False, motors=False)
     own = OwnData([m, m])
     assert len(own.wrapped) == 1 and own.pointers[1] != own.pointers[0]
 
     def arrays(car):  # each moved array of the car's data, as numpy views of its memory
-        sizes = {"qpos": m.nq, "qvel": m.nv, "qacc": m.nv, "qacc_warmstart": m.nv, "ctrl": m.nu,
-                 "xfrc_applied": 6 * m.nbody}
+        sizes = {"qpos": m.nq, "qvel": m.nv, "qacc": m.nv, "qacc_warmstart": m.nv, "qfrc_applied": m.nv}
         return {name: np.ctypeslib.as_array((ctypes.c_double * sizes[name]).from_address(int(own.addresses[car, i])))
                 for i, name in enumerate(MOVED_ARRAYS)}
 
@@ -139,7 +138,7 @@ def test_a_cars_own_data_from_mj_make_data_steps_as_a_wrapped_mjdata_does(model)
     for a in (wrapped, raw):  # the strut past its stop and closing on it, a force on the strut
         a["qpos"][-1] = 0.06
         a["qvel"][-1] = -0.5
-        a["ctrl"][:] = 1.0e4
+        a["qfrc_applied"][-1] = 1.0e4
     step1, step2, _ = c_calls()
     for _ in range(3):
         for car in (0, 1):

@@ -301,3 +301,76 @@ def test_fleets_built_by_several_threads_at_once_do_not_deadlock():
     for _ in range(5):
         done = subprocess.run([sys.executable, "-c", script], cwd=root, timeout=60, capture_output=True)
         assert done.returncode == 0, done.stderr.decode()[-500:]
+
+
+@pytest.mark.parametrize("name", ["iso8608_c_72kmh", "half_car_speed_bump_20kmh", "full_car_pothole_left_40kmh"])
+def test_the_generalized_forces_are_mujocos_own_wheel_forces_and_strut_motors(name):
+    """The fleet's models have no motors and take the tyres' and struts' forces as generalized forces
+    (``step.load_forces``, through ``wheel_jacobian``). At a pitched, rolled, off-centre state they
+    must give the accelerations that MuJoCo itself gives for the same vertical forces on the wheels'
+    centres of mass (``xfrc_applied``) and the same forces on the MJCF's strut motors (``ctrl``); and
+    ``wheel_velocity`` must be MuJoCo's vertical velocity of the wheel."""
+    import mujoco
+
+    from suspension import engine
+    from suspension.metrics import END_STOP_FRACTION
+    from suspension.sim import DIVERGED_TRAVEL_FACTOR, car_setup
+    from suspension.vehicle import Fleet, compiled_model
+
+    spec, _ = sc.load(name, ["expect=[]"])
+    cfg = sc.build_config(spec)
+    fleet = Fleet(cfg.model, [cfg.vehicle], timestep=cfg.physics_dt, strut_damping=[False])
+    assert fleet.model.nu == 0
+    nc = len(fleet.corners)
+    step = engine.interpreted()
+    run = engine.FleetRun(step, fleet, [car_setup(cfg, sc.build_variant(spec, "improved"))], road_rows=[[0] * nc],
+                          n_log=5, chunk_samples=4, full_log=False, travel_bound_factor=DIVERGED_TRAVEL_FACTOR,
+                          end_stop_fraction=END_STOP_FRACTION)
+    car, cs = run.cars[0], run.state[0]
+    motors = compiled_model(cfg.model, cfg.vehicle, cfg.physics_dt, False)
+    ours, theirs = fleet.data, mujoco.MjData(motors)
+    rng = np.random.default_rng(11)
+    for _ in range(5):
+        q = rng.uniform(-0.04, 0.04, fleet.model.nq)  # travels within the stops, heave (m), angles (rad)
+        v = rng.normal(0.0, 0.5, fleet.model.nv)
+        cs["tyre_load"][:nc] = rng.uniform(0.0, 3e4, nc)
+        cs["forces"][:nc] = rng.normal(0.0, 5e3, nc)
+        for d in (ours, theirs):
+            d.qpos[:], d.qvel[:] = q, v
+        att = step.attitude(ours.qpos, car)
+        ours.qfrc_applied[:] = np.nan  # every entry of the car's block must be written
+        step.load_forces(ours.qpos, ours.qfrc_applied, car, cs, att)
+        layout = fleet.layout(0)
+        for k, c in enumerate(fleet.corners):
+            wheel = mujoco.mj_name2id(motors, mujoco.mjtObj.mjOBJ_BODY, f"wheel_{c}")
+            theirs.xfrc_applied[wheel] = [0.0, 0.0, cs["tyre_load"][k], 0.0, 0.0, 0.0]
+            theirs.ctrl[mujoco.mj_name2id(motors, mujoco.mjtObj.mjOBJ_ACTUATOR, f"eha_{c}")] = cs["forces"][k]
+        mujoco.mj_forward(fleet.model, ours)
+        mujoco.mj_forward(motors, theirs)
+        assert theirs.nefc == 0  # no end stop engaged: the models differ only in how the forces enter
+        assert np.all(np.isfinite(ours.qfrc_applied))
+        np.testing.assert_allclose(ours.qacc, theirs.qacc, rtol=1e-11, atol=1e-9)
+        for k, c in enumerate(fleet.corners):
+            velocity = np.zeros(6)
+            wheel = mujoco.mj_name2id(motors, mujoco.mjtObj.mjOBJ_BODY, f"wheel_{c}")
+            mujoco.mj_objectVelocity(motors, theirs, mujoco.mjtObj.mjOBJ_BODY, wheel, velocity, 0)
+            assert step.wheel_velocity(ours.qpos, ours.qvel, car, k, att) == pytest.approx(velocity[5], rel=1e-12,
+                                                                                          abs=1e-12)
+        assert layout["q0"] == 0 and layout["v0"] == 0
+
+
+def test_only_plain_strut_motors_may_be_replaced_by_generalized_forces():
+    """``without_motors`` deletes a motor only where its force enters as it is (gear 1, no gain, bias,
+    dynamics or limits, on a strut joint); any other actuator in the MJCF is an error, not dropped."""
+    from suspension.vehicle import VehicleError, _parsed_spec, without_motors
+
+    for change in (lambda a: setattr(a, "gear", [2.0, 0, 0, 0, 0, 0]),
+                   lambda a: setattr(a, "ctrlrange", [-1e4, 1e4]),
+                   lambda a: setattr(a, "target", "body_z")):
+        spec = _parsed_spec("quarter_car").copy()
+        change(spec.actuators[0])
+        with pytest.raises(VehicleError, match="must be a plain motor of gear 1 on a strut joint"):
+            without_motors(spec)
+    spec = _parsed_spec("quarter_car").copy()
+    without_motors(spec)
+    assert spec.compile().nu == 0 and _parsed_spec("quarter_car").compile().nu == 1
