@@ -604,16 +604,16 @@ A_QPOS, A_QVEL, A_QACC, A_WARMSTART, A_QFRC, A_WARNING = range(6)
 
 @jit
 def move_state(memcpy, to_addr, from_addr, to_own, car, fields):
-    """Copy the listed arrays of car's block between the fleet data and its own data."""
+    """Copy the listed arrays of car's block between the fleet data and its own data (each array
+    the car's qpos or dofs: from the block's offset in the fleet, from 0 in its own model)."""
     for f in fields:
-        own = 0
-        fleet = car["q0"] if f == A_QPOS else car["v0"]
-        size = car["nq"] if f == A_QPOS else car["nv"]
+        block = DOUBLE * (car["q0"] if f == A_QPOS else car["v0"])
+        size = DOUBLE * (car["nq"] if f == A_QPOS else car["nv"])
         # int(): the interpreted run hands ctypes plain ints, not numpy's
         if to_own:
-            memcpy(int(to_addr[f] + DOUBLE * own), int(from_addr[f] + DOUBLE * fleet), int(DOUBLE * size))
+            memcpy(int(to_addr[f]), int(from_addr[f] + block), int(size))
         else:
-            memcpy(int(to_addr[f] + DOUBLE * fleet), int(from_addr[f] + DOUBLE * own), int(DOUBLE * size))
+            memcpy(int(to_addr[f] + block), int(from_addr[f]), int(size))
 
 
 @jit
