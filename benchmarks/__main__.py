@@ -60,7 +60,8 @@ def main(argv: list[str] | None = None) -> int:
              ("ours_quarter_baseline", d), ("ours_quarter_improved", d), ("ours_half_baseline", d), ("ours_half_improved", d),
              ("ours_full_improved", d), ("ours_multirate_quarter_improved", d), ("ours_multirate_half_improved", d),
              ("ours_python_quarter_improved", d), ("ours_python_half_improved", d),
-             ("recording_quarter_improved", d), ("ours_quarter_improved", dp), ("ours_multirate_quarter_improved", dp),
+             ("recording_quarter_improved", d), ("command_run", d), ("command_run_rrd", d),
+             ("ours_quarter_improved", dp), ("ours_multirate_quarter_improved", dp),
              ("hybrid_peer_improved", dp)]
     cases += [(f"peer_{m}_{r}_improved", dp) for m in ("lsoda", "radau") for r in PEER_RTOLS]
     cases += [(f"batch_{n}", s) for n, s in batch_s.items() if n != 256]
@@ -121,6 +122,7 @@ def main(argv: list[str] | None = None) -> int:
         "python_loop_over_compiled": by[("ours_python_quarter_improved", d)]["wall_s"] / ours_q["wall_s"],
         "ours_baseline_over_floor": by[("ours_quarter_baseline", d)]["wall_s"] / floor["wall_s"],
         "recording_overhead": by[("recording_quarter_improved", d)]["wall_s"] / ours_q["wall_s"] - 1,
+        "recording_overhead_command": by[("command_run_rrd", d)]["wall_s"] / by[("command_run", d)]["wall_s"] - 1,
         "peer_over_ours": {r["case"]: r["wall_s"] / ours_p["wall_s"] for r in peers},
         "hybrid_peer_over_ours": by[("hybrid_peer_improved", dp)]["wall_s"] / ours_p["wall_s"],
         "peer_rms_deviation": {r["case"]: r["body_accel_rms"] / ours_p["body_accel_rms"] - 1 for r in peers},
@@ -183,7 +185,8 @@ def main(argv: list[str] | None = None) -> int:
           f"({ratios['python_loop_over_compiled']:.1f}× the compiled loop)")
     print(f"full car / half car:           {ratios['full_over_half_per_sim_s']:.2f}× per simulated second "
           f"(improved EHA; target ≤ 2.5×)")
-    print(f"recording overhead:            {ratios['recording_overhead'] * 100:.0f} %  (target ≤ 25 %)")
+    print(f"recording overhead:            {ratios['recording_overhead'] * 100:.0f} % of the run, "
+          f"{ratios['recording_overhead_command'] * 100:.0f} % of the whole `suspension run` command (target ≤ 25 %)")
     for case, ratio in ratios["peer_over_ours"].items():
         print(f"{case:32s} {ratio:6.2f}× our time, body-accel RMS {ratios['peer_rms_deviation'][case] * 100:+.2f} % vs ours")
     print(f"loosest peer within 1 % of the tight reference: {ratios['loosest_peer_within_1pct']}, "

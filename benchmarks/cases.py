@@ -257,6 +257,16 @@ def sweep_throughput(duration: float, physics_dt: float, workers: int | None = N
             "car_s_per_wall_s": 256 * duration / wall}
 
 
+def command_run(duration: float, record: bool) -> dict:
+    """``suspension run`` of the default scenario's improved variant for ``duration`` s, the whole
+    command in a fresh process, with ``--rrd`` or without: what a user waits for. The recording's
+    child starts before the command's own imports and set-up, so its Rerun import overlaps them."""
+    with tempfile.TemporaryDirectory() as d:
+        wall = _command_wall_s("run", "iso8608_c_72kmh", "--variant", "improved", "--duration", str(duration),
+                               "--skip-expect", *(["--rrd", str(Path(d) / "run.rrd")] if record else []))
+    return {"wall_s": wall, "sim_s": duration}
+
+
 def _tiny_sweep(folder: Path) -> Path:
     """A sweep file of two cases of 10 ms (``duration`` 0.01 s each), nearly all fixed cost."""
     sweep = folder / "tiny.yaml"
@@ -349,6 +359,8 @@ CASES = {
     "ours_python_quarter_improved": lambda d: ours("quarter_car", "improved", d, engine="python"),
     "ours_python_half_improved": lambda d: ours("half_car", "improved", d, engine="python"),
     "recording_quarter_improved": lambda d: ours("quarter_car", "improved", d, record=True),
+    "command_run": lambda d: command_run(d, record=False),
+    "command_run_rrd": lambda d: command_run(d, record=True),
     "hybrid_peer_improved": lambda d: hybrid_peer("improved", d),
     **{f"peer_{m.lower()}_{r:.0e}_improved": (lambda d, m=m, r=r: peer(m, r, "improved", d))
        for m in ("LSODA", "Radau") for r in (1e-2, 1e-3, 1e-6)},

@@ -104,20 +104,20 @@ def _jsonable(x: Any) -> Any:
 
 
 # -- vehicle runs ------------------------------------------------------------------------------------
-def _run_and_write(args: argparse.Namespace, sc, spec, text: str, cfg, variants) -> tuple[dict, list]:
-    """Run every variant, streaming the recording (``--rrd``) as it goes, then write the output
-    files; each output is renamed into place only when all of it succeeded."""
+def _run_and_write(args: argparse.Namespace, sc, spec, text: str, cfg, variants,
+                   recorder) -> tuple[dict, list]:
+    """Run every variant, streaming the recording (``--rrd``: ``recorder``, a ``RecordingWriter``,
+    else None) as it goes, then write the output files; each output is renamed into place only
+    when all of it succeeded."""
     from .sim import simulate
 
     with contextlib.ExitStack() as stack:
-        recorder = None
-        if args.rrd:
-            from .recording import RecordingWriter, recording_size_bytes
+        if recorder is not None:
+            from .recording import recording_size_bytes
             from .vehicle import corners
 
             _check_free_space(args.rrd, "--rrd", recording_size_bytes(spec.duration_s, len(variants), args.rrd_hz))
             rrd_tmp = stack.enter_context(_atomic_output(args.rrd))
-            recorder = RecordingWriter()
             # On failure the child is ended first (it may still be opening the file), then the file removed.
             stack.callback(recorder.close)
             eha_names = [v.name for v in variants if v.kind == "eha"]
@@ -181,6 +181,23 @@ def _write_traces(path: Path, suffix: str, columns: dict[str, "object"]) -> None
 
 
 def _run_variants(args: argparse.Namespace, names: list[str] | None) -> int:
+    """Run the variants ``names`` of the scenario (None: all of them; ``[None]``: its first)."""
+    if not args.rrd:
+        return _load_and_run(args, names, None)
+    # The recording's child imports Rerun and warms it up (~0.7 s, on the other core). Started
+    # before this process's own imports, the scenario and numba's set-up, it is ready when the
+    # run's first block comes, and no longer holds up the end of a short run (1 s of a 60 s run's
+    # command took 0.3–0.45 s longer with --rrd; docs/performance.md).
+    from .recording import RecordingWriter
+
+    recorder = RecordingWriter()
+    try:
+        return _load_and_run(args, names, recorder)
+    finally:
+        recorder.close()  # at once if the input was bad or the run failed; after finish, it has left
+
+
+def _load_and_run(args: argparse.Namespace, names: list[str] | None, recorder) -> int:
     from . import scenario as sc
     from .sim import DivergenceError, check_memory
 
@@ -190,6 +207,8 @@ def _run_variants(args: argparse.Namespace, names: list[str] | None) -> int:
     if args.seed is not None:
         sets.append(f"road.seed={args.seed}")
     spec, text = sc.load(args.scenario, sets)
+    if names == [None]:
+        names = spec.variants[:1]
     if names:
         unknown = [n for n in names if n not in sc.variant_names()]
         if unknown:
@@ -207,7 +226,7 @@ def _run_variants(args: argparse.Namespace, names: list[str] | None) -> int:
     for v in variants:  # every variant's memory before the first step (a recording streams: no traces)
         check_memory(cfg, v, keep_traces=bool(args.traces or args.report))
     try:
-        metrics, expect = _run_and_write(args, sc, spec, text, cfg, variants)
+        metrics, expect = _run_and_write(args, sc, spec, text, cfg, variants, recorder)
     except DivergenceError as exc:  # raised inside the outputs' context: no file is left
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_EXPECT
@@ -331,7 +350,7 @@ def _print_table(name: str, metrics: dict[str, dict[str, float]]) -> None:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    return _run_variants(args, [args.variant] if args.variant else None)
+    return _run_variants(args, [args.variant])  # [None]: the scenario's first variant
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
@@ -676,7 +695,7 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run one variant of a scenario")
     vehicle_args(run)
     run.add_argument("--variant", help="variant name (default: the scenario's first)")
-    run.set_defaults(func=lambda a: cmd_run(a if a.variant else _first_variant(a)))
+    run.set_defaults(func=cmd_run)
     cmp_ = sub.add_parser("compare", help="run all variants on the same road")
     vehicle_args(cmp_)
     cmp_.add_argument("--variants", help="comma-separated variant names (default: the scenario's)")
@@ -753,14 +772,6 @@ def build_parser() -> argparse.ArgumentParser:
     bo.add_argument("--plot", metavar="DIR", help="write the Bode plots as PNGs")
     bo.set_defaults(func=cmd_eha_bode)
     return p
-
-
-def _first_variant(args: argparse.Namespace) -> argparse.Namespace:
-    from . import scenario as sc
-
-    spec, _ = sc.load(args.scenario, args.set)
-    args.variant = spec.variants[0]
-    return args
 
 
 def main(argv: list[str] | None = None) -> int:

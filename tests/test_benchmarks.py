@@ -19,7 +19,7 @@ def test_benchmark_command_writes_every_figure(tmp_path):
     for expected in ("floor_python", "floor_rollout", "floor_compiled", "ours_quarter_baseline", "ours_quarter_improved",
                      "ours_half_baseline", "ours_half_improved", "ours_full_improved", "ours_python_quarter_improved",
                      "ours_multirate_quarter_improved", "ours_multirate_half_improved",
-                     "recording_quarter_improved", "hybrid_peer_improved",
+                     "recording_quarter_improved", "command_run", "command_run_rrd", "hybrid_peer_improved",
                      "peer_lsoda_1e-03_improved", "peer_radau_1e-06_improved", "batch_1", "batch_16", "batch_256",
                      "fleet_floor_1", "fleet_floor_256", "fleet_floor_256_all_cores", "sweep_throughput_multirate",
                      "sweep_throughput_multirate_one_worker",
@@ -30,7 +30,8 @@ def test_benchmark_command_writes_every_figure(tmp_path):
         assert case["wall_s"] > 0 and case["peak_rss_mb"] > 0
         assert case["real_time_factor"] > 0 or case["sim_s"] == 0  # the dependency floor simulates nothing
     ratios = data["ratios"]
-    for key in ("ours_over_floor_per_sim_s", "full_over_half_per_sim_s", "python_loop_over_floor", "recording_overhead", "hybrid_peer_over_ours",
+    for key in ("ours_over_floor_per_sim_s", "full_over_half_per_sim_s", "python_loop_over_floor", "recording_overhead",
+                "recording_overhead_command", "hybrid_peer_over_ours",
                 "batch_256_cheaper_than_1", "loosest_peer_over_ours", "loosest_peer_over_ours_multirate",
                 "multirate_rms_deviation", "batch_256_over_mujoco_floor_256", "sweep_car_s_per_wall_s_multirate",
                 "sweep_car_s_per_wall_s_default_step", "sweep_default_step_over_mujoco_floor", "sweep_fixed_cost_s",

@@ -104,6 +104,32 @@ def test_failed_run_leaves_no_recording(tmp_path):
     assert not path.exists() and not list(tmp_path.iterdir())
 
 
+def test_the_recording_child_starts_before_the_scenario_and_is_ended_on_bad_input(tmp_path, monkeypatch):
+    """The child imports Rerun while this process loads the scenario and numba (so a short run's end
+    does not wait for it); a bad input still exits 2 with no file, and leaves no child running."""
+    from suspension import recording
+
+    events, writers = [], []
+    plain_init, plain_load = recording.RecordingWriter.__init__, sc.load
+
+    def init(self):
+        events.append("recorder")
+        writers.append(self)
+        plain_init(self)
+
+    def load(*args, **kw):
+        events.append("scenario")
+        return plain_load(*args, **kw)
+
+    monkeypatch.setattr(recording.RecordingWriter, "__init__", init)
+    monkeypatch.setattr(sc, "load", load)
+    path = tmp_path / "bad.rrd"
+    assert main(["run", "iso8608_c_72kmh", "--set", "duration_s=-1", "--rrd", str(path)]) == 2
+    assert events == ["recorder", "scenario"]
+    assert not writers[0]._proc.is_alive()
+    assert not list(tmp_path.iterdir())
+
+
 def test_diverged_run_leaves_no_recording(tmp_path, capsys, monkeypatch):
     # Validation refuses what would diverge (an explicit tyre too stiff for the step); the sim level does not.
     from suspension import sim
