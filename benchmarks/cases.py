@@ -134,11 +134,17 @@ def ours(model: str, variant: str, duration: float, record: bool = False, engine
     ``physics_dt`` (s) replaces the scenario's MuJoCo step (the multirate cases).
 
     ``setup_s`` covers loading the scenario and, for the compiled loop, a 10 ms warm-up run that
-    imports numba and loads the compiled code from its cache (``warmup_s``); ``wall_s`` is the run."""
+    imports numba and loads the compiled code from its cache (``warmup_s``); ``wall_s`` is the run.
+    With ``record``, the recording's child starts before the set-up, as ``suspension run --rrd``
+    starts it before its own."""
+    t_start = time.perf_counter()
+    if record:
+        from suspension.recording import RecordingWriter
+
+        recorder = RecordingWriter()
     from suspension import scenario as sc
     from suspension.sim import simulate
 
-    t_start = time.perf_counter()
     spec, text, cfg = _default_config(model, duration, physics_dt)
     v = sc.build_variant(spec, variant)
     compiled = engine in ("compiled", "auto")
@@ -149,9 +155,6 @@ def ours(model: str, variant: str, duration: float, record: bool = False, engine
     with tempfile.TemporaryDirectory() as d:
         path, on_block = Path(d) / "bench.rrd", None
         if record:  # as `suspension run --rrd` does: the recording streams while the run goes
-            from suspension.recording import RecordingWriter
-
-            recorder = RecordingWriter()
             recorder.begin(path, scenario_name=spec.name, scenario_text=text, model=spec.model, variants=[variant],
                            eha_variants=[variant], stroke_half_m=cfg.vehicle.stroke_half_m,
                            relief_pa=v.eha.hydraulic.relief_pressure, speed_m_s=cfg.speed_m_s,
