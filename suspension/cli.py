@@ -185,9 +185,9 @@ def _run_variants(args: argparse.Namespace, names: list[str] | None) -> int:
     if not args.rrd:
         return _load_and_run(args, names, None)
     # The recording's child imports Rerun and warms it up (~0.7 s, on the other core). Started
-    # before this process's own imports, the scenario and numba's set-up, it is ready when the
-    # run's first block comes, and no longer holds up the end of a short run (1 s of a 60 s run's
-    # command took 0.3–0.45 s longer with --rrd; docs/performance.md).
+    # before this process's own imports, the scenario and numba's set-up, it is nearly ready when
+    # the run's first block comes, and holds up the end of a short run far less (docs/performance.md,
+    # the recording target).
     from .recording import RecordingWriter
 
     recorder = RecordingWriter()
