@@ -170,6 +170,11 @@ def main(argv: list[str] | None = None) -> int:
     ratios["dependency_floor_s"] = floor_process["wall_s"]
     ratios["dependency_floor_imports_s"] = floor_process["imports_s"]
     ratios["dependency_floor_numba_setup_s"] = floor_process["numba_setup_s"]
+    # The most the 0.2 ms sweep could reach of MuJoCo's floor if everything of ours were free: MuJoCo's
+    # steps of its cars at the floor, after the process that only imports the dependencies and sets
+    # numba up (a whole command cannot pay less before its first step).
+    mujoco_s = 256 * sweep_s / ratios["mujoco_floor_car_s_per_wall_s_default_step"]
+    ratios["sweep_default_step_over_mujoco_floor_bound"] = mujoco_s / (mujoco_s + ratios["dependency_floor_s"])
     start = startup_s()
     payload = {"machine": {"platform": platform.platform(), "python": platform.python_version(),
                            "cpus": os.cpu_count()},
@@ -210,7 +215,9 @@ def main(argv: list[str] | None = None) -> int:
           f"{ratios['sweep_default_step_over_mujoco_floor'] * 100:.0f} % of MuJoCo's own floor "
           f"({ratios['mujoco_floor_car_s_per_wall_s_default_step']:.0f} on {cpus} cores at once; target ≥ 80 %); "
           f"{ratios['sweep_default_step_over_mujoco_floor_one_core_times_cores'] * 100:.0f} % of one core's floor "
-          f"times {cpus} ({ratios['mujoco_floor_car_s_per_wall_s_default_step_one_core_times_cores']:.0f})")
+          f"times {cpus} ({ratios['mujoco_floor_car_s_per_wall_s_default_step_one_core_times_cores']:.0f}); at most "
+          f"{ratios['sweep_default_step_over_mujoco_floor_bound'] * 100:.0f} % with all of ours free, after the "
+          f"dependencies' import ({ratios['dependency_floor_s']:.2f} s)")
     print(f"sweep fixed cost (2 cases of 10 ms, whole command, our package byte-compiled): "
           f"{ratios['sweep_fixed_cost_s']:.2f} s (target ≤ 1 s); {ratios['sweep_fixed_cost_no_bytecode_s']:.2f} s "
           f"compiling our sources in the command (PYTHONDONTWRITEBYTECODE, a checkout); "

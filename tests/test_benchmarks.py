@@ -38,7 +38,8 @@ def test_benchmark_command_writes_every_figure(tmp_path):
                 "sweep_fixed_cost_no_bytecode_s", "sweep_fixed_cost_warm_s", "dependency_floor_s",
                 "dependency_floor_imports_s", "dependency_floor_numba_setup_s",
                 "mujoco_floor_car_s_per_wall_s_default_step_one_core_times_cores",
-                "sweep_default_step_over_mujoco_floor_one_core_times_cores", "sweep_multirate_all_workers_over_one"):
+                "sweep_default_step_over_mujoco_floor_one_core_times_cores", "sweep_multirate_all_workers_over_one",
+                "sweep_default_step_over_mujoco_floor_bound"):
         assert isinstance(ratios[key], float)
     assert set(ratios["peer_over_ours"]) == {c for c in names if c.startswith("peer_")}
 
