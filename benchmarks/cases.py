@@ -228,9 +228,9 @@ def fleet_floor(n: int, duration: float, physics_dt: float = 2e-4, threads: int 
     p = VehicleParams()
     fleet = Fleet("quarter_car", [p] * n, timestep=physics_dt, strut_damping=[False] * n)
     data = fleet.data
+    weight = (p.sprung_mass_kg + p.unsprung_mass_kg) * GRAVITY
     for k in range(n):
         layout = fleet.layout(k)
-        weight = (p.sprung_mass_kg + p.unsprung_mass_kg) * GRAVITY
         data.qfrc_applied[layout["v0"] + layout["v_heave"]] = weight
         data.qfrc_applied[layout["v0"] + layout["v_strut"][0]] = -weight
     steps = int(round(duration / physics_dt))

@@ -417,8 +417,8 @@ class Fleet:
             out[f"v_{axis}"] = int(own.jnt_dofadr[j]) if j >= 0 else -1
         out["q_strut"] = [int(own.jnt_qposadr[local(f"strut_{c}")]) for c in self.corners]
         out["v_strut"] = [int(own.jnt_dofadr[local(f"strut_{c}")]) for c in self.corners]
-        for name, n in (("q", own.nq), ("v", own.nv)):
-            if not 0 <= out[name + "0"] <= {"q": fleet.nq, "v": fleet.nv}[name] - n:
+        for name, n, total in (("q", own.nq, fleet.nq), ("v", own.nv, fleet.nv)):
+            if not 0 <= out[name + "0"] <= total - n:
                 raise VehicleError(f"car {k}'s {name} block is not contiguous in the fleet model")
         return out
 
