@@ -95,6 +95,10 @@ def load_scenario(name_or_path: str, sets: Mapping[str, Any] | list[str] | None 
         import json
 
         sets = [f"{key}={json.dumps(value)}" for key, value in sets.items()]
+    elif isinstance(sets, str) or not (sets is None or isinstance(sets, (list, tuple))):
+        # A lone "duration_s=20" would otherwise be read as one override per character.
+        raise _scenario.ScenarioError(f"sets: a mapping of key to value or a list of 'KEY=VALUE' strings is needed, "
+                                      f"got {type(sets).__name__} {sets!r}")
     sets = list(sets or [])
     spec, text = _scenario.load(name_or_path, sets)
     return Scenario(spec, text, str(_scenario.resolve_path(name_or_path)), tuple(sets))
@@ -141,6 +145,10 @@ def simulate(scenario: Scenario | str, variant: str = "improved", *, duration_s:
 
 def compare(scenario: Scenario | str, variants: list[str] | None = None, **same) -> dict[str, Result]:
     """Every variant (default: the scenario's) on the same road; ``same``: ``simulate``'s keywords."""
+    if variants is not None and (isinstance(variants, str) or not isinstance(variants, (list, tuple)) or not variants):
+        # A lone "improved" would otherwise be read as the variants "i", "m", …, and [] as every variant.
+        raise _scenario.ScenarioError(f"variants: a non-empty list of variant names (or None for the scenario's) is "
+                                      f"needed, got {variants!r}; allowed: {', '.join(_scenario.variant_names())}")
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
-    return {v: simulate(scenario, v, **same) for v in (variants or scenario.variants)}
+    return {v: simulate(scenario, v, **same) for v in (variants if variants is not None else scenario.variants)}

@@ -49,3 +49,20 @@ def test_results_are_the_engine_s_own_and_traces_are_named_like_the_recording():
     with pytest.raises(sc.ScenarioError, match="duration_s"):
         suspension.load_scenario("iso8608_c_72kmh", {"duration_s": float("nan")})
     assert "simulate" in dir(suspension)
+
+
+def test_a_lone_string_or_an_empty_list_where_a_list_belongs_is_refused_by_name():
+    """Iterated, "duration_s=20" would be one override per character and "improved" the variants
+    "i", "m", …; an empty list of variants used to mean every variant."""
+    from suspension import scenario as sc
+
+    with pytest.raises(sc.ScenarioError, match=r"^sets: .*got str 'duration_s=1'"):
+        suspension.load_scenario("iso8608_c_72kmh", "duration_s=1")
+    with pytest.raises(sc.ScenarioError, match=r"^sets: .*got int 3"):
+        suspension.load_scenario("iso8608_c_72kmh", 3)
+    scenario = suspension.load_scenario("iso8608_c_72kmh", ("duration_s=0.05",))
+    assert scenario.spec.duration_s == 0.05
+    for bad in ("improved", [], ()):
+        with pytest.raises(sc.ScenarioError, match=r"^variants: a non-empty list .*allowed: passive, ideal"):
+            suspension.compare(scenario, bad)
+    assert list(suspension.compare(scenario, ("passive",))) == ["passive"]
