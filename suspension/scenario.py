@@ -248,6 +248,35 @@ def variant_names() -> list[str]:
     return ["passive", "ideal", *PRESETS]
 
 
+def variant_kind(name: str) -> str:
+    """``passive`` (the MJCF damper), ``ideal`` (the force law exactly) or ``eha`` (a preset)."""
+    return name if name in ("passive", "ideal") else "eha"
+
+
+# The parts of a scenario that a variant's run does not read: its words and checks, the seat but on
+# the full car (the only car with a seat metric), and what its actuator lacks: a passive strut has
+# no controller and no EHA, an ideal one no EHA (its drive limits and bus included).
+_NOT_READ = ("name", "description", "variants", "expect")
+_NOT_READ_BY_KIND = {"passive": ("controller", "controller_hz", "eha", "derating", "bus"),
+                     "ideal": ("eha", "derating", "bus"), "eha": ()}
+
+
+def run_inputs(spec: ScenarioSpec, variant: str) -> dict[str, Any]:
+    """What the run of ``variant`` reads of ``spec``: two specs with equal inputs give the same run."""
+    unread = {*_NOT_READ, *_NOT_READ_BY_KIND[variant_kind(variant)], *(() if spec.model == "full_car" else ("seat",))}
+    return spec.model_dump(exclude=unread)
+
+
+def variants_reading(a: ScenarioSpec, b: ScenarioSpec) -> list[str]:
+    """The variants whose runs differ between ``a`` and ``b`` (``run_inputs``)."""
+    return [v for v in variant_names() if run_inputs(a, v) != run_inputs(b, v)]
+
+
+def reader_hint(readers: list[str]) -> str:
+    """The end of a refusal of a field that the chosen variants do not read: who does."""
+    return f"; it is read by {', '.join(readers)}" if readers else "; no variant reads it on this car"
+
+
 def _suggest(word: str, options: list[str]) -> str:
     close = difflib.get_close_matches(word, options, n=1)
     return f" (did you mean {close[0]!r}?)" if close else ""
@@ -517,8 +546,8 @@ def build_controller(spec: ScenarioSpec):
 
 
 def build_variant(spec: ScenarioSpec, name: str) -> Variant:
-    if name in ("passive", "ideal"):
-        return Variant(name, name)
+    if variant_kind(name) != "eha":
+        return Variant(name, variant_kind(name))
     try:
         params = preset(name, **spec.eha)
         return Variant(name, "eha", dataclasses.replace(

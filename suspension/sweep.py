@@ -174,16 +174,28 @@ def load_sweep(path: str | Path, sets: list[str] | None = None) -> tuple[SweepSp
             raise SweepError(f"{path}: base: {exc}") from None
     # Validate the base and every value of every axis now (the others at their first value).
     first = {k: _first_value(v) for k, v in spec.axes.items()}
-    probes = [first] + [{**first, axis: value} for axis, values in spec.axes.items()
-                        for value in _probe_values(values)[1:]]
-    for probe in probes:
+    probes = [(None, first)] + [(axis, {**first, axis: value}) for axis, values in spec.axes.items()
+                                for value in _probe_values(values)[1:]]
+    probed = []
+    for axis, probe in probes:
         try:
-            sc.load_spec(str(base), _assignments({**spec.set, **probe}))
+            probed.append((axis, sc.load_spec(str(base), _assignments({**spec.set, **probe}))))
         except sc.ScenarioError as exc:
             raise SweepError(f"{path}: {exc}") from None
     for v in spec.variants or []:
         if v not in sc.variant_names():
             raise SweepError(f"{path}: unknown variant {v!r}; allowed: {', '.join(sc.variant_names())}")
+    # An axis that none of the variants reads (an EHA parameter swept on the passive car) would give
+    # rows that differ only in their labels.
+    start = probed[0][1]
+    variants = spec.variants or start.variants
+    for axis in spec.axes:
+        others = [s for a, s in probed if a == axis]
+        readers = {v for s in others for v in sc.variants_reading(start, s)}
+        if others and not readers & set(variants):
+            raise SweepError(f"{path}: axes.{axis}: not read by the sweep's variants ({', '.join(variants)}), so its "
+                             f"rows would differ only in their labels"
+                             f"{sc.reader_hint([v for v in sc.variant_names() if v in readers])}")
     return spec, base
 
 
@@ -636,12 +648,20 @@ def design(scenario: str, target: str, vary: str, *, variant: str | None = None,
     if tol is not None and not (math.isfinite(tol) and tol > 0):
         raise SweepError(f"--tol must be a finite number > 0, got {tol}")
     spec, _ = sc.load(scenario, sets or [])
-    variant = variant or next((v for v in spec.variants if v not in ("passive", "ideal")), spec.variants[-1])
-    if metric not in sc.metric_names(spec.model, variant not in ("passive", "ideal")):
+    variant = variant or next((v for v in spec.variants if sc.variant_kind(v) == "eha"), spec.variants[-1])
+    if variant not in sc.variant_names():
+        raise SweepError(f"--variant: unknown variant {variant!r}; allowed: {', '.join(sc.variant_names())}")
+    is_eha = sc.variant_kind(variant) == "eha"
+    if metric not in sc.metric_names(spec.model, is_eha):
         raise SweepError(f"--target: unknown metric {metric!r} for {variant}; allowed: "
-                         f"{', '.join(sc.metric_names(spec.model, variant not in ('passive', 'ideal')))}")
-    for x in (lo, hi):  # both ends must be valid scenarios before the first run
-        sc.load(scenario, list(sets or []) + [f"{path}={x!r}"])
+                         f"{', '.join(sc.metric_names(spec.model, is_eha))}")
+    # Both ends must be valid scenarios before the first run, and differ for this variant: an axis it
+    # does not read would "meet" a target at its low end whatever the design.
+    ends = [sc.load(scenario, list(sets or []) + [f"{path}={x!r}"])[0] for x in (lo, hi)]
+    readers = sc.variants_reading(*ends)
+    if variant not in readers:
+        raise SweepError(f"--vary {path}: the {variant} variant does not read it (its run is the same at {lo:g} "
+                         f"and {hi:g}){sc.reader_hint(readers)}")
     tol = tol if tol is not None else abs(hi - lo) / 200
     runs: list[dict[str, float]] = []
 

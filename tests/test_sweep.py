@@ -242,3 +242,61 @@ def test_a_preloaded_dask_worker_is_warm_before_its_first_task(tmp_path):
                            log=lambda *_: None)
     local = run_sweep(sweep, tmp_path / "a.parquet", workers=1, progress=False, log=lambda *_: None)
     assert _strip(local) == _strip(remote)
+
+
+# The fields a variant does not read (``scenario.run_inputs``), each changed at once: its metrics
+# must not move by a bit. And one field it does read must move them, or the check proves nothing.
+UNREAD = {
+    "passive": ["controller.sky_damping_n_s_per_m=5000", "controller_hz=500", "eha.inertia_scale=0.5",
+                "derating=false", "bus.source_resistance_ohm=0.5", "seat.x_m=0.2"],
+    "ideal": ["eha.inertia_scale=0.5", "eha.peak_torque_nm=12", "derating=false", "bus.source_resistance_ohm=0.5",
+              "bus.regen=resistor", "seat.x_m=0.2"],
+    "baseline": ["seat.x_m=0.2", "seat.y_m=-0.3", "description=other", "expect=[]"],
+}
+READ = {"passive": "vehicle.sprung_mass_kg=1900", "ideal": "controller.sky_damping_n_s_per_m=5000",
+        "baseline": "eha.inertia_scale=0.5"}
+
+
+@pytest.mark.parametrize("variant", list(UNREAD))
+def test_what_a_variant_is_said_not_to_read_does_not_move_its_run(variant):
+    from suspension import scenario as sc
+
+    base = ["duration_s=0.4"]
+    plain = run_case("iso8608_c_72kmh", base, variant)
+    spec, _ = sc.load("iso8608_c_72kmh", base)
+    changed_spec, _ = sc.load("iso8608_c_72kmh", base + UNREAD[variant])
+    assert sc.run_inputs(changed_spec, variant) == sc.run_inputs(spec, variant)
+    changed = run_case("iso8608_c_72kmh", base + UNREAD[variant], variant)
+    numbers = [k for k, v in plain.items() if isinstance(v, float) and k != "wall_s"]
+    assert len(numbers) > 10 and all(changed[k] == plain[k] for k in numbers)
+    read = run_case("iso8608_c_72kmh", base + [READ[variant]], variant)
+    assert read["body_accel_rms"] != plain["body_accel_rms"]
+    assert variant in sc.variants_reading(spec, sc.load("iso8608_c_72kmh", base + [READ[variant]])[0])
+
+
+def test_design_and_sweeps_refuse_an_axis_their_variants_do_not_read(tmp_path, capsys):
+    """Bisecting the passive car's rotor inertia would "meet" a target at the low end whatever the
+    design, and such a sweep would give rows that differ only in their labels."""
+    design_argv = ["design", "iso8608_c_72kmh", "--target", "body_accel_rms=2", "--set", "duration_s=0.3"]
+    for vary, variant, needle in [
+            ("eha.inertia_scale=0.3:1", "passive", "the passive variant does not read it (its run is the same at 0.3 "
+                                                   "and 1); it is read by baseline, improved"),
+            ("controller.sky_damping_n_s_per_m=0:40000", "passive", "it is read by ideal, baseline"),
+            ("bus.source_resistance_ohm=0:1", "ideal", "the ideal variant does not read it"),
+            ("seat.x_m=0:1", "baseline", "no variant reads it on this car")]:
+        assert main(design_argv + ["--vary", vary, "--variant", variant]) == 2
+        err = capsys.readouterr().err.strip()
+        assert needle in err and "\n" not in err, err
+    assert main(design_argv + ["--vary", "eha.inertia_scale=0.3:1", "--variant", "nosuch"]) == 2
+    assert "--variant: unknown variant 'nosuch'; allowed: passive" in capsys.readouterr().err
+    sweep = tmp_path / "s.yaml"
+    sweep.write_text("base: iso8608_c_72kmh\nvariants: [passive, ideal]\nset: {duration_s: 0.3}\n"
+                     "axes:\n  road.seed: [1, 2]\n  eha.peak_torque_nm: [10, 20]\n")
+    out = tmp_path / "r.parquet"
+    assert main(["sweep", str(sweep), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert ("axes.eha.peak_torque_nm: not read by the sweep's variants (passive, ideal), so its rows would differ "
+            "only in their labels; it is read by baseline, improved") in err, err
+    assert not out.exists() and not (tmp_path / "r.parquet.parts").exists()
+    sweep.write_text(sweep.read_text().replace("[passive, ideal]", "[passive, baseline]"))
+    assert load_sweep(sweep)[0].variants == ["passive", "baseline"]  # one reader is enough
