@@ -679,8 +679,11 @@ def design(scenario: str, target: str, vary: str, *, variant: str | None = None,
         return {"feasible": False, "metric": metric, "target": bound, "variant": variant, "path": path,
                 "runs": runs, "message": f"even {path}={hi:g} gives {runs[-1][metric]:.4g} > {bound:g}"}
     if evaluate(lo) <= bound:
+        same = runs[0][metric] == runs[1][metric]  # met whatever the design: say so, not only "met"
         return {"feasible": True, "threshold": lo, "metric": metric, "target": bound, "variant": variant,
-                "path": path, "runs": runs, "message": f"already met at the low end {path}={lo:g}"}
+                "path": path, "runs": runs, "metric_moves": not same,
+                "message": f"already met at the low end {path}={lo:g}"
+                           + (f" ({metric} is the same at both ends: it does not depend on {path} here)" if same else "")}
     a, b = lo, hi  # f(a) > bound >= f(b)
     while abs(b - a) > tol:
         mid = 0.5 * (a + b)

@@ -144,6 +144,15 @@ def test_design_finds_the_threshold_of_a_fine_scan():
                  tol=0.25, log=lambda *_: None)
     assert out["feasible"] and first - 2 < out["threshold"] <= first + 1e-9
     assert len(out["runs"]) <= 2 + 7  # the two ends and log2(20 / 0.25) bisections
+    # Met at the low end because the metric moves with the axis, or because it does not: said apart.
+    loose = design(scenario, f"body_accel_rms={max(values) * 2}", "eha.peak_torque_nm=6:26", variant="baseline",
+                   sets=sets, log=lambda *_: None)
+    assert loose["threshold"] == 6 and loose["metric_moves"] and "same at both ends" not in loose["message"]
+    flat = design(scenario, f"body_accel_rms={max(values) * 2}", "bus.battery_efficiency=0.5:1", variant="baseline",
+                  sets=sets, log=lambda *_: None)
+    assert flat["runs"][0]["body_accel_rms"] == flat["runs"][1]["body_accel_rms"] and not flat["metric_moves"]
+    assert flat["message"].endswith("(body_accel_rms is the same at both ends: it does not depend on "
+                                    "bus.battery_efficiency here)")
 
 
 def test_report_marginals_pareto_and_plots(tmp_path):
