@@ -463,7 +463,7 @@ def check_rates(spec: ScenarioSpec, source: str = "scenario") -> None:
     ehas = [build_variant(spec, name).eha for name in spec.variants if name not in ("passive", "ideal")]
     for eha in [None, *ehas]:  # None: the controller and log rates alone, for every variant
         try:
-            sim_rates(spec.physics_dt_s, spec.controller_hz, spec.log_hz, eha)
+            sim_rates(spec.physics_dt_s, spec.controller_hz, spec.log_hz, eha, spec.duration_s)
         except ValueError as exc:
             raise ScenarioError(f"{source}: {exc}") from None
     try:

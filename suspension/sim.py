@@ -102,6 +102,19 @@ def steps_per(name: str, rate_hz: float, dt: float) -> int:
     return n
 
 
+def log_samples(duration_s: float, physics_dt: float, log_hz: float) -> int:
+    """The log samples of a run of ``duration_s`` (s): it must be a whole number, at least one, of
+    log intervals, else ValueError (one line). The metrics' comfort channels and the traces are
+    sampled at ``log_hz``; a run that ended between samples would be cut short without a word."""
+    interval = steps_per("log_hz", log_hz, physics_dt) * physics_dt
+    ratio = duration_s / interval
+    n = round(ratio)
+    if n < 1 or abs(ratio - n) > 1e-9 * ratio:
+        raise ValueError(f"duration_s = {duration_s:g} s is not a whole number of log intervals "
+                         f"(1/log_hz = {interval:g} s); e.g. {max(n, 1) * interval:g} s")
+    return n
+
+
 def eha_substeps(params: EHAParams, physics_dt: float) -> int:
     """EHA steps per physics step: 1 while ``physics_dt`` (s) is at most the drive's current-loop
     period, else the integer multiple of it that ``physics_dt`` must be."""
@@ -117,10 +130,14 @@ def eha_substeps(params: EHAParams, physics_dt: float) -> int:
     return n
 
 
-def check_rates(physics_dt: float, controller_hz: float, log_hz: float, eha: EHAParams | None = None) -> None:
-    """Raise ValueError (one line, naming the rate) unless the rates fit the physics step (s)."""
+def check_rates(physics_dt: float, controller_hz: float, log_hz: float, eha: EHAParams | None = None,
+                duration_s: float | None = None) -> None:
+    """Raise ValueError (one line, naming the rate) unless the rates fit the physics step (s), and
+    ``duration_s`` (s) the log's interval."""
     steps_per("controller_hz", controller_hz, physics_dt)
     steps_per("log_hz", log_hz, physics_dt)
+    if duration_s is not None:
+        log_samples(duration_s, physics_dt, log_hz)
     if eha is not None:
         CascadeDrive(eha, physics_dt / eha_substeps(eha, physics_dt), "force")
 
@@ -243,8 +260,7 @@ def simulate_fleet(cfgs: list[SimConfig], variants: list[Variant], *, keep_trace
     n_log = steps_per("log_hz", cfg.log_hz, dt)
     if cfg.log_hz < 1000.0:
         raise ValueError(f"log_hz must be at least 1000 Hz for the ISO 2631-1 filters, got {cfg.log_hz:g}")
-    n_steps = int(round(cfg.duration_s / dt))
-    n_log_samples = n_steps // n_log
+    n_log_samples = log_samples(cfg.duration_s, dt, cfg.log_hz)
     setups = [car_setup(c, v) for c, v in zip(cfgs, variants)]
     functions, note = _functions(engine, [s.controller for s in setups])
     fleet = Fleet(cfg.model, [c.vehicle for c in cfgs], timestep=dt, strut_damping=[v.kind != "eha" for v in variants],

@@ -45,6 +45,11 @@ def _refused(capsys, argv, needle, tmp_path=None):
     (["vehicle.sprung_mass_kg=1e-30"], "vehicle.sprung_mass_kg"),
     (["physics_dt_s=1e-9"], "physics_dt_s"),
     (["road.seed=-1"], "road.seed"),
+    # Shorter than one log sample (it crashed in the metrics), or between two (it was cut short unsaid).
+    (["duration_s=0.0005"], "duration_s = 0.0005 s is not a whole number of log intervals (1/log_hz = 0.001 s)"),
+    (["duration_s=0.00155"], "duration_s = 0.00155 s is not a whole number of log intervals (1/log_hz = 0.001 s); "
+                             "e.g. 0.002 s"),
+    (["duration_s=1.0001", "log_hz=2500"], "(1/log_hz = 0.0004 s); e.g. 1 s"),
 ])
 def test_non_finite_and_out_of_range_values_are_refused(tmp_path, capsys, sets, needle):
     out = tmp_path / "o.json"
