@@ -451,9 +451,16 @@ def _checked(raw: dict, path: Path) -> ScenarioSpec:
         spec.road.csv = str((path.parent / spec.road.csv).resolve())
     if spec.road.type == "csv":
         try:
-            read_profile_csv(spec.road.csv)  # refused now, before any run, if it is not a finite profile
+            xs, _ = read_profile_csv(spec.road.csv)  # refused now, before any run, if it is not a finite profile
         except RoadError as exc:
             raise ScenarioError(str(exc)) from None
+        # Beyond its ends a profile holds its end heights: a run past them would ride a flat road
+        # that nobody measured. (The rear axle's first wheelbase, before x = 0, stands on the first.)
+        needed = spec.road.speed_kmh * KMH * spec.duration_s
+        if xs[0] > 0.0 or xs[-1] < needed * (1.0 - 1e-12):
+            raise ScenarioError(f"road.csv: {spec.road.csv} covers x_m = {xs[0]:g}..{xs[-1]:g} m; the run needs "
+                                f"0..{needed:g} m (road.speed_kmh × duration_s): give a longer profile, or shorten "
+                                "duration_s or lower road.speed_kmh")
     check_expect_metrics(spec, str(path))
     return spec
 

@@ -83,6 +83,19 @@ def test_unreadable_scenarios_and_roads(tmp_path, capsys):
     _refused(capsys, ["run", _write(tmp_path, SHORT + "road: {type: csv, csv: /dev/zero}\n")], "larger than")
 
 
+def test_a_measured_road_must_cover_the_run(tmp_path, capsys):
+    """Past its ends a profile holds its end heights: 1 s at 36 km/h needs 0..10 m of it."""
+    csv = tmp_path / "r.csv"
+    scenario = _write(tmp_path, SHORT + f"road: {{type: csv, csv: {csv}, speed_kmh: 36}}\n")
+    for rows, needle in (("0,0\n5,0.01\n9.9,0\n", "covers x_m = 0..9.9 m; the run needs 0..10 m"),
+                         ("0.5,0\n5,0.01\n12,0\n", "covers x_m = 0.5..12 m")):
+        csv.write_text("x_m,z_m\n" + rows)
+        _refused(capsys, ["run", scenario], needle)
+    csv.write_text("x_m,z_m\n0,0\n5,0.01\n10,0\n")
+    assert main(["run", scenario, "--json", str(tmp_path / "o.json")]) == 0
+    assert json.loads((tmp_path / "o.json").read_text())["variants"]["passive"]["metrics"]["body_accel_rms"] > 0
+
+
 def test_output_paths_are_checked_before_the_run(tmp_path, capsys):
     scenario = _write(tmp_path, SHORT)
     (tmp_path / "somedir").mkdir()
