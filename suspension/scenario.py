@@ -174,6 +174,11 @@ class ExpectSpec(_Strict):
     def _one_bound(self) -> "ExpectSpec":
         if self.max is None and self.min is None and self.below_variant is None:
             raise ValueError("an expect entry needs max, min or below_variant")
+        # Entries that no run can pass: they would fail every CI run, whatever the car does.
+        if self.max is not None and self.min is not None and self.min > self.max:
+            raise ValueError(f"min {self.min:g} > max {self.max:g}: no value can pass")
+        if self.below_variant == self.variant:
+            raise ValueError(f"below_variant {self.below_variant!r} is the variant itself; name another")
         return self
 
 

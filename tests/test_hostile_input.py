@@ -67,6 +67,10 @@ def test_non_finite_and_out_of_range_values_are_refused(tmp_path, capsys, sets, 
     (SHORT + "expect: [{variant: passive, metric: comfort_label, max: 1}]\n", "'comfort_label' is text"),
     (SHORT + "expect: [{variant: passive, metric: body_acel_rms, max: 1}]\n", "did you mean 'body_accel_rms'"),
     (SHORT + "expect: [{variant: passive, metric: motor_torque_rms_nm, max: 1}]\n", "is not reported for passive"),
+    (SHORT + "expect: [{variant: passive, metric: body_accel_rms, min: 2, max: 1}]\n",
+     "field 'expect.0': min 2 > max 1: no value can pass"),
+    (SHORT + "expect: [{variant: passive, metric: body_accel_rms, below_variant: passive, by_pct: 5}]\n",
+     "field 'expect.0': below_variant 'passive' is the variant itself"),
 ])
 def test_malformed_scenarios_are_refused_at_load(tmp_path, capsys, text, needle):
     _refused(capsys, ["run", _write(tmp_path, text)], needle)
