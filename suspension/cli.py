@@ -354,6 +354,9 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
+    if args.variants is not None and not args.variants.strip():
+        raise UsageError("--variants: give a comma-separated list of variant names, or leave the flag out for the "
+                         "scenario's")
     return _run_variants(args, [s.strip() for s in args.variants.split(",")] if args.variants else None)
 
 

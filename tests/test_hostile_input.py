@@ -156,6 +156,11 @@ def test_design_refuses_what_cannot_end_or_mean_anything(capsys, argv, needle):
     _refused(capsys, base, needle)
 
 
+def test_an_empty_list_of_variants_is_refused_not_read_as_every_variant(capsys):
+    _refused(capsys, ["compare", "iso8608_c_72kmh", "--variants", ""], "--variants: give a comma-separated list")
+    _refused(capsys, ["compare", "iso8608_c_72kmh", "--variants", "passive,,ideal"], "unknown variant ''")
+
+
 def test_mujoco_leaves_no_log_file_in_the_working_folder(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     code = subprocess.run([sys.executable, "-c", (
