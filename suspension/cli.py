@@ -399,7 +399,10 @@ def cmd_road(args: argparse.Namespace) -> int:
 def _eha_variants(text: str | None, default: str = "baseline,improved") -> list[str]:
     from .eha.params import PRESETS
 
-    names = [s.strip() for s in (text or default).split(",") if s.strip()]
+    if text is not None and not text.strip():
+        raise UsageError(f"--variants: give comma-separated EHA presets ({', '.join(PRESETS)}), or leave the flag "
+                         f"out for {default}")
+    names = [s.strip() for s in (text or default).split(",")]
     for n in names:
         if n not in PRESETS:
             raise UsageError(f"unknown EHA variant {n!r}; allowed: {', '.join(PRESETS)}")

@@ -159,6 +159,8 @@ def test_design_refuses_what_cannot_end_or_mean_anything(capsys, argv, needle):
 def test_an_empty_list_of_variants_is_refused_not_read_as_every_variant(capsys):
     _refused(capsys, ["compare", "iso8608_c_72kmh", "--variants", ""], "--variants: give a comma-separated list")
     _refused(capsys, ["compare", "iso8608_c_72kmh", "--variants", "passive,,ideal"], "unknown variant ''")
+    _refused(capsys, ["eha", "bench", "--test", "step", "--variants", ""], "--variants: give comma-separated EHA presets")
+    _refused(capsys, ["eha", "bench", "--test", "step", "--variants", "baseline,,improved"], "unknown EHA variant ''")
 
 
 def test_mujoco_leaves_no_log_file_in_the_working_folder(tmp_path, monkeypatch):
