@@ -166,6 +166,12 @@ def load_sweep(path: str | Path, sets: list[str] | None = None) -> tuple[SweepSp
         if err["type"] == "extra_forbidden":
             msg = f"unknown key; allowed: {', '.join(SweepSpec.model_fields)}"
         raise SweepError(f"{path}: field {loc!r}: {msg}") from None
+    # A case applies its axes' values after set:, so a field in both would silently take the axis's.
+    for fixed in _leaf_paths(spec.set):
+        for axis in spec.axes:
+            if fixed == axis or fixed.startswith(axis + "."):
+                raise SweepError(f"{path}: set: {fixed} is also set by the axis {axis}, whose values every case "
+                                 f"takes; drop it from set: (or --set)")
     base = (path.parent / spec.base).resolve()
     if not base.is_file():  # a shipped scenario's stem
         try:
@@ -197,6 +203,15 @@ def load_sweep(path: str | Path, sets: list[str] | None = None) -> tuple[SweepSp
                              f"rows would differ only in their labels"
                              f"{sc.reader_hint([v for v in sc.variant_names() if v in readers])}")
     return spec, base
+
+
+def _leaf_paths(mapping: dict[str, Any], prefix: str = "") -> list[str]:
+    """The dotted paths of a nested mapping's leaves: {"road": {"seed": 1}, "a.b": 2} → road.seed, a.b."""
+    out = []
+    for key, value in mapping.items():
+        here = f"{prefix}{str(key).strip()}"
+        out += _leaf_paths(value, here + ".") if isinstance(value, dict) and value else [here]
+    return out
 
 
 def _split_set(item: str) -> tuple[str, Any]:

@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 
 from suspension.cli import main
+from suspension.sweep import read_table
 
 ROADS = Path(__file__).resolve().parent.parent / "roads"
 SHORT = "name: short\nduration_s: 1\nvariants: [passive]\n"
@@ -199,6 +200,19 @@ def test_bad_sweep_files_are_refused(tmp_path, capsys, axes, extra, needle):
     out = tmp_path / "r.parquet"
     _refused(capsys, ["sweep", _sweep(tmp_path, axes, extra), "--workers", "1", "--out", str(out)], needle)
     assert not out.exists() and not (tmp_path / "r.parquet.parts").exists()
+
+
+def test_a_field_both_fixed_and_swept_is_refused(tmp_path, capsys):
+    """A case applies its axes after set:, so the fixed value was dropped without a word."""
+    sweep = _sweep(tmp_path, "  road.speed_kmh: [50, 70]\n  road.seed: [1, 2]\n")
+    out = str(tmp_path / "r.parquet")
+    for fixed, axis in (("road.speed_kmh=60", "road.speed_kmh"), ("road={speed_kmh: 60}", "road.speed_kmh"),
+                        ("road.seed=3", "road.seed")):
+        _refused(capsys, ["sweep", sweep, "--set", fixed, "--out", out],
+                 f"set: {axis} is also set by the axis {axis}, whose values every case takes")
+    assert main(["sweep", sweep, "--set", "road={class: D}", "--workers", "1", "--out", out]) == 0  # merged, no clash
+    rows = read_table(out)
+    assert {(r["road.speed_kmh"], r["road.seed"]) for r in rows} == {(50, 1), (50, 2), (70, 1), (70, 2)}
 
 
 def test_an_alias_bomb_in_a_sweep_is_refused(tmp_path, capsys):
