@@ -662,6 +662,10 @@ def design(scenario: str, target: str, vary: str, *, variant: str | None = None,
         raise SweepError(f"--vary needs LOW != HIGH, got {lo:g}:{hi:g}")
     if tol is not None and not (math.isfinite(tol) and tol > 0):
         raise SweepError(f"--tol must be a finite number > 0, got {tol}")
+    for item in sets or []:  # each run applies --vary after --set: the fixed value would be dropped
+        key, value = _split_set(item)
+        if any(f == path or f.startswith(path + ".") for f in _leaf_paths({key: value})):
+            raise SweepError(f"--set {item}: {path} is the --vary axis; drop one")
     spec, _ = sc.load(scenario, sets or [])
     variant = variant or next((v for v in spec.variants if sc.variant_kind(v) == "eha"), spec.variants[-1])
     if variant not in sc.variant_names():

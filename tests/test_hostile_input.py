@@ -148,6 +148,8 @@ def test_runs_beyond_the_memory_budget_are_refused_before_they_start(tmp_path, c
     (["--tol", "-1"], "--tol must be a finite number > 0"),
     (["--target", "body_accel_wk_rms=nan"], "--target must be a finite number"),
     (["--target", "body_acel=1"], "unknown metric 'body_acel'"),
+    (["--set", "eha.peak_torque_nm=12"], "--set eha.peak_torque_nm=12: eha.peak_torque_nm is the --vary axis"),
+    (["--set", "eha={peak_torque_nm: 12}"], "eha.peak_torque_nm is the --vary axis"),
 ])
 def test_design_refuses_what_cannot_end_or_mean_anything(capsys, argv, needle):
     base = ["design", "iso8608_c_72kmh", "--target", "body_accel_wk_rms=1.0", "--vary", "eha.peak_torque_nm=10:20",
