@@ -217,6 +217,7 @@ def _load_and_run(args: argparse.Namespace, names: list[str] | None, recorder) -
                                        "expect": [e for e in spec.expect if e.variant in names
                                                   and (e.below_variant is None or e.below_variant in names)]})
         sc.check_rates(spec, args.scenario)  # the variants asked for here, before any of them runs
+    _note_unread_sets(sc, args.scenario, sets, spec)
     cfg = sc.build_config(spec, progress=True)
     variants = [sc.build_variant(spec, n) for n in spec.variants]
     if args.traces and Path(args.traces).suffix not in (".parquet", ".csv"):
@@ -244,6 +245,20 @@ def _load_and_run(args: argparse.Namespace, names: list[str] | None, recorder) -
 
 END_STOP_STEP_S = 2.5e-5  # a step at which the stops' contact converges without sub-stepping
 END_STOP_SUBSTEPPED_S = 2e-4  # the coarsest step at which impact sub-steps keep the unweighted RMS within 1 %
+
+
+def _note_unread_sets(sc, scenario: str, sets: list[str], spec) -> None:
+    """One line on stderr for each ``--set`` that none of the variants run reads (``scenario.run_inputs``):
+    an EHA parameter on the passive car changes nothing, and a run would not say so."""
+    for k, item in enumerate(sets):
+        try:
+            without = sc.load_spec(scenario, sets[:k] + sets[k + 1:])
+        except sc.ScenarioError:  # the others need it (road.csv for road.type=csv): it is read
+            continue
+        readers = sc.variants_reading(without, spec)
+        if not set(readers) & set(spec.variants):
+            print(f"note: --set {item} changes nothing for {', '.join(spec.variants)}{sc.reader_hint(readers)}",
+                  file=sys.stderr)
 
 
 def _note_end_stops(spec, metrics: dict[str, dict[str, float]]) -> None:

@@ -178,6 +178,23 @@ def test_end_stop_hits_that_are_under_resolved_get_a_note(capsys):
     assert "end stops" not in capsys.readouterr().err
 
 
+def test_a_set_that_no_variant_run_reads_gets_a_note(capsys, tmp_path):
+    base = ["--duration", "0.2", "--skip-expect"]
+    assert main(["run", "iso8608_c_72kmh", "--variant", "passive", "--set", "eha.inertia_scale=0.5",
+                 "--set", "road.seed=2"] + base) == 0
+    err = capsys.readouterr().err.strip()
+    assert err == ("note: --set eha.inertia_scale=0.5 changes nothing for passive; it is read by baseline, improved, "
+                   "inertia_30, inertia_54, torque_15, torque_20"), err
+    assert main(["compare", "iso8608_c_72kmh", "--variants", "passive,improved", "--set", "eha.inertia_scale=0.5",
+                 "--set", "controller.sky_damping_n_s_per_m=1e4"] + base) == 0
+    assert "note" not in capsys.readouterr().err  # the improved EHA reads both
+    # A --set that another needs is read: road.csv for road.type=csv (its note would load a bad scenario).
+    (tmp_path / "r.csv").write_text("x_m,z_m\n0,0\n5,0.01\n10,0\n")
+    assert main(["run", "iso8608_c_72kmh", "--variant", "passive", "--set", "road.type=csv",
+                 "--set", f"road.csv={tmp_path / 'r.csv'}", "--set", "road.speed_kmh=36"] + base) == 0
+    assert "note" not in capsys.readouterr().err
+
+
 def test_skip_expect_says_so_and_pass_lines_show_value_and_bound(tmp_path, capsys):
     text = BASE + "expect:\n  - {variant: ideal, metric: body_accel_rms, max: 1.0e-3}\n"
     scenario = _write(tmp_path, text)
