@@ -217,7 +217,6 @@ def _load_and_run(args: argparse.Namespace, names: list[str] | None, recorder) -
                                        "expect": [e for e in spec.expect if e.variant in names
                                                   and (e.below_variant is None or e.below_variant in names)]})
         sc.check_rates(spec, args.scenario)  # the variants asked for here, before any of them runs
-    _note_unread_sets(sc, args.scenario, sets, spec)
     cfg = sc.build_config(spec, progress=True)
     variants = [sc.build_variant(spec, n) for n in spec.variants]
     if args.traces and Path(args.traces).suffix not in (".parquet", ".csv"):
@@ -237,6 +236,7 @@ def _load_and_run(args: argparse.Namespace, names: list[str] | None, recorder) -
     if args.skip_expect and spec.expect:
         print(f"skipped {len(spec.expect)} expectation(s) of the scenario (--skip-expect)")
     _note_end_stops(spec, metrics)
+    _note_unread_sets(sc, args.scenario, sets, spec)  # after the run: a note never precedes an error
     if args.rrd:
         print(f"wrote {args.rrd}")
         _spawn(args)
@@ -251,11 +251,15 @@ def _note_unread_sets(sc, scenario: str, sets: list[str], spec) -> None:
     """One line on stderr for each ``--set`` that none of the variants run reads (``scenario.run_inputs``):
     an EHA parameter on the passive car changes nothing, and a run would not say so."""
     for k, item in enumerate(sets):
+        if item.split("=", 1)[0].split(".", 1)[0].strip() in sc.NOT_PHYSICS:
+            continue  # which variants run and what they must meet: read, though not by the physics
         try:
             without = sc.load_spec(scenario, sets[:k] + sets[k + 1:])
         except sc.ScenarioError:  # the others need it (road.csv for road.type=csv): it is read
             continue
         readers = sc.variants_reading(without, spec)
+        if without.model_dump(exclude=set(sc.NOT_PHYSICS)) == spec.model_dump(exclude=set(sc.NOT_PHYSICS)):
+            continue  # the scenario's own value again (--duration 60 on a 60 s scenario)
         if not set(readers) & set(spec.variants):
             print(f"note: --set {item} changes nothing for {', '.join(spec.variants)}{sc.reader_hint(readers)}",
                   file=sys.stderr)

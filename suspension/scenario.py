@@ -261,14 +261,14 @@ def variant_kind(name: str) -> str:
 # The parts of a scenario that a variant's run does not read: its words and checks, the seat but on
 # the full car (the only car with a seat metric), and what its actuator lacks: a passive strut has
 # no controller and no EHA, an ideal one no EHA (its drive limits and bus included).
-_NOT_READ = ("name", "description", "variants", "expect")
+NOT_PHYSICS = ("name", "description", "variants", "expect")
 _NOT_READ_BY_KIND = {"passive": ("controller", "controller_hz", "eha", "derating", "bus"),
                      "ideal": ("eha", "derating", "bus"), "eha": ()}
 
 
 def run_inputs(spec: ScenarioSpec, variant: str) -> dict[str, Any]:
     """What the run of ``variant`` reads of ``spec``: two specs with equal inputs give the same run."""
-    unread = {*_NOT_READ, *_NOT_READ_BY_KIND[variant_kind(variant)], *(() if spec.model == "full_car" else ("seat",))}
+    unread = {*NOT_PHYSICS, *_NOT_READ_BY_KIND[variant_kind(variant)], *(() if spec.model == "full_car" else ("seat",))}
     return spec.model_dump(exclude=unread)
 
 

@@ -188,6 +188,8 @@ def test_a_set_that_no_variant_run_reads_gets_a_note(capsys, tmp_path):
     assert main(["compare", "iso8608_c_72kmh", "--variants", "passive,improved", "--set", "eha.inertia_scale=0.5",
                  "--set", "controller.sky_damping_n_s_per_m=1e4"] + base) == 0
     assert "note" not in capsys.readouterr().err  # the improved EHA reads both
+    assert main(["run", "iso8608_c_72kmh", "--variant", "passive", "--set", "road.seed=1"] + base) == 0
+    assert "note" not in capsys.readouterr().err  # the file's own value: nothing to say
     # A --set that another needs is read: road.csv for road.type=csv (its note would load a bad scenario).
     (tmp_path / "r.csv").write_text("x_m,z_m\n0,0\n5,0.01\n10,0\n")
     assert main(["run", "iso8608_c_72kmh", "--variant", "passive", "--set", "road.type=csv",
