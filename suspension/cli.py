@@ -257,9 +257,9 @@ def _note_unread_sets(sc, scenario: str, sets: list[str], spec) -> None:
             without = sc.load_spec(scenario, sets[:k] + sets[k + 1:])
         except sc.ScenarioError:  # the others need it (road.csv for road.type=csv): it is read
             continue
-        readers = sc.variants_reading(without, spec)
         if without.model_dump(exclude=set(sc.NOT_PHYSICS)) == spec.model_dump(exclude=set(sc.NOT_PHYSICS)):
             continue  # the scenario's own value again (--duration 60 on a 60 s scenario)
+        readers = sc.variants_reading(without, spec)
         if not set(readers) & set(spec.variants):
             print(f"note: --set {item} changes nothing for {', '.join(spec.variants)}{sc.reader_hint(readers)}",
                   file=sys.stderr)

@@ -472,7 +472,7 @@ def _checked(raw: dict, path: Path) -> ScenarioSpec:
 
 def check_rates(spec: ScenarioSpec, source: str = "scenario") -> None:
     """The controller, logging and every EHA variant's drive rates must fit ``physics_dt_s``."""
-    ehas = [build_variant(spec, name).eha for name in spec.variants if name not in ("passive", "ideal")]
+    ehas = [build_variant(spec, name).eha for name in spec.variants if variant_kind(name) == "eha"]
     for eha in [None, *ehas]:  # None: the controller and log rates alone, for every variant
         try:
             sim_rates(spec.physics_dt_s, spec.controller_hz, spec.log_hz, eha, spec.duration_s)
@@ -587,7 +587,7 @@ def check_expect_metrics(spec: ScenarioSpec, source: str = "scenario") -> None:
         for variant in (e.variant, e.below_variant):
             if variant is None:
                 continue
-            allowed = metric_names(spec.model, variant not in ("passive", "ideal"))
+            allowed = metric_names(spec.model, variant_kind(variant) == "eha")
             if e.metric not in allowed:
                 what = ("is text, not a number" if e.metric == "comfort_label" else
                         f"is not reported for {variant}" if e.metric in metric_names(spec.model, True) else

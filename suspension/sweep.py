@@ -195,8 +195,12 @@ def load_sweep(path: str | Path, sets: list[str] | None = None) -> tuple[SweepSp
     # rows that differ only in their labels.
     start = probed[0][1]
     variants = spec.variants or start.variants
+    physics = set(sc.NOT_PHYSICS)
     for axis in spec.axes:
         others = [s for a, s in probed if a == axis]
+        if others and all(s.model_dump(exclude=physics) == start.model_dump(exclude=physics) for s in others):
+            raise SweepError(f"{path}: axes.{axis}: its values give one and the same scenario "
+                             f"({', '.join(map(str, _probe_values(spec.axes[axis])))}); give values that differ")
         readers = {v for s in others for v in sc.variants_reading(start, s)}
         if others and not readers & set(variants):
             raise SweepError(f"{path}: axes.{axis}: not read by the sweep's variants ({', '.join(variants)}), so its "

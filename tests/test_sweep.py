@@ -309,3 +309,7 @@ def test_design_and_sweeps_refuse_an_axis_their_variants_do_not_read(tmp_path, c
     assert not out.exists() and not (tmp_path / "r.parquet.parts").exists()
     sweep.write_text(sweep.read_text().replace("[passive, ideal]", "[passive, baseline]"))
     assert load_sweep(sweep)[0].variants == ["passive", "baseline"]  # one reader is enough
+    sweep.write_text("base: iso8608_c_72kmh\nvariants: [baseline]\naxes:\n  eha.peak_torque_nm: {linspace: [12, 12, 3]}\n")
+    with pytest.raises(SweepError, match=r"axes.eha.peak_torque_nm: its values give one and the same scenario \(12.0, "
+                                         r"12.0\); give values that differ"):
+        load_sweep(sweep)
