@@ -598,8 +598,12 @@ def report(path: str | Path, plot_dir: str | Path | None = None, metric: str = "
         lines.append(f"\nmarginal effect of {axis} on {metric} (mean over the other axes):")
         for label, vals in axis_groups(rows, axis, metric):
             lines.append(f"  {label:>12}: {np.mean(vals):.4g}  (n={len(vals)}, min {np.min(vals):.4g}, max {np.max(vals):.4g})")
-    pareto = pareto_front(rows, metric, "energy_electrical_j")
-    lines.append(f"\nPareto front, {metric} vs energy_electrical_j ({len(pareto)} points):")
+    # The ideal actuator has no electrical model: its 0 J is no energy cost, and it would dominate.
+    priced = [r for r in rows if sc.variant_kind(str(r.get("variant"))) != "ideal"]
+    pareto = pareto_front(priced, metric, "energy_electrical_j")
+    lines.append(f"\nPareto front, {metric} vs energy_electrical_j ({len(pareto)} points"
+                 + (f"; the {len(rows) - len(priced)} ideal rows left out: no electrical model" if len(priced) < len(rows)
+                    else "") + "):")
     for r in pareto:
         desc = ", ".join(f"{a}={r[a]}" for a in axes)
         lines.append(f"  {r[metric]:.4g}  {r['energy_electrical_j'] / 1e3:.1f} kJ  {r['variant']}  {desc}")

@@ -189,6 +189,20 @@ def test_report_marginals_pareto_and_plots(tmp_path):
         "marginal_road_speed_kmh.png"}
 
 
+def test_the_pareto_front_leaves_out_the_ideal_actuator_which_has_no_electrical_model(tmp_path):
+    from suspension.sweep import report, write_table
+
+    rows = [{"case_id": f"{v}{k}", "case_index": k, "variant": v, "road.seed": k, "status": "ok", "error": "",
+             "body_accel_wk_rms": comfort + 0.01 * k, "energy_electrical_j": energy}
+            for k in range(2) for v, comfort, energy in (("passive", 1.2, 0.0), ("ideal", 0.9, 0.0),
+                                                          ("improved", 1.0, 5e4))]
+    write_table(tmp_path / "r.parquet", rows)
+    text = report(tmp_path / "r.parquet")
+    front = text.split("Pareto front")[1].splitlines()
+    assert front[0] == ", body_accel_wk_rms vs energy_electrical_j (2 points; the 2 ideal rows left out: no electrical model):"
+    assert [line.split()[3] for line in front[1:3]] == ["improved", "passive"]  # 1.0 at 50 kJ, 1.2 at 0 kJ
+
+
 def test_shipped_sweeps_and_bases_by_stem_and_fixed_overrides_from_the_command_line(tmp_path, capsys):
     p = tmp_path / "stem.yaml"
     p.write_text("base: iso8608_c_72kmh\nvariants: [passive]\naxes: {road.seed: [1, 2]}\n")
