@@ -78,7 +78,8 @@ def main(argv: list[str] | None = None) -> int:
         mujoco.mj_resetData(fleet.model, fleet.data)
         run = engine.FleetRun(functions, fleet, [car_setup(cfg, x) for x in variants], road_rows=[[0]] * n, n_log=n_log,
                               chunk_samples=steps // n_log + 10, full_log=False,
-                              travel_bound_factor=DIVERGED_TRAVEL_FACTOR * 1e3, end_stop_fraction=END_STOP_FRACTION)
+                              travel_bound_factor=DIVERGED_TRAVEL_FACTOR * 1e3, travel_bound_margin_m=0.0,
+                              end_stop_fraction=END_STOP_FRACTION)
         run.run(road_z[:, :10].copy(), road_v[:, :10].copy(), 0, 10)  # compiles; not timed
         t0 = time.perf_counter()
         run.run(road_z[:, 10:].copy(), road_v[:, 10:].copy(), 10, steps)

@@ -222,8 +222,11 @@ class FleetRun:
     """N cars stepped in lockstep through ``functions.run_fleet``."""
 
     def __init__(self, functions, fleet: Fleet, setups: list[CarSetup], *, road_rows: list[list[int]], n_log: int,
-                 chunk_samples: int, full_log: bool, travel_bound_factor: float, end_stop_fraction: float) -> None:
-        """``road_rows[n][k]``: the row of ``run``'s road arrays under wheel k of car n."""
+                 chunk_samples: int, full_log: bool, travel_bound_factor: float, travel_bound_margin_m: float,
+                 end_stop_fraction: float) -> None:
+        """``road_rows[n][k]``: the row of ``run``'s road arrays under wheel k of car n. A strut further out
+        than ``travel_bound_factor`` × its half-stroke, and at least ``travel_bound_margin_m`` (m) past
+        its stop, has diverged."""
         self.functions, self.fleet, self.setups = functions, fleet, setups
         self.n_log, self.full_log = n_log, full_log
         n, nc = len(setups), len(fleet.corners)
@@ -253,7 +256,8 @@ class FleetRun:
             car["deflection0"][:nc] = [f / c.tyre_n_per_m for f, c in zip(tyre_static, struts)]
             self.state[k]["tyre_load"][:nc] = tyre_static
             values = dict(wheel_drop=WHEEL_DROP_M, stroke=p.stroke_half_m, reach=2.0 * dt,
-                          at_stop=end_stop_fraction * p.stroke_half_m, travel_bound=travel_bound_factor * p.stroke_half_m,
+                          at_stop=end_stop_fraction * p.stroke_half_m, travel_bound=p.stroke_half_m + max((travel_bound_factor - 1.0) * p.stroke_half_m,
+                                                               travel_bound_margin_m),
                           dt=dt, interval=n_log * dt, kind=records.VARIANT_KINDS[setup.kind], n_sub=setup.n_sub,
                           impact_k=fleet.impact_substeps, n_ctrl=setup.n_ctrl, seat_x=setup.seat[0],
                           seat_y=setup.seat[1])

@@ -44,8 +44,13 @@ class DivergenceError(RuntimeError):
     """The simulation left the physical range (NaN or runaway); the message says when and where."""
 
 
-# A strut this far past its half-stroke has gone through its end stop: the integration has failed.
+# A strut this far past its half-stroke, and at least the margin past its stop, has gone through
+# the stop: the integration has failed. The stop's give does not scale with the stroke (MuJoCo's
+# soft limit compresses by about the impact speed × its time constant: 3.3 mm over the speed bump,
+# about 1 mm on a 1 mm stroke), so a short stroke needs the absolute floor; a tyre too stiff for the
+# step bounces its strut 70 mm past the stop, and 1.5 × the 50 mm stroke catches it (tested).
 DIVERGED_TRAVEL_FACTOR = 1.5
+DIVERGED_TRAVEL_MARGIN_M = 0.01
 
 
 def divergence_message(name: str, time_s: float, fleet: Fleet, k: int, own_counts: np.ndarray) -> str:
@@ -290,7 +295,8 @@ def simulate_fleet(cfgs: list[SimConfig], variants: list[Variant], *, keep_trace
     check_bytes(8 * chunk * (2 * n_log * len(row_roads) + n_cars * (len(BODY_SIGNALS) + len(CORNER_SIGNALS) * nc)),
                 f"a fleet of {n_cars} cars at physics_dt_s = {dt:g} s", "run fewer cars at once")
     run = FleetRun(functions, fleet, setups, road_rows=road_rows, n_log=n_log, chunk_samples=chunk, full_log=full_log,
-                   travel_bound_factor=DIVERGED_TRAVEL_FACTOR, end_stop_fraction=END_STOP_FRACTION)
+                   travel_bound_factor=DIVERGED_TRAVEL_FACTOR, travel_bound_margin_m=DIVERGED_TRAVEL_MARGIN_M,
+                   end_stop_fraction=END_STOP_FRACTION)
     accumulators = [MetricsAccumulator(cfg.log_hz) for _ in range(n_cars)]
     kept: list[list[dict[str, np.ndarray]]] = [[] for _ in range(n_cars)]
     bar = progress_bar(cfg.progress, n_log_samples * n_log, variants[0].name)

@@ -95,6 +95,18 @@ def test_divergence_stops_with_time_and_state(engine):
     assert caught.value.args[0].startswith("passive: simulation diverged at t = 0.0")
 
 
+def test_a_short_stroke_on_its_stops_is_an_impact_not_a_divergence():
+    """The stops' give is absolute (about a millimetre on these roads, 3.3 mm over the speed bump on
+    the 50 mm stroke): with a 1 mm half-stroke the strut rides twice its stroke out, and that used to
+    pass the 1.5 × half-stroke bound and stop the run as diverged. (The bound keeps catching a tyre
+    too stiff for its step: ``test_divergence_stops_with_time_and_state``.)"""
+    from suspension import scenario as sc
+
+    spec, _ = sc.load("speed_bump_20kmh", ["vehicle.stroke_mm=1", "duration_s=3", "expect=[]"])
+    m = simulate(sc.build_config(spec), sc.build_variant(spec, "passive")).metrics
+    assert 1.5e-3 < m["suspension_travel_max"] < 3e-3 and m["end_stop_time_fraction"] > 0.05
+
+
 @pytest.mark.parametrize("engine", ["python", "compiled"])
 def test_a_mujoco_warning_is_a_divergence_and_leaves_no_log_file(engine, tmp_path, monkeypatch):
     """MuJoCo resets an unstable state by itself (and warns): that must stop the run, not pass as data."""

@@ -314,7 +314,7 @@ def test_the_generalized_forces_are_mujocos_own_wheel_forces_and_strut_motors(na
 
     from suspension import engine
     from suspension.metrics import END_STOP_FRACTION
-    from suspension.sim import DIVERGED_TRAVEL_FACTOR, car_setup
+    from suspension.sim import DIVERGED_TRAVEL_FACTOR, DIVERGED_TRAVEL_MARGIN_M, car_setup
     from suspension.vehicle import Fleet, compiled_model
 
     spec, _ = sc.load(name, ["expect=[]"])
@@ -325,6 +325,7 @@ def test_the_generalized_forces_are_mujocos_own_wheel_forces_and_strut_motors(na
     step = engine.interpreted()
     run = engine.FleetRun(step, fleet, [car_setup(cfg, sc.build_variant(spec, "improved"))], road_rows=[[0] * nc],
                           n_log=5, chunk_samples=4, full_log=False, travel_bound_factor=DIVERGED_TRAVEL_FACTOR,
+                          travel_bound_margin_m=DIVERGED_TRAVEL_MARGIN_M,
                           end_stop_fraction=END_STOP_FRACTION)
     car, cs = run.cars[0], run.state[0]
     motors = compiled_model(cfg.model, cfg.vehicle, cfg.physics_dt, False)
