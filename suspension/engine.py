@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 
 from . import records
-from .control import CornerState
+from .control import ControllerError, CornerState
 from .signals import BODY_SIGNALS, CORNER_SIGNALS, VEHICLE_CORNER_SIGNALS, comfort_rows
 from .vehicle import WHEEL_DROP_M, Fleet
 
@@ -173,7 +173,16 @@ def interpreted_with_laws(laws: list[object]):
     def custom_force(car, corner, travel, travel_velocity, body_velocity, wheel_velocity, tyre_deflection):
         state = CornerState(float(travel), float(travel_velocity), float(body_velocity), float(wheel_velocity),
                             float(tyre_deflection))
-        return float(laws[car].force(state))
+        force = laws[car].force(state)
+        # A law's bug must not pass as a force: a string parsed, or a NaN that MuJoCo flags as a bad
+        # acceleration with no word of the law.
+        if isinstance(force, (bool, np.bool_)) or not isinstance(force, (int, float, np.integer, np.floating)):
+            raise ControllerError(f"{type(laws[car]).__name__}.force returned {force!r} ({type(force).__name__}); "
+                                  "a force law returns a number, N")
+        if not np.isfinite(force):
+            raise ControllerError(f"{type(laws[car]).__name__}.force returned {force!r} at corner {corner}, state "
+                                  f"{state}; a force law returns a finite force, N")
+        return float(force)
 
     module.custom_force = custom_force
     return module

@@ -72,6 +72,30 @@ def test_a_user_force_law_runs_on_the_interpreted_loop_with_a_note():
         simulate(type(cfg)(**{**cfg.__dict__, "controller": MySkyhook()}), v, keep_traces=False, engine="compiled")
 
 
+@pytest.mark.parametrize("returned, needle", [
+    (float("nan"), r"Law.force returned nan at corner 0, state CornerState\(travel=.*a finite force"),
+    (float("inf"), r"Law.force returned inf at corner 0"),
+    ("12", r"Law.force returned '12' \(str\); a force law returns a number, N"),
+    (True, r"Law.force returned True \(bool\)"),
+])
+def test_a_force_law_that_returns_no_finite_number_is_named(returned, needle):
+    """A NaN used to reach MuJoCo and stop the run as a bad acceleration, with no word of the law;
+    a string was parsed into a force."""
+    import warnings
+
+    from suspension.control import ControllerError
+
+    class Law:
+        def force(self, s):
+            return returned
+
+    spec, _ = sc.load("iso8608_c_72kmh", ["duration_s=0.05"])
+    cfg = sc.build_config(spec)
+    with warnings.catch_warnings(), pytest.raises(ControllerError, match=needle):
+        warnings.simplefilter("ignore")  # the note that the law runs interpreted
+        simulate(type(cfg)(**{**cfg.__dict__, "controller": Law()}), sc.build_variant(spec, "ideal"))
+
+
 def test_a_borrowed_array_is_the_same_memory_without_a_reference_count():
     """``step.borrowed`` (the fleet loop's arrays): the compiled view reads and writes the caller's
     array, shape and strides intact, and carries no NRT meminfo, so the loop counts no references."""
