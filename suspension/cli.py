@@ -347,6 +347,9 @@ TABLE_ROWS = [("body_accel_rms", "body accel RMS", "m/s²", 1), ("body_accel_wk_
 
 
 def _print_table(name: str, metrics: dict[str, dict[str, float]]) -> None:
+    from .metrics import priced
+    from .scenario import variant_kind
+
     names = list(metrics)
     ref = metrics.get("passive")
     print(f"scenario {name}")
@@ -357,7 +360,7 @@ def _print_table(name: str, metrics: dict[str, dict[str, float]]) -> None:
         cells = []
         for n in names:
             v = metrics[n].get(key)
-            if v is None:
+            if v is None or not priced(variant_kind(n), key):
                 cells.append(f"{'–':>18s}")
                 continue
             cell = f"{v * scale:.4g}"

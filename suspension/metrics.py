@@ -228,6 +228,14 @@ CORNER_WORST = ("suspension_travel_rms", "suspension_travel_max", "end_stop_time
                 "speed_limit_time_fraction", "speed_reference_clamped_fraction", "pressure_peak_pa",
                 "relief_active_fraction", "winding_temperature_peak_c", "derated_time_fraction")
 CORNER_SUMMED = ("energy_electrical_j", "energy_regenerated_j")
+# An actuator's electrical figures. The ideal actuator has no electrical model: its 0 is no energy
+# cost, so tables show "–" and the sweep report's Pareto front leaves it out (its metrics keep 0.0).
+ELECTRICAL = ("energy_electrical_j", "energy_regenerated_j", "power_mean_w", "power_peak_w")
+
+
+def priced(kind: str, key: str) -> bool:
+    """Whether ``key`` means what it says for a variant of ``kind`` (passive, ideal or eha)."""
+    return not (kind == "ideal" and key in ELECTRICAL)
 
 
 def strut_metrics(t: StrutTotals, tyre_static_n: float) -> dict[str, float]:

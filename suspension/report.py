@@ -7,7 +7,8 @@ import base64
 import html
 from pathlib import Path
 
-from .metrics import metric_names
+from .metrics import metric_names, priced
+from .scenario import variant_kind
 from .signals import SUFFIXES
 
 # The table's rows: the headline figures first, then every other numeric metric of the runs.
@@ -32,7 +33,7 @@ def metric_table(metrics: dict[str, dict[str, float]], baseline: str | None = "p
         cells = []
         for n in names:
             value = metrics[n].get(key)
-            if not isinstance(value, float):
+            if not isinstance(value, float) or not priced(variant_kind(n), key):
                 cells.append("<td>–</td>")
                 continue
             change = ""

@@ -29,6 +29,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from . import scenario as sc
+from .metrics import priced
 
 
 class SweepError(ValueError):
@@ -599,10 +600,10 @@ def report(path: str | Path, plot_dir: str | Path | None = None, metric: str = "
         for label, vals in axis_groups(rows, axis, metric):
             lines.append(f"  {label:>12}: {np.mean(vals):.4g}  (n={len(vals)}, min {np.min(vals):.4g}, max {np.max(vals):.4g})")
     # The ideal actuator has no electrical model: its 0 J is no energy cost, and it would dominate.
-    priced = [r for r in rows if sc.variant_kind(str(r.get("variant"))) != "ideal"]
-    pareto = pareto_front(priced, metric, "energy_electrical_j")
+    costed = [r for r in rows if priced(sc.variant_kind(str(r.get("variant"))), "energy_electrical_j")]
+    pareto = pareto_front(costed, metric, "energy_electrical_j")
     lines.append(f"\nPareto front, {metric} vs energy_electrical_j ({len(pareto)} points"
-                 + (f"; the {len(rows) - len(priced)} ideal rows left out: no electrical model" if len(priced) < len(rows)
+                 + (f"; the {len(rows) - len(costed)} ideal rows left out: no electrical model" if len(costed) < len(rows)
                     else "") + "):")
     for r in pareto:
         desc = ", ".join(f"{a}={r[a]}" for a in axes)

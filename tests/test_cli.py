@@ -197,6 +197,20 @@ def test_a_set_that_no_variant_run_reads_gets_a_note(capsys, tmp_path):
     assert "note" not in capsys.readouterr().err
 
 
+def test_the_ideal_actuators_electrical_figures_show_as_undefined_not_as_free(capsys):
+    """The ideal actuator has no electrical model: its 0 W is no cost. Its metrics keep the keys
+    (0.0); the tables show "–". The passive car's 0 W is true: it has no motor."""
+    from suspension.report import metric_table
+
+    assert main(["compare", "iso8608_c_72kmh", "--duration", "0.2", "--variants", "passive,ideal,improved",
+                 "--skip-expect"]) == 0
+    rows = {line[:26].strip(): line[35:].split() for line in capsys.readouterr().out.splitlines()}
+    assert rows["mean electrical power"][:2] == ["0", "–"] and float(rows["mean electrical power"][2]) > 100
+    assert rows["electrical energy"][1] == "–" and rows["body accel RMS"][1] != "–"
+    table = metric_table({"passive": {"power_mean_w": 0.0}, "ideal": {"power_mean_w": 0.0, "body_accel_rms": 1.0}})
+    assert "<th scope=row>power_mean_w</th><td>0</td><td>–</td>" in table and "<td>1</td>" in table
+
+
 def test_skip_expect_says_so_and_pass_lines_show_value_and_bound(tmp_path, capsys):
     text = BASE + "expect:\n  - {variant: ideal, metric: body_accel_rms, max: 1.0e-3}\n"
     scenario = _write(tmp_path, text)

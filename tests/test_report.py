@@ -75,7 +75,7 @@ def test_report_is_self_contained_with_real_images_the_metrics_and_the_scenario(
     for key in ("body_accel_wk_rms", "suspension_travel_rms_front", "power_mean_w", "winding_temperature_peak_c_rear"):
         for name, cell in zip(variants, page.rows[key]):
             value = payload["variants"][name]["metrics"].get(key)
-            if value is None:  # an actuator figure of a variant without an EHA
+            if value is None or (name == "ideal" and key == "power_mean_w"):  # no EHA; no electrical model
                 assert cell == "–"
                 continue
             assert float(cell.split()[0]) == pytest.approx(value, rel=5e-4), (key, name)
