@@ -616,7 +616,8 @@ def check_expectations(spec: ScenarioSpec, metrics: dict[str, dict[str, float]])
             reasons.append(f"{value:.4g} < min {e.min:.4g}")
         if e.below_variant is not None:
             other = float(metrics[e.below_variant][e.metric])
-            bound = other * (1 - e.by_pct / 100.0)
+            # by_pct of its magnitude: below a negative figure (a net regeneration) is further from zero
+            bound = other * (1 - e.by_pct / 100.0) if other >= 0 else other * (1 + e.by_pct / 100.0)
             entry["bound"] = bound
             if not value <= bound:
                 ok = False
@@ -624,10 +625,11 @@ def check_expectations(spec: ScenarioSpec, metrics: dict[str, dict[str, float]])
                                f"(bound {bound:.4g})")
         entry["value"] = value
         entry["passed"] = ok
-        bounds = [f"max {e.max:.4g}" if e.max is not None else "", f"min {e.min:.4g}" if e.min is not None else "",
-                  f"below {e.below_variant}'s {other:.4g} by {e.by_pct:g} % (bound {bound:.4g})"
-                  if e.below_variant is not None else ""]
-        shown = f"{value:.4g} within " + ", ".join(b for b in bounds if b)
+        limits = ", ".join(b for b in (f"max {e.max:.4g}" if e.max is not None else "",
+                                       f"min {e.min:.4g}" if e.min is not None else "") if b)
+        below = (f"below {e.below_variant}'s {other:.4g} by {e.by_pct:g} % (bound {bound:.4g})"
+                 if e.below_variant is not None else "")
+        shown = f"{value:.4g} " + ", ".join(b for b in (f"within {limits}" if limits else "", below) if b)
         entry["message"] = f"{e.variant} {e.metric}: " + ("; ".join(reasons) if reasons else shown)
         out.append(entry)
     return out

@@ -211,6 +211,22 @@ def test_the_ideal_actuators_electrical_figures_show_as_undefined_not_as_free(ca
     assert "<th scope=row>power_mean_w</th><td>0</td><td>–</td>" in table and "<td>1</td>" in table
 
 
+def test_below_a_negative_figure_by_a_percentage_is_further_from_zero():
+    """by_pct is of the reference's magnitude: 5 % below a net regeneration of −100 J is −105 J (the
+    bound was −95 J, so −97 J passed as 5 % below −100 J)."""
+    from suspension import scenario as sc
+
+    spec = sc.validate({"name": "x", "variants": ["passive", "baseline"], "expect": [
+        {"variant": "baseline", "metric": "energy_electrical_j", "below_variant": "passive", "by_pct": 5}]}, "x")
+    for value, passed in ((-97.0, False), (-106.0, True)):
+        (e,) = sc.check_expectations(spec, {"passive": {"energy_electrical_j": -100.0},
+                                            "baseline": {"energy_electrical_j": value}})
+        assert (e["passed"], e["bound"]) == (passed, -105.0), e
+    (e,) = sc.check_expectations(spec, {"passive": {"energy_electrical_j": 100.0}, "baseline": {"energy_electrical_j": 94.0}})
+    assert e["passed"] and e["bound"] == 95.0
+    assert e["message"] == "baseline energy_electrical_j: 94 below passive's 100 by 5 % (bound 95)"
+
+
 def test_skip_expect_says_so_and_pass_lines_show_value_and_bound(tmp_path, capsys):
     text = BASE + "expect:\n  - {variant: ideal, metric: body_accel_rms, max: 1.0e-3}\n"
     scenario = _write(tmp_path, text)
