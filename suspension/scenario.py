@@ -19,7 +19,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator, model_validator
 
 from .control import CONTROLLERS
-from .metrics import metric_names
+from .metrics import metric_names, priced
 from .eha.params import PRESETS, BusParams, ParameterError, override_names, preset
 from .road import (ISO8608, Bump, Measured, Pothole, RightTrack, RoadError, RoadProfile, Step, Sweep, profile_columns,
                    read_profile_csv)
@@ -587,9 +587,11 @@ def check_expect_metrics(spec: ScenarioSpec, source: str = "scenario") -> None:
         for variant in (e.variant, e.below_variant):
             if variant is None:
                 continue
-            allowed = metric_names(spec.model, variant_kind(variant) == "eha")
+            kind = variant_kind(variant)
+            allowed = [k for k in metric_names(spec.model, kind == "eha") if priced(kind, k)]
             if e.metric not in allowed:
                 what = ("is text, not a number" if e.metric == "comfort_label" else
+                        f"means nothing for {variant} (no electrical model)" if not priced(kind, e.metric) else
                         f"is not reported for {variant}" if e.metric in metric_names(spec.model, True) else
                         f"is unknown{_suggest(e.metric, allowed)}")
                 raise ScenarioError(f"{source}: expect: metric {e.metric!r} {what}; allowed for {variant}: "

@@ -679,10 +679,12 @@ def design(scenario: str, target: str, vary: str, *, variant: str | None = None,
     variant = variant or next((v for v in spec.variants if sc.variant_kind(v) == "eha"), spec.variants[-1])
     if variant not in sc.variant_names():
         raise SweepError(f"--variant: unknown variant {variant!r}; allowed: {', '.join(sc.variant_names())}")
-    is_eha = sc.variant_kind(variant) == "eha"
-    if metric not in sc.metric_names(spec.model, is_eha):
-        raise SweepError(f"--target: unknown metric {metric!r} for {variant}; allowed: "
-                         f"{', '.join(sc.metric_names(spec.model, is_eha))}")
+    kind = sc.variant_kind(variant)
+    allowed = [k for k in sc.metric_names(spec.model, kind == "eha") if priced(kind, k)]
+    if metric not in allowed:
+        what = (f"{metric!r} means nothing for {variant} (no electrical model)" if not priced(kind, metric) else
+                f"unknown metric {metric!r} for {variant}")
+        raise SweepError(f"--target: {what}; allowed: {', '.join(allowed)}")
     # Both ends must be valid scenarios before the first run, and differ for this variant: an axis it
     # does not read would "meet" a target at its low end whatever the design.
     ends = [sc.load(scenario, list(sets or []) + [f"{path}={x!r}"])[0] for x in (lo, hi)]
