@@ -240,6 +240,17 @@ class ScenarioSpec(_Strict):
         return self
 
     @model_validator(mode="after")
+    def _seat_on_the_body(self) -> "ScenarioSpec":
+        """The full car's seat must sit on its body: within a wheelbase of the CG along it, and between
+        the wheels across it (a typo such as 12 for 1.2 m gave a seat metric far off the car)."""
+        if self.model == "full_car":
+            x_max, y_max = self.vehicle.wheelbase_m, self.vehicle.track_width_m / 2
+            if abs(self.seat.x_m) > x_max or abs(self.seat.y_m) > y_max:
+                raise ValueError(f"seat ({self.seat.x_m:g}, {self.seat.y_m:g}) m is off the body; allowed: |x_m| <= "
+                                 f"wheelbase_m = {x_max:g} m, |y_m| <= track_width_m / 2 = {y_max:g} m")
+        return self
+
+    @model_validator(mode="after")
     def _expect_variants(self) -> "ScenarioSpec":
         for e in self.expect:
             for v in (e.variant, e.below_variant):
