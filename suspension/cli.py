@@ -237,6 +237,7 @@ def _load_and_run(args: argparse.Namespace, names: list[str] | None, recorder) -
         print(f"skipped {len(spec.expect)} expectation(s) of the scenario (--skip-expect)")
     _note_end_stops(spec, metrics)
     _note_unread_sets(sc, args.scenario, sets, spec)  # after the run: a note never precedes an error
+    _note_unreached_events(spec)
     if args.rrd:
         print(f"wrote {args.rrd}")
         _spawn(args)
@@ -263,6 +264,19 @@ def _note_unread_sets(sc, scenario: str, sets: list[str], spec) -> None:
         if not set(readers) & set(spec.variants):
             print(f"note: --set {item} changes nothing for {', '.join(spec.variants)}{sc.reader_hint(readers)}",
                   file=sys.stderr)
+
+
+def _note_unreached_events(spec) -> None:
+    """One line on stderr for each road event that starts beyond the run's distance: a run cut
+    short (``--duration 1`` of a pothole scenario) never meets it, and its figures do not say so."""
+    from .scenario import KMH
+
+    distance = spec.road.speed_kmh * KMH * spec.duration_s
+    own = [("road", spec.road)] if spec.road.type not in ("iso8608", "csv", "flat") else []
+    for where, event in own + [(f"road.events.{i}", e) for i, e in enumerate(spec.road.events)]:
+        if event.x_m >= distance:
+            print(f"note: {where} ({event.type} at x_m = {event.x_m:g} m) lies beyond the run's {distance:.3g} m "
+                  f"(road.speed_kmh × duration_s): the car never reaches it", file=sys.stderr)
 
 
 def _note_end_stops(spec, metrics: dict[str, dict[str, float]]) -> None:

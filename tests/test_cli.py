@@ -197,6 +197,16 @@ def test_a_set_that_no_variant_run_reads_gets_a_note(capsys, tmp_path):
     assert "note" not in capsys.readouterr().err
 
 
+def test_a_road_event_beyond_the_runs_distance_gets_a_note(capsys):
+    """The pothole lies at 30 m: 1 s at 40 km/h ends at 11.1 m, before it; 3 s goes over it."""
+    run = ["run", "pothole_40kmh", "--variant", "passive", "--skip-expect"]
+    assert main(run + ["--duration", "1"]) == 0
+    assert capsys.readouterr().err.strip() == ("note: road.events.0 (pothole at x_m = 30 m) lies beyond the run's "
+                                               "11.1 m (road.speed_kmh × duration_s): the car never reaches it")
+    assert main(run + ["--duration", "3"]) == 0
+    assert "note" not in capsys.readouterr().err
+
+
 def test_the_ideal_actuators_electrical_figures_show_as_undefined_not_as_free(capsys):
     """The ideal actuator has no electrical model: its 0 W is no cost. Its metrics keep the keys
     (0.0); the tables show "–". The passive car's 0 W is true: it has no motor."""
