@@ -12,6 +12,7 @@ Trace names are the recording's entity paths under ``/variants/<name>/`` (``comf
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
@@ -133,6 +134,8 @@ def simulate(scenario: Scenario | str, variant: str = "improved", *, duration_s:
     if variant not in spec.variants:
         _scenario.check_rates(spec.model_copy(update={"variants": [variant]}), scenario.source)
     run = _simulate(_scenario.build_config(spec), _scenario.build_variant(spec, variant), keep_traces=traces)
+    for note in _scenario.notes(scenario.source, list(scenario.sets), spec.model_copy(update={"variants": [variant]})):
+        warnings.warn(note, UserWarning, stacklevel=2)
     metrics = {k: v for k, v in run.metrics.items() if isinstance(v, float)}
     names = trace_names(run.signals)
     info = RunInfo(engine=run.info["engine"], eha_substeps=int(run.info["eha_substeps"]),

@@ -236,8 +236,8 @@ def _load_and_run(args: argparse.Namespace, names: list[str] | None, recorder) -
     if args.skip_expect and spec.expect:
         print(f"skipped {len(spec.expect)} expectation(s) of the scenario (--skip-expect)")
     _note_end_stops(spec, metrics)
-    _note_unread_sets(sc, args.scenario, sets, spec)  # after the run: a note never precedes an error
-    _note_unreached_events(spec)
+    for note in sc.notes(args.scenario, sets, spec):  # after the run: a note never precedes an error
+        print(f"note: {note}", file=sys.stderr)
     if args.rrd:
         print(f"wrote {args.rrd}")
         _spawn(args)
@@ -246,37 +246,6 @@ def _load_and_run(args: argparse.Namespace, names: list[str] | None, recorder) -
 
 END_STOP_STEP_S = 2.5e-5  # a step at which the stops' contact converges without sub-stepping
 END_STOP_SUBSTEPPED_S = 2e-4  # the coarsest step at which impact sub-steps keep the unweighted RMS within 1 %
-
-
-def _note_unread_sets(sc, scenario: str, sets: list[str], spec) -> None:
-    """One line on stderr for each ``--set`` that none of the variants run reads (``scenario.run_inputs``):
-    an EHA parameter on the passive car changes nothing, and a run would not say so."""
-    for k, item in enumerate(sets):
-        if item.split("=", 1)[0].split(".", 1)[0].strip() in sc.NOT_PHYSICS:
-            continue  # which variants run and what they must meet: read, though not by the physics
-        try:
-            without = sc.load_spec(scenario, sets[:k] + sets[k + 1:])
-        except sc.ScenarioError:  # the others need it (road.csv for road.type=csv): it is read
-            continue
-        if without.model_dump(exclude=set(sc.NOT_PHYSICS)) == spec.model_dump(exclude=set(sc.NOT_PHYSICS)):
-            continue  # the scenario's own value again (--duration 60 on a 60 s scenario)
-        readers = sc.variants_reading(without, spec)
-        if not set(readers) & set(spec.variants):
-            print(f"note: --set {item} changes nothing for {', '.join(spec.variants)}{sc.reader_hint(readers)}",
-                  file=sys.stderr)
-
-
-def _note_unreached_events(spec) -> None:
-    """One line on stderr for each road event that starts beyond the run's distance: a run cut
-    short (``--duration 1`` of a pothole scenario) never meets it, and its figures do not say so."""
-    from .scenario import KMH
-
-    distance = spec.road.speed_kmh * KMH * spec.duration_s
-    own = [("road", spec.road)] if spec.road.type not in ("iso8608", "csv", "flat") else []
-    for where, event in own + [(f"road.events.{i}", e) for i, e in enumerate(spec.road.events)]:
-        if event.x_m >= distance:
-            print(f"note: {where} ({event.type} at x_m = {event.x_m:g} m) lies beyond the run's {distance:.3g} m "
-                  f"(road.speed_kmh × duration_s): the car never reaches it", file=sys.stderr)
 
 
 def _note_end_stops(spec, metrics: dict[str, dict[str, float]]) -> None:

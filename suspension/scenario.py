@@ -288,6 +288,32 @@ def variants_reading(a: ScenarioSpec, b: ScenarioSpec) -> list[str]:
     return [v for v in variant_names() if run_inputs(a, v) != run_inputs(b, v)]
 
 
+def notes(name_or_path: str, sets: list[str], spec: ScenarioSpec) -> list[str]:
+    """What a run of ``spec`` (the scenario ``name_or_path`` with ``sets``) would not say by itself:
+    each ``--set`` that none of its variants reads (an EHA parameter on the passive car), and each
+    road event that starts beyond the run's distance (a pothole scenario cut to 1 s)."""
+    out = []
+    for k, item in enumerate(sets):
+        if item.split("=", 1)[0].split(".", 1)[0].strip() in NOT_PHYSICS:
+            continue  # which variants run and what they must meet: read, though not by the physics
+        try:
+            without = load_spec(name_or_path, sets[:k] + sets[k + 1:])
+        except ScenarioError:  # the others need it (road.csv for road.type=csv): it is read
+            continue
+        if without.model_dump(exclude=set(NOT_PHYSICS)) == spec.model_dump(exclude=set(NOT_PHYSICS)):
+            continue  # the scenario's own value again (--duration 60 on a 60 s scenario)
+        readers = variants_reading(without, spec)
+        if not set(readers) & set(spec.variants):
+            out.append(f"--set {item} changes nothing for {', '.join(spec.variants)}{reader_hint(readers)}")
+    distance = spec.road.speed_kmh * KMH * spec.duration_s
+    own = [("road", spec.road)] if spec.road.type not in ("iso8608", "csv", "flat") else []
+    for where, event in own + [(f"road.events.{i}", e) for i, e in enumerate(spec.road.events)]:
+        if event.x_m >= distance:
+            out.append(f"{where} ({event.type} at x_m = {event.x_m:g} m) lies beyond the run's {distance:.3g} m "
+                       "(road.speed_kmh × duration_s): the car never reaches it")
+    return out
+
+
 def reader_hint(readers: list[str]) -> str:
     """The end of a refusal of a field that the chosen variants do not read: who does."""
     return f"; it is read by {', '.join(readers)}" if readers else "; no variant reads it on this car"

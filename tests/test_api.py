@@ -66,3 +66,18 @@ def test_a_lone_string_or_an_empty_list_where_a_list_belongs_is_refused_by_name(
         with pytest.raises(sc.ScenarioError, match=r"^variants: a non-empty list .*allowed: passive, ideal"):
             suspension.compare(scenario, bad)
     assert list(suspension.compare(scenario, ("passive",))) == ["passive"]
+
+
+def test_what_a_run_would_not_say_by_itself_comes_as_a_warning():
+    """The command line's notes (scenario.notes), as warnings from the API: a --set the variant
+    does not read, a road event beyond the run's distance. None for a run that reads and reaches all."""
+    import warnings
+
+    scenario = suspension.load_scenario("pothole_40kmh", {"duration_s": 1, "eha.inertia_scale": 0.5})
+    with pytest.warns(UserWarning) as caught:
+        suspension.simulate(scenario, "passive", traces=False)
+    assert [str(w.message).split(" ")[0:2] for w in caught] == [["--set", "eha.inertia_scale=0.5"],
+                                                                ["road.events.0", "(pothole"]]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        suspension.simulate(suspension.load_scenario("pothole_40kmh", {"duration_s": 3}), "improved", traces=False)

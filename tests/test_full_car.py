@@ -217,7 +217,8 @@ def test_a_right_bump_rolls_the_body_the_other_way():
 def test_the_python_api_and_the_report_name_the_four_corners(tmp_path):
     import suspension
 
-    run = suspension.simulate("full_car_pothole_left_40kmh", "improved", duration_s=0.5)
+    with pytest.warns(UserWarning, match=r"road.events.0 \(pothole at x_m = 30 m\) lies beyond the run's 5.56 m"):
+        run = suspension.simulate("full_car_pothole_left_40kmh", "improved", duration_s=0.5)  # short: no pothole
     for corner in CORNERS:
         assert run.traces[f"suspension/travel{corner}"].shape == run.time.shape
         assert f"tyre_load_rms{corner}" in run.metrics
