@@ -372,6 +372,8 @@ def cmd_road(args: argparse.Namespace) -> int:
 
     from . import scenario as sc
 
+    if args.plot and Path(args.plot).suffix.lower() != ".png":
+        raise UsageError(f"--plot {args.plot}: give a .png path")
     spec, _ = sc.load(args.scenario, args.set)
     if args.length_m is not None and not args.length_m > 0:
         raise UsageError(f"--length-m must be > 0, got {args.length_m}")
@@ -381,7 +383,9 @@ def cmd_road(args: argparse.Namespace) -> int:
     # The export's 1 cm points, and a dozen arrays like them while the road is read there.
     check_bytes(12 * 8 * length / 0.01, f"--length-m {length:g}", "export a shorter length")
     prof = sc.build_road(spec, length_m=length)
-    x = np.arange(0.0, length + 1e-9, 0.01)
+    # 1 cm points to the first at or past the end, so that the file covers the run it came from (a
+    # measured road must: scenario._checked) whatever the length's last digits (40 km/h × 3 s).
+    x = np.arange(math.ceil(length / 0.01 - 1e-6) + 1) * 0.01
     z = prof.height(x)
     # A full car on two tracks: both, in the two-track CSV a scenario reads back (road.type csv).
     both = sc.two_tracks(spec)

@@ -81,6 +81,26 @@ def test_road_export_and_plot(tmp_path):
     assert png.read_bytes()[:4] == b"\x89PNG"
 
 
+def test_a_road_export_reads_back_as_the_run_it_came_from(tmp_path, capsys):
+    """40 km/h × 3 s is 33.33… m: the export's last 1 cm point lies at or past it, so the file covers
+    the run (a measured road must) and the run on it rides the same road."""
+    import numpy as np
+
+    out = tmp_path / "r.csv"
+    sets = ["--set", "duration_s=3"]
+    assert main(["road", "pothole_40kmh", *sets, "--out", str(out)]) == 0
+    x = np.loadtxt(out, delimiter=",", skiprows=1)[:, 0]
+    assert x[0] == 0.0 and 40 / 3.6 * 3 <= x[-1] < 40 / 3.6 * 3 + 0.01
+    run = ["run", "pothole_40kmh", "--variant", "passive", "--skip-expect", *sets]
+    assert main(run + ["--json", str(tmp_path / "a.json")]) == 0
+    assert main(run + ["--set", "road.type=csv", "--set", f"road.csv={out}", "--set", "road.events=[]",
+                       "--json", str(tmp_path / "b.json")]) == 0
+    a, b = (json.loads((tmp_path / f"{n}.json").read_text())["variants"]["passive"]["metrics"] for n in "ab")
+    assert b["body_accel_rms"] == pytest.approx(a["body_accel_rms"], rel=2e-2)  # re-read between 1 cm points
+    assert main(["road", "pothole_40kmh", "--out", str(tmp_path / "c.csv"), "--plot", str(tmp_path / "p.txt")]) == 2
+    assert "--plot" in capsys.readouterr().err and not (tmp_path / "c.csv").exists()
+
+
 def test_road_export_is_the_driven_road_whatever_its_length(tmp_path):
     import numpy as np
 
