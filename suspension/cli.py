@@ -377,7 +377,7 @@ def cmd_road(args: argparse.Namespace) -> int:
     spec, _ = sc.load(args.scenario, args.set)
     if args.length_m is not None and not args.length_m > 0:
         raise UsageError(f"--length-m must be > 0, got {args.length_m}")
-    length = args.length_m if args.length_m is not None else spec.road.speed_kmh / 3.6 * spec.duration_s
+    length = args.length_m if args.length_m is not None else sc.run_distance_m(spec)
     if not math.isfinite(length):
         raise UsageError(f"--length-m must be a finite number, got {length}")
     # The export's 1 cm points, and a dozen arrays like them while the road is read there.

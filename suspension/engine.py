@@ -264,9 +264,9 @@ class FleetRun:
             car["tyre_static"][:nc] = tyre_static
             car["deflection0"][:nc] = [f / c.tyre_n_per_m for f, c in zip(tyre_static, struts)]
             self.state[k]["tyre_load"][:nc] = tyre_static
+            past_stop = max((travel_bound_factor - 1.0) * p.stroke_half_m, travel_bound_margin_m)
             values = dict(wheel_drop=WHEEL_DROP_M, stroke=p.stroke_half_m, reach=2.0 * dt,
-                          at_stop=end_stop_fraction * p.stroke_half_m, travel_bound=p.stroke_half_m + max((travel_bound_factor - 1.0) * p.stroke_half_m,
-                                                               travel_bound_margin_m),
+                          at_stop=end_stop_fraction * p.stroke_half_m, travel_bound=p.stroke_half_m + past_stop,
                           dt=dt, interval=n_log * dt, kind=records.VARIANT_KINDS[setup.kind], n_sub=setup.n_sub,
                           impact_k=fleet.impact_substeps, n_ctrl=setup.n_ctrl, seat_x=setup.seat[0],
                           seat_y=setup.seat[1])

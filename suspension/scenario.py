@@ -25,6 +25,7 @@ from .road import (ISO8608, Bump, Measured, Pothole, RightTrack, RoadError, Road
                    read_profile_csv)
 from .sim import DRIVER_SEAT_M, SimConfig, Variant
 from .sim import check_rates as sim_rates
+from .sim import log_samples
 from .sim import check_tyre_step
 from .vehicle import VehicleError, VehicleParams, body_inertia
 
@@ -118,11 +119,15 @@ class RoadSpec(_EventFields):
     coherence_length_m: float = Field(5.0, gt=0, le=1e4, description="L_c of the coherence γ(n) = exp(−B·n/(L_c·n0))")
     events: list[EventSpec] = []
 
+    def located_events(self) -> list[tuple[str, _EventFields]]:
+        """Each event of the road and the field it is written in: the road's own (a road of an
+        event type) and ``events``."""
+        own = [("road", self)] if self.type not in ("iso8608", "csv", "flat") else []
+        return own + [(f"road.events.{i}", e) for i, e in enumerate(self.events)]
+
     def sides(self) -> list[tuple[str, str]]:
-        """Where each event of the road lies, ``(field, side)``: the road's own (a road of an event
-        type) and ``events``."""
-        own = [("road", self.side)] if self.type not in ("iso8608", "csv", "flat") else []
-        return own + [(f"road.events.{i}", e.side) for i, e in enumerate(self.events)]
+        """Where each event of the road lies, ``(field, side)``."""
+        return [(where, e.side) for where, e in self.located_events()]
 
     @model_validator(mode="after")
     def _band(self) -> "RoadSpec":
@@ -288,6 +293,18 @@ def variants_reading(a: ScenarioSpec, b: ScenarioSpec) -> list[str]:
     return [v for v in variant_names() if run_inputs(a, v) != run_inputs(b, v)]
 
 
+def run_distance_m(spec: ScenarioSpec) -> float:
+    """How far the front axle travels in the run (m): road.speed_kmh × duration_s."""
+    return spec.road.speed_kmh * KMH * spec.duration_s
+
+
+def metrics_of(spec: ScenarioSpec, variant: str) -> list[str]:
+    """The numeric metric keys a run of ``variant`` reports and that mean what they say for it (the
+    ideal actuator's electrical figures do not: ``metrics.priced``)."""
+    kind = variant_kind(variant)
+    return [k for k in metric_names(spec.model, kind == "eha") if priced(kind, k)]
+
+
 def notes(name_or_path: str, sets: list[str], spec: ScenarioSpec) -> list[str]:
     """What a run of ``spec`` (the scenario ``name_or_path`` with ``sets``) would not say by itself:
     each ``--set`` that none of its variants reads (an EHA parameter on the passive car), and each
@@ -305,9 +322,8 @@ def notes(name_or_path: str, sets: list[str], spec: ScenarioSpec) -> list[str]:
         readers = variants_reading(without, spec)
         if not set(readers) & set(spec.variants):
             out.append(f"--set {item} changes nothing for {', '.join(spec.variants)}{reader_hint(readers)}")
-    distance = spec.road.speed_kmh * KMH * spec.duration_s
-    own = [("road", spec.road)] if spec.road.type not in ("iso8608", "csv", "flat") else []
-    for where, event in own + [(f"road.events.{i}", e) for i, e in enumerate(spec.road.events)]:
+    distance = run_distance_m(spec)
+    for where, event in spec.road.located_events():
         if event.x_m >= distance:
             out.append(f"{where} ({event.type} at x_m = {event.x_m:g} m) lies beyond the run's {distance:.3g} m "
                        "(road.speed_kmh × duration_s): the car never reaches it")
@@ -498,7 +514,7 @@ def _checked(raw: dict, path: Path) -> ScenarioSpec:
             raise ScenarioError(str(exc)) from None
         # Beyond its ends a profile holds its end heights: a run past them would ride a flat road
         # that nobody measured. (The rear axle's first wheelbase, before x = 0, stands on the first.)
-        needed = spec.road.speed_kmh * KMH * spec.duration_s
+        needed = run_distance_m(spec)
         if xs[0] > 0.0 or xs[-1] < needed * (1.0 - 1e-12):
             raise ScenarioError(f"road.csv: {spec.road.csv} covers x_m = {xs[0]:g}..{xs[-1]:g} m; the run needs "
                                 f"0..{needed:g} m (road.speed_kmh × duration_s): give a longer profile, or shorten "
@@ -512,9 +528,13 @@ def check_rates(spec: ScenarioSpec, source: str = "scenario") -> None:
     ehas = [build_variant(spec, name).eha for name in spec.variants if variant_kind(name) == "eha"]
     for eha in [None, *ehas]:  # None: the controller and log rates alone, for every variant
         try:
-            sim_rates(spec.physics_dt_s, spec.controller_hz, spec.log_hz, eha, spec.duration_s)
+            sim_rates(spec.physics_dt_s, spec.controller_hz, spec.log_hz, eha)
         except ValueError as exc:
             raise ScenarioError(f"{source}: {exc}") from None
+    try:
+        log_samples(spec.duration_s, spec.physics_dt_s, spec.log_hz)
+    except ValueError as exc:
+        raise ScenarioError(f"{source}: {exc}") from None
     try:
         vehicle = build_vehicle(spec)
         check_tyre_step(spec.model, vehicle, spec.physics_dt_s)
@@ -565,7 +585,7 @@ def build_road(spec: ScenarioSpec, length_m: float | None = None, track: str = "
             comps.append(_event(r, r.type, speed, spec.duration_s))
         comps += [_event(e, e.type, speed, spec.duration_s) for e in r.events if e.side in ("both", track)]
         wheelbase = spec.vehicle.wheelbase_m if spec.model != "quarter_car" else 0.0
-        length = length_m if length_m is not None else speed * spec.duration_s + 5.0
+        length = length_m if length_m is not None else run_distance_m(spec) + 5.0
         return RoadProfile(comps, -wheelbase - 5.0, length, fade_in_m=r.fade_in_m, envelope_m=r.envelope_m)
     except RoadError as exc:
         raise ScenarioError(str(exc)) from None
@@ -624,11 +644,11 @@ def check_expect_metrics(spec: ScenarioSpec, source: str = "scenario") -> None:
         for variant in (e.variant, e.below_variant):
             if variant is None:
                 continue
-            kind = variant_kind(variant)
-            allowed = [k for k in metric_names(spec.model, kind == "eha") if priced(kind, k)]
+            allowed = metrics_of(spec, variant)
             if e.metric not in allowed:
                 what = ("is text, not a number" if e.metric == "comfort_label" else
-                        f"means nothing for {variant} (no electrical model)" if not priced(kind, e.metric) else
+                        f"means nothing for {variant} (no electrical model)" if not priced(variant_kind(variant),
+                                                                                            e.metric) else
                         f"is not reported for {variant}" if e.metric in metric_names(spec.model, True) else
                         f"is unknown{_suggest(e.metric, allowed)}")
                 raise ScenarioError(f"{source}: expect: metric {e.metric!r} {what}; allowed for {variant}: "

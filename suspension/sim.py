@@ -135,14 +135,10 @@ def eha_substeps(params: EHAParams, physics_dt: float) -> int:
     return n
 
 
-def check_rates(physics_dt: float, controller_hz: float, log_hz: float, eha: EHAParams | None = None,
-                duration_s: float | None = None) -> None:
-    """Raise ValueError (one line, naming the rate) unless the rates fit the physics step (s), and
-    ``duration_s`` (s) the log's interval."""
+def check_rates(physics_dt: float, controller_hz: float, log_hz: float, eha: EHAParams | None = None) -> None:
+    """Raise ValueError (one line, naming the rate) unless the rates fit the physics step (s)."""
     steps_per("controller_hz", controller_hz, physics_dt)
     steps_per("log_hz", log_hz, physics_dt)
-    if duration_s is not None:
-        log_samples(duration_s, physics_dt, log_hz)
     if eha is not None:
         CascadeDrive(eha, physics_dt / eha_substeps(eha, physics_dt), "force")
 

@@ -167,12 +167,11 @@ def load_sweep(path: str | Path, sets: list[str] | None = None) -> tuple[SweepSp
         if err["type"] == "extra_forbidden":
             msg = f"unknown key; allowed: {', '.join(SweepSpec.model_fields)}"
         raise SweepError(f"{path}: field {loc!r}: {msg}") from None
-    # A case applies its axes' values after set:, so a field in both would silently take the axis's.
-    for fixed in _leaf_paths(spec.set):
-        for axis in spec.axes:
-            if fixed == axis or fixed.startswith(axis + "."):
-                raise SweepError(f"{path}: set: {fixed} is also set by the axis {axis}, whose values every case "
-                                 f"takes; drop it from set: (or --set)")
+    for axis in spec.axes:
+        fixed = _set_by(spec.set, axis)
+        if fixed is not None:
+            raise SweepError(f"{path}: set: {fixed} is also set by the axis {axis}, whose values every case "
+                             f"takes; drop it from set: (or --set)")
     base = (path.parent / spec.base).resolve()
     if not base.is_file():  # a shipped scenario's stem
         try:
@@ -197,9 +196,10 @@ def load_sweep(path: str | Path, sets: list[str] | None = None) -> tuple[SweepSp
     start = probed[0][1]
     variants = spec.variants or start.variants
     physics = set(sc.NOT_PHYSICS)
+    start_dump = start.model_dump(exclude=physics)
     for axis in spec.axes:
         others = [s for a, s in probed if a == axis]
-        if others and all(s.model_dump(exclude=physics) == start.model_dump(exclude=physics) for s in others):
+        if others and all(s.model_dump(exclude=physics) == start_dump for s in others):
             raise SweepError(f"{path}: axes.{axis}: its values give one and the same scenario "
                              f"({', '.join(map(str, _probe_values(spec.axes[axis])))}); give values that differ")
         readers = {v for s in others for v in sc.variants_reading(start, s)}
@@ -208,6 +208,12 @@ def load_sweep(path: str | Path, sets: list[str] | None = None) -> tuple[SweepSp
                              f"rows would differ only in their labels"
                              f"{sc.reader_hint([v for v in sc.variant_names() if v in readers])}")
     return spec, base
+
+
+def _set_by(fixed: dict[str, Any], axis: str) -> str | None:
+    """The first leaf path of the overrides ``fixed`` that the axis ``axis`` writes over, or None:
+    cases apply their axes after their fixed overrides, so that value would be dropped."""
+    return next((f for f in _leaf_paths(fixed) if f == axis or f.startswith(axis + ".")), None)
 
 
 def _leaf_paths(mapping: dict[str, Any], prefix: str = "") -> list[str]:
@@ -671,18 +677,17 @@ def design(scenario: str, target: str, vary: str, *, variant: str | None = None,
         raise SweepError(f"--vary needs LOW != HIGH, got {lo:g}:{hi:g}")
     if tol is not None and not (math.isfinite(tol) and tol > 0):
         raise SweepError(f"--tol must be a finite number > 0, got {tol}")
-    for item in sets or []:  # each run applies --vary after --set: the fixed value would be dropped
-        key, value = _split_set(item)
-        if any(f == path or f.startswith(path + ".") for f in _leaf_paths({key: value})):
+    for item in sets or []:
+        if _set_by(dict([_split_set(item)]), path) is not None:
             raise SweepError(f"--set {item}: {path} is the --vary axis; drop one")
     spec, _ = sc.load(scenario, sets or [])
     variant = variant or next((v for v in spec.variants if sc.variant_kind(v) == "eha"), spec.variants[-1])
     if variant not in sc.variant_names():
         raise SweepError(f"--variant: unknown variant {variant!r}; allowed: {', '.join(sc.variant_names())}")
-    kind = sc.variant_kind(variant)
-    allowed = [k for k in sc.metric_names(spec.model, kind == "eha") if priced(kind, k)]
+    allowed = sc.metrics_of(spec, variant)
     if metric not in allowed:
-        what = (f"{metric!r} means nothing for {variant} (no electrical model)" if not priced(kind, metric) else
+        what = (f"{metric!r} means nothing for {variant} (no electrical model)"
+                if not priced(sc.variant_kind(variant), metric) else
                 f"unknown metric {metric!r} for {variant}")
         raise SweepError(f"--target: {what}; allowed: {', '.join(allowed)}")
     # Both ends must be valid scenarios before the first run, and differ for this variant: an axis it
