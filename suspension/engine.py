@@ -267,7 +267,8 @@ class FleetRun:
             past_stop = max((travel_bound_factor - 1.0) * p.stroke_half_m, travel_bound_margin_m)
             values = dict(wheel_drop=WHEEL_DROP_M, stroke=p.stroke_half_m, reach=2.0 * dt,
                           at_stop=end_stop_fraction * p.stroke_half_m, travel_bound=p.stroke_half_m + past_stop,
-                          dt=dt, interval=n_log * dt, kind=records.VARIANT_KINDS[setup.kind], n_sub=setup.n_sub,
+                          dt=dt, per_dt=1.0 / dt, interval=n_log * dt, kind=records.VARIANT_KINDS[setup.kind],
+                          n_sub=setup.n_sub,
                           impact_k=fleet.impact_substeps, n_ctrl=setup.n_ctrl, seat_x=setup.seat[0],
                           seat_y=setup.seat[1])
             for key, value in values.items():

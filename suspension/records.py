@@ -34,6 +34,10 @@ EHA_COEF = np.dtype([
     ("derating", i8), ("derating_start", f8), ("temperature_limit", f8), ("current_floor", f8),
     ("bus_source_v", f8), ("bus_resistance", f8), ("regen_battery", i8), ("battery_efficiency", f8),
     ("chopper_v", f8),
+    # reciprocals of constants the step divides by: it multiplies instead (a division takes the
+    # divider several times as long; 2 % of a fleet's step, ten divisions per car-step)
+    ("per_dt", f8), ("per_t_outer", f8), ("per_displacement", f8), ("per_piston_area", f8),
+    ("per_torque_constant", f8),
 ])
 
 ENERGY_FIELDS = tuple(f for f in EnergyAccount.__dataclass_fields__)
@@ -83,7 +87,8 @@ CAR = np.dtype([
     ("arm", f8, C4), ("lateral", f8, C4), ("deflection0", f8, C4), ("tyre_static", f8, C4),
     ("tyre_k", f8, C4), ("tyre_c", f8, C4), ("c_bypass", f8, C4),
     ("wheel_drop", f8), ("stroke", f8), ("reach", f8), ("at_stop", f8),
-    ("travel_bound", f8), ("dt", f8), ("interval", f8), ("seat_x", f8), ("seat_y", f8),
+    ("travel_bound", f8), ("dt", f8), ("per_dt", f8), ("interval", f8),  # per_dt = 1/dt, as in EHA_COEF
+    ("seat_x", f8), ("seat_y", f8),
     ("kind", i8), ("n_sub", i8), ("impact_k", i8), ("controller", i8), ("gains", f8, (MAX_CORNERS, 4)),
     ("gain_matrix", f8, (MAX_CORNERS, LQR_MEASURES)), ("n_ctrl", i8),
 ])

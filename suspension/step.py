@@ -172,20 +172,20 @@ def drive_update(c, s, command, current, speed, pressure, position, velocity):
         s["next_outer"] = tick + c["ratio_outer"]
         if c["position_mode"]:
             error = command - position
-            command_rate = (command - s["command_prev"]) / c["t_outer"] if tick else 0.0
+            command_rate = (command - s["command_prev"]) * c["per_t_outer"] if tick else 0.0
             s["command_prev"] = command
             flow = (c["piston_area"] * (c["kx"] * error + s["int_outer"] + c["kv_ff"] * command_rate)
                     + (c["leak_total"] - c["k_pf"]) * pressure)
             gain_i = c["ki_x"]
         else:  # force mode: a load-pressure reference with flow feed-forward
-            p_ref = clamp((command + c["piston_damping"] * velocity) / c["piston_area"], c["relief_pressure"])
+            p_ref = clamp((command + c["piston_damping"] * velocity) * c["per_piston_area"], c["relief_pressure"])
             if c["derating"]:  # saturation-aware: no more pressure than the present current limit holds
-                p_ref = clamp(p_ref, c["torque_constant"] * s["i_limit"] / c["displacement"])
+                p_ref = clamp(p_ref, c["torque_constant"] * s["i_limit"] * c["per_displacement"])
             s["pressure_ref"] = p_ref
             error = p_ref - pressure
             flow = c["piston_area"] * velocity + c["leak_total"] * p_ref + c["kp_p"] * error + s["int_outer"]
             gain_i = c["ki_p"]
-        w_unsat = flow / c["displacement"]
+        w_unsat = flow * c["per_displacement"]
         w_limit = c["speed_max"]
         if c["position_mode"]:  # the rotor must be able to brake within the remaining travel
             braking = math.sqrt(c["brake_w2_per_m"] * abs(error)) + c["kx"] * 1e-3 * c["piston_area"] / c["displacement"]
@@ -199,17 +199,19 @@ def drive_update(c, s, command, current, speed, pressure, position, velocity):
         s["int_outer"] += gain_i * error * c["t_outer"] * (1.0 if free else 0.0)
         s["w_ref_prev"] = s["w_ref"]
         s["w_ref"] = w_ref
-        s["w_ref_rate"] = (s["w_ref"] - s["w_ref_prev"]) / c["t_outer"]
+        s["w_ref_rate"] = (s["w_ref"] - s["w_ref_prev"]) * c["per_t_outer"]
     if tick == s["next_speed"]:
         s["next_speed"] = tick + c["ratio_speed"]
         error = s["w_ref"] - speed
         torque_ff = (c["ff_inertia"] * c["inertia"] * s["w_ref_rate"] + c["ff_load"] * c["displacement"] * pressure
                      + c["viscous"] * speed)
-        i_unsat = c["kp_w"] * error + s["int_w"] + torque_ff / c["torque_constant"]
+        i_unsat = c["kp_w"] * error + s["int_w"] + torque_ff * c["per_torque_constant"]
         speed_abs = abs(speed)
-        # the drive's power limit caps the torque at speed
-        power_limit = c["power_max"] / (c["torque_constant"] * (1e-9 if 1e-9 > speed_abs else speed_abs))
-        limit = power_limit if power_limit < c["current_max"] else c["current_max"]
+        # the drive's power limit caps the torque at speed (divided out only where it binds)
+        limit = c["current_max"]
+        torque_speed = c["torque_constant"] * (1e-9 if 1e-9 > speed_abs else speed_abs)
+        if c["power_max"] < limit * torque_speed:
+            limit = c["power_max"] / torque_speed
         if c["derating"]:
             thermal = derated_current(c, s["temperature"])
             s["derated"] = 1.0 if thermal < limit else 0.0
@@ -328,7 +330,7 @@ def eha_step(c, s, command, piston_velocity, piston_position, load_force):
     # Cross-port relief: the oil above the setting is vented, its compression energy lost.
     p_cap = clamp(p1, c["relief_pressure"])
     relief_loss = 0.5 * c["capacitance"] * (p1 * p1 - p_cap * p_cap)
-    s["relief_flow"] = c["capacitance"] * (abs(p1) - abs(p_cap)) / c["dt"]
+    s["relief_flow"] = c["capacitance"] * (abs(p1) - abs(p_cap)) * c["per_dt"]
     p1 = p_cap
     v1 = new4 if c["bench"] else velocity
     # Trapezoidal integrals of each power over the step (inputs held, states at both ends).
@@ -353,9 +355,9 @@ def eha_step(c, s, command, piston_velocity, piston_position, load_force):
     if n == 5:
         x[3], x[4] = new3, new4
     s["stored_final"] = stored_energy(c, s)
-    steady = c["ambient"] + (copper / c["dt"]) * c["thermal_resistance"]
+    steady = c["ambient"] + (copper * c["per_dt"]) * c["thermal_resistance"]
     s["temperature"] = steady + (s["temperature"] - steady) * c["thermal_decay"]
-    s["step_power"] = step_energy / c["dt"]
+    s["step_power"] = step_energy * c["per_dt"]
     s["duty_steps"] += 1.0
     s["duty_current_sq"] += i1 * i1
     s["duty_current_peak"] = max(s["duty_current_peak"], abs(i1))
@@ -583,8 +585,9 @@ def actuate(qpos, qvel, qacc, car, cs, coef, eha, bus):
             if power > cs["power_peak"]:  # the motors share one bus: the car's peak is of their sum
                 cs["power_peak"] = power
             bus_step(coef[0], bus, power)
-        for k in range(n):
-            forces[k] = forces[k] / car["n_sub"]
+        if car["n_sub"] > 1:  # the mean of n_sub (x / 1 is x: skipped)
+            for k in range(n):
+                forces[k] = forces[k] / car["n_sub"]
 
 
 @jit
@@ -641,16 +644,16 @@ def impact_steps(mj_step1, mj_step2, memcpy, own_m, own_d, own_addr, fleet_addr,
 def count_step(qpos, qvel, car, cs):
     """The car's totals of every physics step (metrics.StrutTotals, CarTotals); an acceleration is
     the step's mean, its velocity change over the step."""
-    heave = (qvel[car["v0"] + car["v_heave"]] - cs["heave_v0"]) / car["dt"]
+    heave = (qvel[car["v0"] + car["v_heave"]] - cs["heave_v0"]) * car["per_dt"]
     cs["body_accel_sq"] += heave * heave
     heave = abs(heave)
     if heave > cs["body_accel_peak"]:
         cs["body_accel_peak"] = heave
     if car["v_pitch"] >= 0:
-        pitch = (qvel[car["v0"] + car["v_pitch"]] - cs["pitch_v0"]) / car["dt"]
+        pitch = (qvel[car["v0"] + car["v_pitch"]] - cs["pitch_v0"]) * car["per_dt"]
         cs["pitch_accel_sq"] += pitch * pitch
     if car["v_roll"] >= 0:
-        roll = (qvel[car["v0"] + car["v_roll"]] - cs["roll_v0"]) / car["dt"]
+        roll = (qvel[car["v0"] + car["v_roll"]] - cs["roll_v0"]) * car["per_dt"]
         cs["roll_accel_sq"] += roll * roll
         angle = qpos[car["q0"] + car["q_roll"]]
         cs["roll_sq"] += angle * angle

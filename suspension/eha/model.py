@@ -209,7 +209,9 @@ class EHA:
             derating=int(th.derating), derating_start=th.derating_start_c, temperature_limit=th.limit_c,
             current_floor=min(params.continuous_current_a, d.i_max), bus_source_v=mot.bus_voltage_v,
             bus_resistance=params.bus.source_resistance_ohm, regen_battery=int(params.bus.regen == "battery"),
-            battery_efficiency=params.bus.battery_efficiency, chopper_v=params.bus.chopper_threshold_v)
+            battery_efficiency=params.bus.battery_efficiency, chopper_v=params.bus.chopper_threshold_v,
+            per_dt=1.0 / dt, per_t_outer=1.0 / d.t_outer, per_displacement=1.0 / hyd.displacement_m3_per_rad,
+            per_piston_area=1.0 / hyd.piston_area_m2, per_torque_constant=1.0 / mot.torque_constant_nm_per_a)
         for key, value in values.items():
             c[key] = value
         self.reset()
