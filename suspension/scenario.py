@@ -208,19 +208,14 @@ class ScenarioSpec(_Strict):
 
     @field_validator("eha", mode="before")
     @classmethod
-    def _eha_numbers(cls, value: Any) -> Any:
-        for key, v in (value.items() if isinstance(value, dict) else ()):
-            if isinstance(v, bool):
-                raise ValueError(f"eha.{key}: a number is needed, got the boolean {v}")
-        return value
-
-    @field_validator("eha")
-    @classmethod
-    def _eha_keys(cls, value: dict[str, float]) -> dict[str, float]:
+    def _eha_keys_and_numbers(cls, value: Any) -> Any:
+        # Names first: a nested key (``eha.motor.peak``) is an unknown name, not "a number is needed".
         allowed = override_names()
-        for key in value:
+        for key, v in (value.items() if isinstance(value, dict) else ()):
             if key not in allowed:
                 raise ValueError(f"unknown EHA parameter {key!r}{_suggest(key, allowed)}; allowed: {', '.join(allowed)}")
+            if isinstance(v, bool):
+                raise ValueError(f"eha.{key}: a number is needed, got the boolean {v}")
         return value
 
     @field_validator("variants")

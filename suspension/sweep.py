@@ -657,11 +657,14 @@ def pareto_front(rows: list[dict[str, Any]], a: str, b: str) -> list[dict[str, A
 # -- inverse design -----------------------------------------------------------------------------------------
 def design(scenario: str, target: str, vary: str, *, variant: str | None = None, sets: list[str] | None = None,
            tol: float | None = None, log=print) -> dict[str, Any]:
-    """Smallest value of a monotone axis (e.g. peak torque) whose run meets ``metric=bound``.
+    """The value of a monotone axis nearest ``lo`` (e.g. the smallest peak torque) whose run meets
+    ``metric=bound``.
 
     ``target``: ``metric=value`` (the metric must be at most value); ``vary``: ``path=lo:hi``.
-    Bisection: the metric is assumed to fall as the axis grows (say ``decreasing`` otherwise by
-    giving ``hi:lo``). Returns the threshold and every run it took.
+    Bisection: the metric is assumed to fall as the axis goes from ``lo`` to ``hi`` (give ``hi:lo``
+    where less is better). If even ``hi`` misses, ``lo`` is run too: a metric that does not fall
+    between them is refused (SweepError), not reported as infeasible. A bisection whose runs show the
+    metric rising somewhere says so (``monotone`` False). Returns the threshold and every run.
     """
     try:
         metric, bound_text = target.split("=")
@@ -710,9 +713,17 @@ def design(scenario: str, target: str, vary: str, *, variant: str | None = None,
         log(f"  {path}={x:.6g}: {metric}={row[metric]:.5g}")
         return row[metric]
 
-    if evaluate(hi) > bound:
+    at_hi = evaluate(hi)
+    if at_hi > bound:
+        # The low end too: a metric that does not fall towards HIGH means the axis was given the
+        # wrong way round (or is not monotone), and "even HIGH misses" would then be a wrong answer.
+        at_lo = evaluate(lo)
+        if at_lo <= at_hi:
+            raise SweepError(f"--vary {path}={lo:g}:{hi:g}: {metric} does not fall from {lo:g} ({at_lo:.5g}) to "
+                             f"{hi:g} ({at_hi:.5g}); design bisects towards HIGH, the end where {metric} is least: "
+                             f"give {path}={hi:g}:{lo:g} if less is better")
         return {"feasible": False, "metric": metric, "target": bound, "variant": variant, "path": path,
-                "runs": runs, "message": f"even {path}={hi:g} gives {runs[-1][metric]:.4g} > {bound:g}"}
+                "runs": runs, "message": f"even {path}={hi:g} gives {at_hi:.4g} > {bound:g}"}
     if evaluate(lo) <= bound:
         same = runs[0][metric] == runs[1][metric]  # met whatever the design: say so, not only "met"
         return {"feasible": True, "threshold": lo, "metric": metric, "target": bound, "variant": variant,
@@ -728,7 +739,16 @@ def design(scenario: str, target: str, vary: str, *, variant: str | None = None,
             b = mid
         else:
             a = mid
+    # Bisection finds a crossing; it is the one nearest LOW only if the metric falls all the way
+    # there. Where the runs that missed (all between LOW and the bracket) show it rising, it does not,
+    # and a value nearer LOW may meet the target too.
+    missed = sorted((r for r in runs if r[metric] > bound), key=lambda r: (r[path] - lo) / (hi - lo))
+    rises = [(p[path], q[path]) for p, q in zip(missed, missed[1:]) if q[metric] > p[metric]]
+    nearest = "smallest" if lo < hi else "largest"
+    message = f"{nearest} {path} meeting {metric} <= {bound:g}: {b:.6g} (bracket {a:.6g}..{b:.6g})"
+    if rises:
+        message += (f"; but {metric} rises from {path}={rises[0][0]:.6g} to {rises[0][1]:.6g}: it is not monotone "
+                    f"there, so a value nearer {lo:g} may meet the target too (scan it with a sweep)")
     return {"feasible": True, "threshold": b, "bracket": [a, b], "metric": metric, "target": bound,
-            "variant": variant, "path": path, "runs": runs,
-            "message": f"smallest {path} meeting {metric} <= {bound:g}: {b:.6g} (bracket {a:.6g}..{b:.6g})"}
+            "variant": variant, "path": path, "runs": runs, "monotone": not rises, "message": message}
 

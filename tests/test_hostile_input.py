@@ -43,6 +43,8 @@ def _refused(capsys, argv, needle, tmp_path=None):
     (["road.events=[{type: pothole, x_m: .nan}]"], "road.events.0.x_m"),
     (["eha.inertia_scale=1e-300", "variants=[baseline]"], "inertia_scale = 1e-300 is outside its physical range"),
     (["eha.peak_torque_nm=.inf", "variants=[baseline]"], "eha.peak_torque_nm"),
+    # A nested name is an unknown name (it used to read "field 'eha.motor': Input should be a valid number").
+    (["eha.motor.peak_torque_nm=12"], "field 'eha': unknown EHA parameter 'motor'; allowed: ambient_c,"),
     (["vehicle.sprung_mass_kg=1e-30"], "vehicle.sprung_mass_kg"),
     (["physics_dt_s=1e-9"], "physics_dt_s"),
     (["road.seed=-1"], "road.seed"),

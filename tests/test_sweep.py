@@ -155,6 +155,46 @@ def test_design_finds_the_threshold_of_a_fine_scan():
                                     "bus.battery_efficiency here)")
 
 
+def _design_on(monkeypatch, law, vary, target="body_accel_rms=1.0"):
+    """``design`` on a made-up metric law(x) of the axis in place of the runs (the bisection's logic)."""
+    import suspension.sweep as sweep_module
+
+    def run_case(scenario, sets, variant):
+        return {"status": "ok", "body_accel_rms": law(float(sets[-1].split("=")[1]))}
+    monkeypatch.setattr(sweep_module, "run_case", run_case)
+    return design("iso8608_c_72kmh", target, vary, variant="baseline", sets=["duration_s=0.5"], tol=0.01,
+                  log=lambda *_: None)
+
+
+def test_design_refuses_an_axis_given_the_wrong_way_round(monkeypatch):
+    """A metric that rises from LOW to HIGH and misses at HIGH used to be reported as "even HIGH
+    misses" (exit 1), though LOW meets the target: the axis was given the wrong way round."""
+    with pytest.raises(SweepError, match=r"body_accel_rms does not fall from 10 \(0\.5\) to 20 \(1\.5\); .* "
+                                         r"give eha\.peak_torque_nm=20:10 if less is better"):
+        _design_on(monkeypatch, lambda x: 0.1 * x - 0.5, "eha.peak_torque_nm=10:20")
+    # Given HIGH:LOW, the same law is bisected to its crossing at 15, the largest value meeting it.
+    out = _design_on(monkeypatch, lambda x: 0.1 * x - 0.5, "eha.peak_torque_nm=20:10")
+    assert out["feasible"] and out["monotone"] and abs(out["threshold"] - 15) <= 0.01
+    assert out["message"].startswith("largest eha.peak_torque_nm meeting body_accel_rms <= 1: ")
+    # Falling but missing at HIGH: infeasible, as before (exit 1 on the command line).
+    out = _design_on(monkeypatch, lambda x: 3 - 0.1 * x, "eha.peak_torque_nm=10:15")
+    assert not out["feasible"] and len(out["runs"]) == 2 and out["message"] == "even eha.peak_torque_nm=15 gives 1.5 > 1"
+
+
+def test_design_says_when_the_runs_that_missed_show_the_metric_is_not_monotone(monkeypatch):
+    """A law with a dip below the target near LOW, hidden from the bisection: the crossing it finds
+    (near 17.5) is not the smallest value meeting the target (10.5 is), and the runs show it."""
+    def dip(x):
+        return 0.5 if 10.25 < x < 10.75 else (1.2 + 0.05 * (x - 10) if x < 15 else 1.45 - 0.2 * (x - 15))
+    out = _design_on(monkeypatch, dip, "eha.peak_torque_nm=10:20")
+    assert out["feasible"] and not out["monotone"] and 17 < out["threshold"] < 18
+    assert "but body_accel_rms rises from eha.peak_torque_nm=10 to 15: it is not monotone there" in out["message"]
+    # A law that falls all the way is monotone, and its crossing is the smallest.
+    out = _design_on(monkeypatch, lambda x: 3 - 0.1 * x, "eha.peak_torque_nm=10:30")
+    assert out["monotone"] and abs(out["threshold"] - 20) <= 0.01
+    assert out["message"].startswith("smallest eha.peak_torque_nm meeting") and "monotone" not in out["message"]
+
+
 def test_report_marginals_pareto_and_plots(tmp_path):
     """Report on a synthetic table: grid axes by value, a sampled axis in 8 bins, the Pareto front."""
     import numpy as np
