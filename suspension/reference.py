@@ -24,7 +24,8 @@ from .sim import SimConfig, Variant, eha_for_vehicle, steps_per
 
 def monolithic_quarter_car(cfg: SimConfig, variant: Variant, *, rtol: float = 1e-9, atol: float = 1e-12,
                            method: str = "RK45") -> Result:
-    """Body acceleration (m/s²) and suspension travel (m) at the log rate, by one SciPy ODE."""
+    """Body acceleration (m/s²) and suspension travel (m) at the log rate, by one SciPy ODE; the
+    acceleration is the mean over each log interval (its velocity change over it), as ours."""
     if cfg.model != "quarter_car":
         raise ValueError("the monolithic reference covers the quarter car only")
     p = cfg.vehicle
@@ -82,6 +83,7 @@ def monolithic_quarter_car(cfg: SimConfig, variant: Variant, *, rtol: float = 1e
     n_out = n_steps // n_log
     acc, travel = np.zeros(n_out), np.zeros(n_out)
     demand, u_volt, f_ideal = 0.0, 0.0, 0.0
+    v_logged = 0.0  # the body's velocity at the last log sample
     for step in range(n_steps):
         t0 = step * dt
         zs, vs, zw, vw = y[:4]
@@ -100,7 +102,8 @@ def monolithic_quarter_car(cfg: SimConfig, variant: Variant, *, rtol: float = 1e
             raise ValueError("the reference does not model the end stops; this run reaches them")
         if (step + 1) % n_log == 0 and (step + 1) // n_log <= n_out:
             k = (step + 1) // n_log - 1
-            acc[k] = rhs(t0 + dt, y, u_volt, f_ideal)[1]
+            acc[k] = (y[1] - v_logged) / (n_log * dt)
+            v_logged = y[1]
             travel[k] = y[0] - y[2]
         if not math.isfinite(y[1]):
             raise ValueError(f"reference diverged at t = {t0:.4f} s")

@@ -393,7 +393,7 @@ class RoadProfile:
     x_start: float
     x_end: float
     dx: float = 0.05
-    fade_in_m: float = 10.0  # raised-cosine fade of the random part, so a run does not start with a jolt
+    fade_in_m: float = 10.0  # raised-cosine fade of the random part over x = 0..fade_in_m (level before it)
     envelope_m: float = 0.0  # tyre contact-patch moving-average length (0 = point contact)
     first: int = field(init=False, repr=False)  # index of the first grid node: x[0] = first·dx
     x: np.ndarray = field(init=False, repr=False)
@@ -420,8 +420,11 @@ class RoadProfile:
             if isinstance(comp, GRIDDED):
                 zc, sc = comp.generate(self.x, self.dx)
                 if isinstance(comp, (ISO8608, RightTrack)) and self.fade_in_m > 0:
-                    head = slice(0, min(n, int(math.ceil((self.x_start + self.fade_in_m - self.x[0]) / self.dx)) + 1))
-                    zc[head], sc[head] = _fade_in(self.x[head] - self.x_start, zc[head], sc[head], self.fade_in_m)
+                    # From x = 0, where the front wheel starts, not from the grid's start behind the
+                    # rear wheel: every wheel then starts on level road at rest (the fade began 5 m
+                    # behind, and the front tyre started on half the random height: 1.5 cm under it).
+                    head = slice(0, max(0, min(n, int(math.ceil((self.fade_in_m - self.x[0]) / self.dx)) + 1)))
+                    zc[head], sc[head] = _fade_in(self.x[head], zc[head], sc[head], self.fade_in_m)
                 z += zc
                 s += sc
                 del zc, sc

@@ -49,7 +49,9 @@ def test_allowed_values_are_named(tmp_path, capsys):
 
 
 def test_compare_json_shape_and_expect_exit_codes(tmp_path):
-    text = BASE + "expect:\n  - {variant: ideal, metric: body_accel_rms, below_variant: passive, by_pct: 1}\n"
+    # 1.5 s: the road fades in over its first 10 m (0.5 s), and skyhook's gain shows once it is there
+    text = (BASE.replace("duration_s: 0.5", "duration_s: 1.5")
+            + "expect:\n  - {variant: ideal, metric: body_accel_rms, below_variant: passive, by_pct: 1}\n")
     out = tmp_path / "r.json"
     assert main(["compare", _write(tmp_path, text), "--json", str(out)]) == 0
     data = json.loads(out.read_text())
@@ -225,6 +227,28 @@ def test_a_road_event_beyond_the_runs_distance_gets_a_note(capsys):
                                                "11.1 m (road.speed_kmh × duration_s): the car never reaches it")
     assert main(run + ["--duration", "3"]) == 0
     assert "note" not in capsys.readouterr().err
+
+
+def test_a_measured_road_that_does_not_start_level_gets_a_note(tmp_path, capsys):
+    """The car starts at rest on z = 0: a profile 20 mm up at x = 0 is a 20 mm step in its first
+    step (the passive car's travel peaks at 23 mm, against 0.39 mm on the same file started level)."""
+    base = ["run", "iso8608_c_72kmh", "--variant", "passive", "--set", "road.type=csv", "--set", "road.speed_kmh=36",
+            "--set", "duration_s=1", "--skip-expect"]
+    peaks = {}
+    for name, lift in (("level", 0.0), ("raised", 0.02)):
+        path = tmp_path / f"{name}.csv"
+        path.write_text(f"x_m,z_m\n0,{lift}\n5,{lift + 0.001}\n10,{lift}\n20,{lift}\n")
+        out = tmp_path / f"{name}.json"
+        assert main(base + ["--set", f"road.csv={path}", "--json", str(out)]) == 0
+        err = capsys.readouterr().err.strip()
+        peaks[name] = json.loads(out.read_text())["variants"]["passive"]["metrics"]["suspension_travel_max"]
+        if lift:
+            assert err == ("note: road.csv: the profile is 20 mm off level under a wheel at t = 0 (x_m = 0): the car "
+                           "starts at rest on z = 0, so its first step meets that step; give the heights relative "
+                           "to the start to begin at rest"), err
+        else:
+            assert "note" not in err
+    assert peaks["raised"] > 20 * peaks["level"]
 
 
 def test_the_ideal_actuators_electrical_figures_show_as_undefined_not_as_free(capsys):

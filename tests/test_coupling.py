@@ -35,15 +35,18 @@ def test_mujoco_eha_coupling_matches_monolithic_ode(variant):
 
 def test_continuous_peer_converges_and_agrees_with_the_discrete_drive():
     """The benchmark's solve_ivp peer (continuous drive, limits rounded over 2 %) is the same system:
-    for the improved EHA, which seldom saturates, within 1 % of ours already at rtol 1e-2, and LSODA
-    at 1e-2 within 0.2 % of Radau at 1e-6. (The baseline, 65 % of the time at its current limit,
-    differs by ~2.5 %: there the rounded limits and back-calculation anti-windup are another drive.)"""
+    for the improved EHA, which seldom saturates, within 1.5 % of ours already at rtol 1e-2, and
+    LSODA at 1e-2 within 0.2 % of Radau at 1e-6. Over these 10 s the peer reads 1.2 % above ours
+    (0.16 % over 30 s of the same road: these seconds hold its largest departure; it was 0.6 % while
+    the road started with a step, whose bounce both drives shared). (The baseline, 65 % of the time
+    at its current limit, differs by ~2.5 %: there the rounded limits and back-calculation
+    anti-windup are another drive.)"""
     cfg = _cfg(duration=10.0)
     variant = Variant("improved", "eha", preset("improved"))
     ours = rms(simulate(cfg, variant)["body_accel"])
     loose = rms(continuous_quarter_car(cfg, variant, method="LSODA", rtol=1e-2)[0]["body_accel"])
     tight = rms(continuous_quarter_car(cfg, variant, method="Radau", rtol=1e-6)[0]["body_accel"])
-    assert loose == pytest.approx(ours, rel=0.01)
+    assert loose == pytest.approx(ours, rel=0.015)
     assert loose == pytest.approx(tight, rel=2e-3)
 
 
@@ -87,8 +90,9 @@ def test_lqr_cost_equals_riccati_closed_form():
 @pytest.mark.parametrize("engine", ["python", "compiled"])
 def test_divergence_stops_with_time_and_state(engine):
     # A tyre stiffer than the explicit tyre coupling can carry at this step.
+    # No fade-in: the random road's height under the tyre at t = 0 sets the instability off at once.
     cfg = SimConfig(model="quarter_car", vehicle=VehicleParams(tyre_stiffness_n_per_m=1e10),
-                    controller=Skyhook(), road=RoadProfile([ISO8608(seed=1)], -10, 200), speed_m_s=20.0,
+                    controller=Skyhook(), road=RoadProfile([ISO8608(seed=1)], -10, 200, fade_in_m=0.0), speed_m_s=20.0,
                     duration_s=2.0, physics_dt=1e-3)
     with pytest.raises(DivergenceError, match=r"diverged at t = .* s \(body_z=") as caught:
         simulate(cfg, Variant("passive", "passive"), engine=engine)
@@ -138,8 +142,9 @@ def test_a_fleet_names_the_car_that_diverged_not_the_first(engine, bad_first):
 
     from suspension.sim import simulate_fleet
 
+    # No fade-in: the road's step under the tyre at t = 0 moves the body at once.
     good = SimConfig(model="quarter_car", vehicle=VehicleParams(), controller=Skyhook(),
-                     road=RoadProfile([ISO8608(seed=1)], -10, 100), speed_m_s=20.0, duration_s=1.0)
+                     road=RoadProfile([ISO8608(seed=1)], -10, 100, fade_in_m=0.0), speed_m_s=20.0, duration_s=1.0)
     # a strut force past 1e14 N at once: the car's accelerations pass MuJoCo's bound of 1e10
     bad = dataclasses.replace(good, controller=Skyhook(sky_damping_n_s_per_m=1e20))
     names = ["bad", "good", "good too"] if bad_first else ["good", "good too", "bad"]

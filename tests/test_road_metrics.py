@@ -121,6 +121,32 @@ def test_fade_in_starts_at_rest():
     assert z[0] == 0.0 and slope[0] == 0.0
 
 
+@pytest.mark.parametrize("model", ["quarter_car", "half_car", "full_car"])
+def test_every_wheel_of_a_scenario_starts_on_level_road_and_the_car_at_rest(model):
+    """The scenario's random road fades in from x = 0, where the front wheels start, whatever the
+    grid behind the rear wheels. The fade used to begin at the grid's start, 5 m behind the rear
+    wheels, so the front tyre started on half the random height (−15 mm on the default road): a
+    jolt at t = 0 in every run (travel peaks of 17 mm at 1 km/h, +9 % body RMS over 5 s)."""
+    from suspension import scenario as sc
+    from suspension.sim import Variant, simulate
+
+    spec, _ = sc.load("iso8608_c_72kmh", [f"model={model}"])
+    wheelbase = spec.vehicle.wheelbase_m if model != "quarter_car" else 0.0
+    for road in (r for r in sc.build_roads(spec) if r is not None):
+        z, slope = road.height_slope(np.array([0.0, -wheelbase]))
+        assert np.all(z == 0.0) and np.all(slope == 0.0)
+        assert abs(road.height(12.0)) > 1e-3  # faded in by 10 m: the road is there
+    # The same seed is the same front-track road on every car (it depended on the wheelbase).
+    quarter = sc.build_road(sc.load("iso8608_c_72kmh")[0])
+    x = np.linspace(-0.0, 30.0, 601)
+    np.testing.assert_array_equal(sc.build_road(spec).height(x), quarter.height(x))
+    # At 1 km/h the wheels roll 0.28 m in a second, on road still within 0.1 mm of level: the car
+    # stays at rest (it was 0.46 m/s² RMS and 17 mm of travel, from the start's step).
+    slow, _ = sc.load("iso8608_c_72kmh", [f"model={model}", "road.speed_kmh=1", "duration_s=1"])
+    m = simulate(sc.build_config(slow), Variant("passive", "passive"), keep_traces=False).metrics
+    assert m["body_accel_rms"] < 1e-3 and m["suspension_travel_max"] < 1e-4
+
+
 def test_bump_height_and_enveloping_smooths_it():
     x = np.arange(0.0, 30.0, 0.001)
     sharp = RoadProfile([Bump(x_m=10, height_m=0.1, length_m=0.3)], 0, 30).height(x)

@@ -142,7 +142,8 @@ def test_design_finds_the_threshold_of_a_fine_scan():
     assert all(t in meets for t in scan if t >= first), "the metric must fall monotonically with torque here"
     out = design(scenario, f"body_accel_rms={target}", "eha.peak_torque_nm=6:26", variant="baseline", sets=sets,
                  tol=0.25, log=lambda *_: None)
-    assert out["feasible"] and first - 2 < out["threshold"] <= first + 1e-9
+    # the threshold t* lies in (first - 2, first]; bisection ends within its tolerance above it
+    assert out["feasible"] and out["monotone"] and first - 2 < out["threshold"] <= first + 0.25
     assert len(out["runs"]) <= 2 + 7  # the two ends and log2(20 / 0.25) bisections
     # Met at the low end because the metric moves with the axis, or because it does not: said apart.
     loose = design(scenario, f"body_accel_rms={max(values) * 2}", "eha.peak_torque_nm=6:26", variant="baseline",

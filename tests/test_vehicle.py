@@ -201,7 +201,10 @@ def test_default_scenario_metrics_are_pinned(engine):
 
     Re-pinned once on 2026-12-13, when metrics moved to every physics/EHA step and interval-mean
     accelerations (no longer log samples), and the ISO road became independent of the run's length
-    (a new realisation of each seed). Nothing else may move them: with ``derating: off`` and the
+    (a new realisation of each seed). Re-pinned on 2026-12-14, when the ISO road's fade-in was
+    anchored where the front wheel starts (x = 0), not 5 m behind the rear wheel: every run had
+    started with the front tyre on half the random height, a jolt in every figure (up to 24 % in
+    these 5 s). Nothing else may move them: with ``derating: off`` and the
     ideal bus, the drive limits of 2026-12-13 (thermal derating, the bus, the saturation-aware
     force loop) leave them to 1e-9."""
     import json
