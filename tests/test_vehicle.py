@@ -378,3 +378,27 @@ def test_only_plain_strut_motors_may_be_replaced_by_generalized_forces():
     spec = _parsed_spec("quarter_car").copy()
     without_motors(spec)
     assert spec.compile().nu == 0 and _parsed_spec("quarter_car").compile().nu == 1
+
+
+@pytest.mark.parametrize("name", ["iso8608_c_72kmh", "half_car_iso8608_c_72kmh", "speed_bump_20kmh"])
+def test_the_passive_car_scaled_in_mass_and_stiffness_moves_the_same(name):
+    """Masses, inertias, springs, dampers and tyres all doubled: the same natural frequencies and
+    damping ratios, so the same accelerations and travels, and twice the tyre load (the end stops'
+    give is set by a time constant, not a stiffness, so they scale too). A constant left out of the
+    scaling (a mass or stiffness fixed in the model) would show here."""
+    keys = ["sprung_mass_kg", "unsprung_mass_kg", "spring_stiffness_n_per_m", "damping_n_s_per_m",
+            "tyre_stiffness_n_per_m"] + (["pitch_inertia_kg_m2"] if name.startswith("half") else [])
+    base = ["duration_s=4", "variants=[passive]", "expect=[]"]
+    spec, _ = sc.load(name, base)
+    runs = []
+    for scale in (1.0, 2.0):
+        sets = base + [f"vehicle.{k}={(getattr(spec.vehicle, k) or 1.2e4) * scale!r}" for k in keys]
+        s, _ = sc.load(name, sets)
+        runs.append(simulate(sc.build_config(s), sc.build_variant(s, "passive"), keep_traces=False).metrics)
+    one, two = runs
+    for key in ("body_accel_rms", "body_accel_wk_rms", "suspension_travel_rms", "suspension_travel_max"):
+        assert two[key] == pytest.approx(one[key], rel=1e-9), key
+    assert two["tyre_load_rms"] == pytest.approx(2 * one["tyre_load_rms"], rel=1e-9)
+    if name.startswith("speed_bump"):
+        assert one["end_stop_time_fraction"] > 0  # through the stops
+
