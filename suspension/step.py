@@ -188,7 +188,8 @@ def drive_update(c, s, command, current, speed, pressure, position, velocity):
         w_unsat = flow * c["per_displacement"]
         w_limit = c["speed_max"]
         if c["position_mode"]:  # the rotor must be able to brake within the remaining travel
-            braking = math.sqrt(c["brake_w2_per_m"] * abs(error)) + c["kx"] * 1e-3 * c["piston_area"] / c["displacement"]
+            braking = (math.sqrt(c["brake_w2_per_m"] * abs(error))
+                       + c["kx"] * 1e-3 * c["piston_area"] * c["per_displacement"])
             w_limit = braking if braking < w_limit else w_limit
         w_ref = clamp(w_unsat, w_limit)
         saturated = w_ref != w_unsat
