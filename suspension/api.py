@@ -19,6 +19,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from . import scenario as _scenario
+from .provenance import versions
 from .recording import VEHICLE_SERIES
 from .signals import SUFFIXES
 
@@ -50,7 +51,7 @@ class RunInfo:
     eha_substeps: int  # EHA steps per physics step (5 at the 1 ms multirate step)
     physics_dt_s: float
     duration_s: float
-    versions: Mapping[str, str]  # suspension, mujoco, numpy
+    versions: Mapping[str, str]  # suspension, source (its fingerprint), mujoco, numpy, python
     details: Mapping[str, Any] = field(default_factory=dict)  # every other fact of the run (energy terms, …)
 
 
@@ -74,18 +75,6 @@ class Result:
         except ImportError:
             raise ImportError("Result.to_pandas needs pandas: pip install pandas") from None
         return pd.DataFrame(dict(self.traces), index=pd.Index(self.time, name="time_s"))
-
-
-def versions() -> dict[str, str]:
-    """The versions that produce a result."""
-    import mujoco
-
-    from . import __version__
-
-    import platform
-
-    return {"suspension": __version__, "mujoco": mujoco.__version__, "numpy": np.__version__,
-            "python": platform.python_version()}
 
 
 def load_scenario(name_or_path: str, sets: Mapping[str, Any] | list[str] | None = None) -> Scenario:

@@ -143,7 +143,7 @@ def _run_and_write(args: argparse.Namespace, sc, spec, text: str, cfg, variants,
             if recorder is not None:
                 recorder.end_variant(v.name, result.info)
         expect = [] if args.skip_expect else sc.check_expectations(spec, metrics)
-        from .api import versions
+        from .provenance import versions
 
         payload = {"scenario": spec.model_dump(by_alias=True), "scenario_text": text, "versions": versions(),
                    "variants": {n: {"metrics": m, "info": infos[n]} for n, m in metrics.items()}, "expect": expect}

@@ -30,6 +30,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from . import scenario as sc
 from .metrics import priced
+from .provenance import source_fingerprint
 
 
 class SweepError(ValueError):
@@ -292,10 +293,14 @@ def _grid(values: AxisValues) -> list[Any]:
 
 def case_id(resolved: str, variant: str) -> str:
     """A row's identity: the content of the fully resolved case (the scenario after every override,
-    and a CSV road's bytes), the variant and the package version. Same content, same row."""
+    and a CSV road's bytes), the variant, and what computes it: the package version, its source's
+    fingerprint and MuJoCo's version (``provenance``). Same content and code, same row."""
+    import mujoco
+
     from . import __version__
 
-    text = json.dumps({"scenario": resolved, "variant": variant, "version": __version__}, sort_keys=True)
+    text = json.dumps({"scenario": resolved, "variant": variant, "version": __version__,
+                       "source": source_fingerprint(), "mujoco": mujoco.__version__}, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:20]
 
 
@@ -373,6 +378,12 @@ def run_batch(base: str, cases: list[tuple[list[str], str]]) -> list[dict[str, A
                 metrics = {key: v for key, v in runs[i].metrics.items() if isinstance(v, float)}
                 results[k] = {"status": "ok", "error": "", "wall_s": wall, **metrics}
     return results
+
+
+def _run_batch_signed(base: str, cases: list[tuple[list[str], str]]) -> tuple[str, list[dict[str, Any]]]:
+    """``run_batch`` on a worker, with the fingerprint of the source that ran it: a Dask worker
+    may run another install than the process that names the rows."""
+    return source_fingerprint(), run_batch(base, cases)
 
 
 def _error_row(exc: Exception, wall_s: float) -> dict[str, Any]:
@@ -523,11 +534,12 @@ def run_sweep(sweep_path: str | Path, out: str | Path, *, workers: int | None = 
 
             client = ThreadPoolExecutor(max_workers=n, thread_name_prefix="sweep")
             submit = lambda fn, *a, key: client.submit(fn, *a)  # noqa: E731
+        here = source_fingerprint()
         try:
             futures = {}
             for batch in batches(todo, batch_size, n):
                 cases_in = [(_assignments({**spec.set, **case}), v) for _, _, case, v, _ in batch]
-                fut = submit(run_batch, str(base), cases_in, key=f"batch-{batch[0][0]}-{len(batch)}")
+                fut = submit(_run_batch_signed, str(base), cases_in, key=f"batch-{batch[0][0]}-{len(batch)}")
                 futures[fut] = batch
             bar = _bar(progress, len(todo))
             last_write = time.monotonic()
@@ -535,10 +547,13 @@ def run_sweep(sweep_path: str | Path, out: str | Path, *, workers: int | None = 
             for fut in as_completed(futures):
                 batch = futures[fut]
                 try:
-                    results = fut.result()
+                    source, results = fut.result()
                 except Exception:  # the worker died under this batch: not the cases' fault, so not rows
                     lost += len(batch)
                     continue
+                if source != here:  # its rows would carry this code's identity: none is kept
+                    raise SweepError(f"a worker runs other code than this process (source {source}, here {here}): "
+                                     "install the same suspension on the cluster's workers as here")
                 for (cid, index, case, v, _), result in zip(batch, results):
                     row = {"case_id": cid, "case_index": index, "variant": v, **case, **result}
                     _write_part(out, row)

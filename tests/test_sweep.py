@@ -120,6 +120,35 @@ def test_interrupted_sweep_keeps_rows_and_resumes(tmp_path):
     assert _strip(read_table(out)) == _strip(read_table(tmp_path / "fresh.parquet"))
 
 
+def test_rows_of_other_code_are_never_resumed_nor_mixed(tmp_path, monkeypatch):
+    """A row's identity names the code that computes it (``provenance.source_fingerprint``: the
+    package's sources and MJCF, and MuJoCo's version), not only the package version, which no
+    change of the physics bumps. So a sweep resumed after the code changed (a ``git pull``, the
+    road's fade-in of 2026-12-14) refuses its folder instead of keeping the old rows beside new
+    ones; and a Dask worker that runs other code than the caller stops the sweep, keeping no row."""
+    import suspension.sweep as sweep_module
+    from suspension.provenance import source_fingerprint, versions
+
+    assert source_fingerprint() == versions()["source"] and len(source_fingerprint()) == 16
+    sweep, out = _sweep_file(tmp_path, "  eha.inertia_scale: [1.0, 0.46]\n", duration=0.05), tmp_path / "r.parquet"
+    quiet = dict(workers=1, progress=False, log=lambda *_: None)
+    first = run_sweep(sweep, out, **quiet)
+    assert len(first) == 2 and run_sweep(sweep, out, **quiet) == first  # the same code: resumed, nothing run
+    monkeypatch.setattr(sweep_module, "source_fingerprint", lambda: "0" * 16)  # as after an edit
+    with pytest.raises(SweepError, match="belong to another sweep .*--fresh"):
+        run_sweep(sweep, out, **quiet)
+    assert {r["case_id"] for r in run_sweep(sweep, out, fresh=True, **quiet)}.isdisjoint(r["case_id"] for r in first)
+    monkeypatch.undo()
+
+    def elsewhere(base, cases):  # a worker with another install
+        return "f" * 16, sweep_module.run_batch(base, cases)
+    monkeypatch.setattr(sweep_module, "_run_batch_signed", elsewhere)
+    other = tmp_path / "other.parquet"
+    with pytest.raises(SweepError, match=r"a worker runs other code than this process \(source f{16}, here "):
+        run_sweep(sweep, other, **quiet)
+    assert not list(sweep_module.parts_dir(other).glob("*.json"))
+
+
 def test_failing_case_is_recorded_and_others_finish(tmp_path):
     # Each value is valid on its own (every axis value is checked when the sweep loads), but a tyre
     # of 1e8 N/m is too stiff for the explicit tyre at a 1 ms step: that case is an error row.
