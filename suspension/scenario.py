@@ -300,14 +300,14 @@ def metrics_of(spec: ScenarioSpec, variant: str) -> list[str]:
     return [k for k in metric_names(spec.model, kind == "eha") if priced(kind, k)]
 
 
-CSV_LEVEL_TOLERANCE_M = 1e-3  # a measured road this far off z = 0 where the wheels start is a jolt
+START_LEVEL_TOLERANCE_M = 1e-3  # a road this far off z = 0 where the wheels start is a jolt
 
 
 def notes(name_or_path: str, sets: list[str], spec: ScenarioSpec) -> list[str]:
     """What a run of ``spec`` (the scenario ``name_or_path`` with ``sets``) would not say by itself:
-    each ``--set`` that none of its variants reads (an EHA parameter on the passive car), a measured
-    road that does not start level under the wheels, and each road event that starts beyond the
-    run's distance (a pothole scenario cut to 1 s)."""
+    each ``--set`` that none of its variants reads (an EHA parameter on the passive car), a road that
+    does not start level under the wheels (a measured one, a random one without its fade-in), and
+    each road event that starts beyond the run's distance (a pothole scenario cut to 1 s)."""
     out = []
     for k, item in enumerate(sets):
         if item.split("=", 1)[0].split(".", 1)[0].strip() in NOT_PHYSICS:
@@ -321,15 +321,17 @@ def notes(name_or_path: str, sets: list[str], spec: ScenarioSpec) -> list[str]:
         readers = variants_reading(without, spec)
         if not set(readers) & set(spec.variants):
             out.append(f"--set {item} changes nothing for {', '.join(spec.variants)}{reader_hint(readers)}")
-    if spec.road.type == "csv":  # a measured road's own level: the car starts on z = 0
-        wheelbase = spec.vehicle.wheelbase_m if spec.model != "quarter_car" else 0.0
-        off = max(abs(float(road.height(x))) for road in build_roads(spec) if road is not None
-                  for x in (0.0, -wheelbase))
-        if off > CSV_LEVEL_TOLERANCE_M:
-            where = "x_m = 0" + (", or the wheelbase behind it" if wheelbase else "")
-            out.append(f"road.csv: the profile is {off * 1e3:.3g} mm off level under a wheel at t = 0 ({where}): the "
-                       "car starts at rest on z = 0, so its first step meets that step; give the heights relative "
-                       "to the start to begin at rest")
+    # The car starts at rest on z = 0: a road off level under a wheel at t = 0 is a step in its
+    # first physics step (a measured road's own level, a random road without its fade-in).
+    wheelbase = spec.vehicle.wheelbase_m if spec.model != "quarter_car" else 0.0
+    off = max(abs(float(road.height(x))) for road in build_roads(spec) if road is not None for x in (0.0, -wheelbase))
+    if off > START_LEVEL_TOLERANCE_M:
+        where = "x_m = 0" + (", or the wheelbase behind it" if wheelbase else "")
+        fix = {"csv": "to start at rest, give the profile's heights relative to its start",
+               "iso8608": "road.fade_in_m > 0 fades the random road in from level"}.get(
+            spec.road.type, "to start at rest, start the event past x_m = 0")
+        out.append(f"road: {off * 1e3:.3g} mm off level under a wheel at t = 0 ({where}); the car starts at rest on "
+                   f"z = 0, so its first step meets that step ({fix})")
     distance = run_distance_m(spec)
     for where, event in spec.road.located_events():
         if event.x_m >= distance:

@@ -229,7 +229,7 @@ def test_a_road_event_beyond_the_runs_distance_gets_a_note(capsys):
     assert "note" not in capsys.readouterr().err
 
 
-def test_a_measured_road_that_does_not_start_level_gets_a_note(tmp_path, capsys):
+def test_a_road_that_does_not_start_level_gets_a_note(tmp_path, capsys):
     """The car starts at rest on z = 0: a profile 20 mm up at x = 0 is a 20 mm step in its first
     step (the passive car's travel peaks at 23 mm, against 0.39 mm on the same file started level)."""
     base = ["run", "iso8608_c_72kmh", "--variant", "passive", "--set", "road.type=csv", "--set", "road.speed_kmh=36",
@@ -243,12 +243,18 @@ def test_a_measured_road_that_does_not_start_level_gets_a_note(tmp_path, capsys)
         err = capsys.readouterr().err.strip()
         peaks[name] = json.loads(out.read_text())["variants"]["passive"]["metrics"]["suspension_travel_max"]
         if lift:
-            assert err == ("note: road.csv: the profile is 20 mm off level under a wheel at t = 0 (x_m = 0): the car "
-                           "starts at rest on z = 0, so its first step meets that step; give the heights relative "
-                           "to the start to begin at rest"), err
+            assert err == ("note: road: 20 mm off level under a wheel at t = 0 (x_m = 0); the car starts at rest on "
+                           "z = 0, so its first step meets that step (to start at rest, give the profile's heights "
+                           "relative to its start)"), err
         else:
             assert "note" not in err
     assert peaks["raised"] > 20 * peaks["level"]
+    # A random road without its fade-in starts at its full height under the tyre: the same note.
+    assert main(["run", "iso8608_c_72kmh", "--variant", "passive", "--duration", "0.5", "--skip-expect",
+                 "--set", "road.fade_in_m=0"]) == 0
+    assert capsys.readouterr().err.strip().startswith(
+        "note: road: 30.2 mm off level under a wheel at t = 0 (x_m = 0); the car starts at rest on z = 0, so its "
+        "first step meets that step (road.fade_in_m > 0 fades the random road in from level)")
 
 
 def test_the_ideal_actuators_electrical_figures_show_as_undefined_not_as_free(capsys):
