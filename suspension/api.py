@@ -123,7 +123,8 @@ def simulate(scenario: Scenario | str, variant: str = "improved", *, duration_s:
     if variant not in spec.variants:
         _scenario.check_rates(spec.model_copy(update={"variants": [variant]}), scenario.source)
     run = _simulate(_scenario.build_config(spec), _scenario.build_variant(spec, variant), keep_traces=traces)
-    for note in _scenario.notes(scenario.source, list(scenario.sets), spec.model_copy(update={"variants": [variant]})):
+    for note in (_scenario.result_notes(spec, {variant: run.metrics})
+                 + _scenario.notes(scenario.source, list(scenario.sets), spec.model_copy(update={"variants": [variant]}))):
         warnings.warn(note, UserWarning, stacklevel=2)
     metrics = {k: v for k, v in run.metrics.items() if isinstance(v, float)}
     names = trace_names(run.signals)

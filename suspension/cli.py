@@ -236,7 +236,7 @@ def _load_and_run(args: argparse.Namespace, names: list[str] | None, recorder) -
     if args.skip_expect and spec.expect:
         print(f"skipped {len(spec.expect)} expectation(s) of the scenario (--skip-expect)")
     _note_end_stops(spec, metrics)
-    for note in sc.notes(args.scenario, sets, spec):  # after the run: a note never precedes an error
+    for note in sc.result_notes(spec, metrics) + sc.notes(args.scenario, sets, spec):  # after the run
         print(f"note: {note}", file=sys.stderr)
     if args.rrd:
         print(f"wrote {args.rrd}")
@@ -316,7 +316,8 @@ def _spawn(args: argparse.Namespace) -> None:
 
 
 TABLE_ROWS = [("body_accel_rms", "body accel RMS", "m/s²", 1), ("body_accel_wk_rms", "body accel Wk RMS", "m/s²", 1),
-              ("body_accel_vdv", "body accel VDV", "m/s^1.75", 1), ("pitch_accel_rms", "pitch accel RMS", "rad/s²", 1),
+              ("body_accel_vdv", "body accel VDV", "m/s^1.75", 1), ("body_accel_mtvv", "body accel MTVV", "m/s²", 1),
+              ("pitch_accel_rms", "pitch accel RMS", "rad/s²", 1),
               ("roll_accel_rms", "roll accel RMS", "rad/s²", 1), ("roll_angle_rms", "roll angle RMS", "mrad", 1e3),
               ("seat_accel_wk_rms", "seat accel Wk RMS", "m/s²", 1),
               ("suspension_travel_rms", "travel RMS", "mm", 1e3), ("suspension_travel_max", "travel max", "mm", 1e3),

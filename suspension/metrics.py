@@ -146,6 +146,23 @@ def comfort_label(weighted_rms: float) -> str:
     return COMFORT_LABELS[-1][1]
 
 
+# ISO 2631-1:1997 §6.3: where a signal passes any of these, the basic evaluation (the weighted RMS,
+# and so the Annex C label read from it) may understate it, and the running RMS (MTVV, Eq. 9) and
+# the fourth-power dose (VDV, Eq. 10) are to be reported with it: shocks such as bumps and potholes.
+BASIC_METHOD_LIMITS = {"crest factor": 9.0, "MTVV/a_w": 1.5, "VDV/(a_w·T^¼)": 1.75}
+
+
+def basic_method_exceeded(metrics: dict, duration_s: float, prefix: str = "body_accel") -> dict[str, float]:
+    """The ISO 2631-1 §6.3 ratios of one channel's metrics (``prefix``: body_accel, seat_accel)
+    that pass ``BASIC_METHOD_LIMITS``, by name; empty where the basic method suffices."""
+    aw = metrics[f"{prefix}_wk_rms"]
+    if not aw > 0:
+        return {}
+    ratios = {"crest factor": metrics[f"{prefix}_crest_factor"], "MTVV/a_w": metrics[f"{prefix}_mtvv"] / aw,
+              "VDV/(a_w·T^¼)": metrics[f"{prefix}_vdv"] / (aw * duration_s ** 0.25)}
+    return {name: value for name, value in ratios.items() if value > BASIC_METHOD_LIMITS[name]}
+
+
 class _Channel:
     """Streaming statistics of one acceleration signal: raw RMS and peak, weighted RMS, VDV,
     crest factor and MTVV (1 s running RMS), exact across block boundaries (``step.comfort_block``,

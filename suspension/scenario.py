@@ -19,7 +19,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator, model_validator
 
 from .control import CONTROLLERS
-from .metrics import metric_names, priced
+from .metrics import BASIC_METHOD_LIMITS, basic_method_exceeded, metric_names, priced
 from .eha.params import PRESETS, BusParams, ParameterError, override_names, preset
 from .road import (ISO8608, Bump, Measured, Pothole, RightTrack, RoadError, RoadProfile, Step, Sweep, profile_columns,
                    read_profile_csv)
@@ -338,6 +338,24 @@ def notes(name_or_path: str, sets: list[str], spec: ScenarioSpec) -> list[str]:
             out.append(f"{where} ({event.type} at x_m = {event.x_m:g} m) lies beyond the run's {distance:.3g} m "
                        "(road.speed_kmh × duration_s): the car never reaches it")
     return out
+
+
+def result_notes(spec: ScenarioSpec, metrics: dict[str, dict]) -> list[str]:
+    """What the figures of a run (``metrics`` by variant) would not say by themselves: where a
+    variant's body acceleration passes ISO 2631-1 §6.3's limits for the basic method (shocks), so
+    that its Wk RMS, and the comfort label read from it, may understate it."""
+    passed = {name: basic_method_exceeded(m, spec.duration_s) for name, m in metrics.items()
+              if "body_accel_wk_rms" in m}
+    passed = {name: p for name, p in passed.items() if p}
+    if not passed:
+        return []
+    worst = {}
+    for p in passed.values():
+        for ratio, value in p.items():
+            worst[ratio] = max(worst.get(ratio, 0.0), value)
+    shown = ", ".join(f"{ratio} up to {value:.3g} (> {BASIC_METHOD_LIMITS[ratio]:g})" for ratio, value in worst.items())
+    return [f"{', '.join(passed)}: {shown}: by ISO 2631-1 §6.3 the basic method (the Wk RMS, and the comfort label "
+            "read from it) may understate these shocks; read the MTVV and the VDV beside it"]
 
 
 def reader_hint(readers: list[str]) -> str:

@@ -69,8 +69,9 @@ def test_a_lone_string_or_an_empty_list_where_a_list_belongs_is_refused_by_name(
 
 
 def test_what_a_run_would_not_say_by_itself_comes_as_a_warning():
-    """The command line's notes (scenario.notes), as warnings from the API: a --set the variant
-    does not read, a road event beyond the run's distance. None for a run that reads and reaches all."""
+    """The command line's notes (scenario.notes, result_notes), as warnings from the API: a --set the
+    variant does not read, a road event beyond the run's distance, a shock past ISO 2631-1's limits
+    for the basic method. None for a run that reads and reaches all, on a random road."""
     import warnings
 
     scenario = suspension.load_scenario("pothole_40kmh", {"duration_s": 1, "eha.inertia_scale": 0.5})
@@ -80,4 +81,8 @@ def test_what_a_run_would_not_say_by_itself_comes_as_a_warning():
                                                                 ["road.events.0", "(pothole"]]
     with warnings.catch_warnings():
         warnings.simplefilter("error")
+        suspension.simulate(suspension.load_scenario("iso8608_c_72kmh", {"duration_s": 3}), "improved", traces=False)
+    # Over the pothole the figures pass ISO 2631-1 §6.3's limits for the basic method: said too.
+    with pytest.warns(UserWarning, match=r"^improved: MTVV/a_w up to 1\.\d+ \(> 1\.5\), VDV/\(a_w·T\^¼\) up to 2\.\d+ "
+                                         r"\(> 1\.75\): by ISO 2631-1 §6\.3 the basic method"):
         suspension.simulate(suspension.load_scenario("pothole_40kmh", {"duration_s": 3}), "improved", traces=False)

@@ -188,9 +188,10 @@ def test_output_into_a_closed_pipe_stops_quietly_after_writing_its_files(tmp_pat
 def test_end_stop_hits_that_are_under_resolved_get_a_note(capsys):
     run = ["run", "speed_bump_20kmh", "--variant", "passive", "--duration", "4"]
     assert main(run + ["--set", "physics_dt_s=2e-4", "--set", "impact_substeps=1"]) == 0
-    err = capsys.readouterr().err
-    assert "note: the struts hit their end stops (passive:" in err and "\n" not in err.strip()
-    assert "impact_substeps = 1 at physics_dt_s = 0.0002 s" in err
+    lines = capsys.readouterr().err.strip().splitlines()
+    # one line each: the end stops', then ISO 2631-1's on the bump's shock (result_notes)
+    assert lines[0].startswith("note: the struts hit their end stops (passive:") and len(lines) == 2
+    assert "impact_substeps = 1 at physics_dt_s = 0.0002 s" in lines[0] and "ISO 2631-1 §6.3" in lines[1]
     assert main(run + ["--set", "physics_dt_s=1e-3"]) == 0  # sub-stepped, but coarser than 0.2 ms
     assert "physics_dt_s = 0.001 s (use at most 0.0002 s)" in capsys.readouterr().err
     for fine_enough in ([], ["--set", "physics_dt_s=2e-4"]):  # the shipped 25 µs; 0.2 ms with impact sub-steps
@@ -226,7 +227,7 @@ def test_a_road_event_beyond_the_runs_distance_gets_a_note(capsys):
     assert capsys.readouterr().err.strip() == ("note: road.events.0 (pothole at x_m = 30 m) lies beyond the run's "
                                                "11.1 m (road.speed_kmh × duration_s): the car never reaches it")
     assert main(run + ["--duration", "3"]) == 0
-    assert "note" not in capsys.readouterr().err
+    assert "lies beyond" not in capsys.readouterr().err
 
 
 def test_a_road_that_does_not_start_level_gets_a_note(tmp_path, capsys):
@@ -240,7 +241,7 @@ def test_a_road_that_does_not_start_level_gets_a_note(tmp_path, capsys):
         path.write_text(f"x_m,z_m\n0,{lift}\n5,{lift + 0.001}\n10,{lift}\n20,{lift}\n")
         out = tmp_path / f"{name}.json"
         assert main(base + ["--set", f"road.csv={path}", "--json", str(out)]) == 0
-        err = capsys.readouterr().err.strip()
+        err = "\n".join(line for line in capsys.readouterr().err.strip().splitlines() if "ISO 2631-1" not in line)
         peaks[name] = json.loads(out.read_text())["variants"]["passive"]["metrics"]["suspension_travel_max"]
         if lift:
             assert err == ("note: road: 20 mm off level under a wheel at t = 0 (x_m = 0); the car starts at rest on "

@@ -255,6 +255,27 @@ def test_rms_vdv_of_analytic_signals():
     assert mtvv(c, dt) == pytest.approx(0.7)
 
 
+def test_the_basic_methods_limits_pass_a_shock_and_not_a_steady_sine():
+    """ISO 2631-1 §6.3: a steady sine has crest factor √2, MTVV/a_w 1 and VDV/(a_w·T^¼)
+    (3/8)^¼·√2 = 1.107, all inside the limits (9, 1.5, 1.75); one 0.1 s pulse in 10 s of a
+    faint sine passes all three, and the comfort label read from its RMS would understate it."""
+    from suspension.metrics import basic_method_exceeded
+
+    dt, duration = 1e-3, 10.0
+    t = np.arange(0, duration, dt)
+
+    def figures(a):
+        return {"body_accel_wk_rms": rms(a), "body_accel_crest_factor": np.max(np.abs(a)) / rms(a),
+                "body_accel_mtvv": mtvv(a, dt), "body_accel_vdv": vdv(a, dt)}
+    sine = figures(2.0 * np.sin(2 * np.pi * 3.0 * t))
+    assert basic_method_exceeded(sine, duration) == {}
+    assert sine["body_accel_vdv"] / (sine["body_accel_wk_rms"] * duration ** 0.25) == pytest.approx(
+        (3 / 8) ** 0.25 * math.sqrt(2), rel=1e-6)
+    shock = 0.05 * np.sin(2 * np.pi * 3.0 * t) + np.where((t >= 5.0) & (t < 5.1), 20 * np.sin(np.pi * (t - 5.0) / 0.1), 0)
+    passed = basic_method_exceeded(figures(shock), duration)
+    assert set(passed) == {"crest factor", "MTVV/a_w", "VDV/(a_w·T^¼)"} and passed["crest factor"] > 9
+
+
 def test_weighted_rms_of_a_sine_is_gain_times_rms():
     fs = 2000.0
     t = np.arange(0, 40, 1 / fs)
