@@ -105,10 +105,10 @@ def _jsonable(x: Any) -> Any:
 
 # -- vehicle runs ------------------------------------------------------------------------------------
 def _run_and_write(args: argparse.Namespace, sc, spec, text: str, cfg, variants,
-                   recorder) -> tuple[dict, list]:
+                   recorder, notes: list[str]) -> tuple[dict, list]:
     """Run every variant, streaming the recording (``--rrd``: ``recorder``, a ``RecordingWriter``,
     else None) as it goes, then write the output files; each output is renamed into place only
-    when all of it succeeded."""
+    when all of it succeeded. ``notes``: the scenario's (``scenario.notes``), for the report."""
     from .sim import simulate
 
     with contextlib.ExitStack() as stack:
@@ -157,8 +157,9 @@ def _run_and_write(args: argparse.Namespace, sc, spec, text: str, cfg, variants,
 
             facts = (f"{spec.model}, {spec.duration_s:g} s at {cfg.speed_m_s * 3.6:g} km/h, physics step "
                      f"{cfg.physics_dt:g} s, log {cfg.log_hz:g} Hz; {payload['versions']}")
+            said = sc.result_notes(spec, metrics) + notes
             _atomic_write(args.report, lambda p: write_report(p, f"suspension: {spec.name}", kept, text,
-                                                              cfg.vehicle.stroke_half_m, spec.model, facts))
+                                                              cfg.vehicle.stroke_half_m, spec.model, facts, said))
         if recorder is not None:
             try:
                 recorder.finish(metrics)
@@ -225,8 +226,9 @@ def _load_and_run(args: argparse.Namespace, names: list[str] | None, recorder) -
         raise UsageError(f"--report {args.report}: give an .html path")
     for v in variants:  # every variant's memory before the first step (a recording streams: no traces)
         check_memory(cfg, v, keep_traces=bool(args.traces or args.report))
+    notes = sc.notes(args.scenario, sets, spec)  # printed after the run (and in the report)
     try:
-        metrics, expect = _run_and_write(args, sc, spec, text, cfg, variants, recorder)
+        metrics, expect = _run_and_write(args, sc, spec, text, cfg, variants, recorder, notes)
     except DivergenceError as exc:  # raised inside the outputs' context: no file is left
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_EXPECT
@@ -236,7 +238,7 @@ def _load_and_run(args: argparse.Namespace, names: list[str] | None, recorder) -
     if args.skip_expect and spec.expect:
         print(f"skipped {len(spec.expect)} expectation(s) of the scenario (--skip-expect)")
     _note_end_stops(spec, metrics)
-    for note in sc.result_notes(spec, metrics) + sc.notes(args.scenario, sets, spec):  # after the run
+    for note in sc.result_notes(spec, metrics) + notes:  # after the run: a note never precedes an error
         print(f"note: {note}", file=sys.stderr)
     if args.rrd:
         print(f"wrote {args.rrd}")

@@ -49,8 +49,9 @@ def metric_table(metrics: dict[str, dict[str, float]], baseline: str | None = "p
 
 
 def render(title: str, metrics: dict[str, dict[str, float]], figures: dict[str, bytes], scenario_text: str,
-           facts: str) -> str:
-    """The report's HTML."""
+           facts: str, notes: list[str] = ()) -> str:
+    """The report's HTML; ``notes``: what the run's figures do not say by themselves (the command
+    line's notes), shown under the table."""
     images = "".join(
         f"<figure><img alt='{html.escape(name)}' src='data:image/png;base64,{base64.b64encode(png).decode()}'>"
         f"<figcaption>{html.escape(name)}</figcaption></figure>" for name, png in figures.items())
@@ -63,18 +64,19 @@ def render(title: str, metrics: dict[str, dict[str, float]], figures: dict[str, 
              "text-align:right}th[scope=row]{text-align:left;font-weight:normal;font-family:monospace}"
              ".change{color:#666}figure{margin:1.5em 0}img{max-width:100%}pre{background:#f6f6f6;padding:1em;"
              "overflow-x:auto}")
+    said = ("<ul id=notes>" + "".join(f"<li>{html.escape(n)}</li>" for n in notes) + "</ul>") if notes else ""
     return (f"<!doctype html><html lang=en><head><meta charset=utf-8><title>{html.escape(title)}</title>"
             f"<style>{style}</style><script>{script}</script></head><body><h1>{html.escape(title)}</h1>"
-            f"<p>{html.escape(facts)}</p>{metric_table(metrics)}<h2>Traces</h2>{images}"
+            f"<p>{html.escape(facts)}</p>{metric_table(metrics)}{said}<h2>Traces</h2>{images}"
             f"<h2>Scenario</h2><pre id=scenario>{html.escape(scenario_text)}</pre></body></html>")
 
 
 def write_report(path: Path, title: str, results: dict, scenario_text: str, stroke_half_m: float, model: str,
-                 facts: str) -> None:
-    """Write the report of ``results`` (variant → result with traces) to ``path``."""
+                 facts: str, notes: list[str] = ()) -> None:
+    """Write the report of ``results`` (variant → result with traces) to ``path``, with ``notes``."""
     from .plots import report_figures
 
     figures = report_figures(results, stroke_half_m, list(SUFFIXES[model]))
     metrics = {n: {k: v for k, v in r.metrics.items() if k in metric_names(model, True) or k == "comfort_label"}
                for n, r in results.items()}
-    path.write_text(render(title, metrics, figures, scenario_text, facts), encoding="utf-8")
+    path.write_text(render(title, metrics, figures, scenario_text, facts, notes), encoding="utf-8")

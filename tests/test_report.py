@@ -2,6 +2,7 @@
 images are real PNGs; in a headless browser (where Chromium is installed) every image renders."""
 
 import base64
+import html
 import json
 import re
 import shutil
@@ -83,6 +84,21 @@ def test_report_is_self_contained_with_real_images_the_metrics_and_the_scenario(
                 change = 100 * (value / payload["variants"]["passive"]["metrics"][key] - 1)
                 assert f"({change:+.1f} %)" in cell
     assert "model: half_car" in page.pre and payload["scenario_text"].strip() == page.pre.strip()
+
+
+def test_the_report_carries_the_command_lines_notes(tmp_path, capsys):
+    """A reader of the report alone must see what the run's figures do not say by themselves: here
+    the speed bump's shock, past ISO 2631-1's limits for the basic method (the comfort label it
+    shows may understate it), and a --set that the passive car does not read."""
+    out = tmp_path / "r.html"
+    assert main(["compare", "speed_bump_20kmh", "--variants", "passive", "--duration", "3", "--skip-expect",
+                 "--set", "eha.inertia_scale=0.5", "--report", str(out)]) == 0
+    printed = [line.removeprefix("note: ") for line in capsys.readouterr().err.strip().splitlines()]
+    page = out.read_text(encoding="utf-8")
+    notes = re.search(r"<ul id=notes>(.*?)</ul>", page).group(1)
+    shown = [html.unescape(n) for n in re.findall(r"<li>(.*?)</li>", notes)]
+    assert shown == printed and len(shown) == 2
+    assert "by ISO 2631-1 §6.3 the basic method" in shown[0] and shown[1].startswith("--set eha.inertia_scale=0.5")
 
 
 def test_report_needs_an_html_path(tmp_path, capsys):
