@@ -19,10 +19,12 @@ import numpy as np
 if TYPE_CHECKING:
     from .eha.model import BusAccount, DutyAccount, EnergyAccount
 
-# ISO 2631-1 Table A.2: f in Hz; None = section absent.
+# ISO 2631-1 Table A.2: f in Hz; None = section absent. Wk: vertical (z), Wd: horizontal (x, y),
+# We: rotational (roll, pitch, yaw), each at the seat.
 WEIGHTINGS: dict[str, dict[str, float | None]] = {
     "Wk": {"f1": 0.4, "f2": 100.0, "f3": 12.5, "f4": 12.5, "q4": 0.63, "f5": 2.37, "q5": 0.91, "f6": 3.35, "q6": 0.91},
     "Wd": {"f1": 0.4, "f2": 100.0, "f3": 2.0, "f4": 2.0, "q4": 0.63, "f5": None, "q5": None, "f6": None, "q6": None},
+    "We": {"f1": 0.4, "f2": 100.0, "f3": 1.0, "f4": 1.0, "q4": 0.63, "f5": None, "q5": None, "f6": None, "q6": None},
 }
 
 # ISO 2631-1 Annex C: comfort reactions for the overall weighted RMS (m/s²); the standard's bands
@@ -293,17 +295,24 @@ class MetricsAccumulator:
     def __init__(self, fs_hz: float) -> None:
         self.fs = fs_hz
         self.body = _Channel(fs_hz, "Wk")
-        self.pitch: _Channel | None = None
+        # By signal: its channels, each (weighting, the metric's prefix); made at the first block.
+        self.rotations: dict[str, list[tuple[str, _Channel]]] = {}
         self.seat: _Channel | None = None
 
+    # The body's rotations through ISO 2631-1's rotational weighting We (rad/s²), and the pitch
+    # also through Wd (the figure reported before We was: ``pitch_accel_wd_rms``).
+    ROTATION_WEIGHTINGS = {"pitch_accel": ("Wd", "We"), "roll_accel": ("We",)}
+
     def update(self, s: Mapping[str, np.ndarray]) -> None:
-        """``s["body_accel"]`` (and ``s["pitch_accel"]`` on a car that pitches, ``s["seat_accel"]``,
-        the vertical acceleration at the seat, on the full car): interval means."""
+        """``s["body_accel"]`` (and ``s["pitch_accel"]`` on a car that pitches, ``s["roll_accel"]``
+        and ``s["seat_accel"]``, the vertical acceleration at the seat, on the full car): interval
+        means."""
         self.body.update(s["body_accel"])
-        if "pitch_accel" in s:
-            if self.pitch is None:
-                self.pitch = _Channel(self.fs, "Wd")
-            self.pitch.update(s["pitch_accel"])
+        for name, weightings in self.ROTATION_WEIGHTINGS.items():
+            if name in s:
+                channels = self.rotations.setdefault(name, [(w, _Channel(self.fs, w)) for w in weightings])
+                for _, channel in channels:
+                    channel.update(s[name])
         if "seat_accel" in s:
             if self.seat is None:
                 self.seat = _Channel(self.fs, "Wk")
@@ -324,10 +333,12 @@ class MetricsAccumulator:
             for c, m in zip(corners, motors):
                 c.update(motor_metrics(m))
         out.update({k: max(c[k] for c in corners) for k in CORNER_WORST if k in corners[0]})
-        if self.pitch is not None:
-            p = self.pitch.finish("pitch_accel", "wd")
+        if "pitch_accel" in self.rotations:
             out["pitch_accel_rms"] = math.sqrt(car.pitch_accel_sq / steps)
-            out["pitch_accel_wd_rms"] = p["pitch_accel_wd_rms"]
+        for name, channels in self.rotations.items():
+            for weighting, channel in channels:
+                key = f"{name}_{weighting.lower()}_rms"
+                out[key] = channel.finish(name, weighting.lower())[key]
         if self.seat is not None:  # the full car: roll, and the comfort figures at the seat
             out["roll_accel_rms"] = math.sqrt(car.roll_accel_sq / steps)
             out["roll_angle_rms"] = math.sqrt(car.roll_sq / steps)

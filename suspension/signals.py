@@ -19,11 +19,12 @@ SUFFIXES = {"quarter_car": ("",), "half_car": ("_front", "_rear"), "full_car": (
 
 def comfort_rows(model: str) -> dict[str, str]:
     """The accelerations a model's comfort filters take (``metrics.MetricsAccumulator.update``'s
-    names), each with its log row: the body's at the CG, and the pitch and the seat where the model
-    has them."""
+    names), each with its log row: the body's at the CG, and the pitch, the roll and the seat where
+    the model has them."""
     rows = {"body_accel": "heave_accel"}
     if model != "quarter_car":
         rows["pitch_accel"] = "pitch_accel"
     if model == "full_car":
+        rows["roll_accel"] = "roll_accel"
         rows["seat_accel"] = "seat_accel"
     return rows

@@ -203,11 +203,22 @@ def test_wk_gain_matches_the_standards_table():
 
 
 @pytest.mark.parametrize("fs", [1000.0, 2000.0, 5000.0, 10000.0])
-@pytest.mark.parametrize("w", ["Wk", "Wd"])
+@pytest.mark.parametrize("w", ["Wk", "Wd", "We"])
 def test_digital_filter_matches_analogue_within_2_percent(fs, w):
     f = np.logspace(np.log10(0.5), np.log10(80), 300)
     _, h = signal.sosfreqz(weighting_sos(fs, w), worN=f, fs=fs)
     np.testing.assert_allclose(np.abs(h), weighting_gain(f, w), rtol=0.02)
+
+
+def test_the_rotational_weighting_is_the_horizontal_one_an_octave_lower():
+    """ISO 2631-1 Table A.2: We (rotation) and Wd (horizontal) share their band limits (0.4 and
+    100 Hz) and the form of their acceleration-velocity transition, at 1 Hz against 2 Hz (Q 0.63).
+    So between the band limits We at f is Wd at 2f (to the band limits' own 0.3 %), and at its
+    transition frequency the transition's gain is |1 + j| / (1/0.63) = 0.891."""
+    f = np.linspace(1.6, 10.0, 50)
+    np.testing.assert_allclose(weighting_gain(f, "We"), weighting_gain(2 * f, "Wd"), rtol=3e-3)
+    band = (1.0 / 0.4) ** 2 / math.sqrt(1 + (1.0 / 0.4) ** 4) / math.sqrt(1 + (1.0 / 100.0) ** 4)
+    assert weighting_gain(1.0, "We") == pytest.approx(math.sqrt(2) * 0.63 * band, rel=1e-6)
 
 
 def test_streaming_sosfilt_is_scipys_recursion():
