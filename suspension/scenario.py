@@ -269,17 +269,29 @@ def variant_kind(name: str) -> str:
     return name if name in ("passive", "ideal") else "eha"
 
 
-# The parts of a scenario that a variant's run does not read: its words and checks, the seat but on
-# the full car (the only car with a seat metric), and what its actuator lacks: a passive strut has
-# no controller and no EHA, an ideal one no EHA (its drive limits and bus included).
+# The parts of a scenario that a variant's run does not read: its words and checks, what its
+# actuator lacks (a passive strut has no controller and no EHA, an ideal one no EHA, its drive
+# limits and bus included), and what its car lacks (below).
 NOT_PHYSICS = ("name", "description", "variants", "expect")
 _NOT_READ_BY_KIND = {"passive": ("controller", "controller_hz", "eha", "derating", "bus"),
                      "ideal": ("eha", "derating", "bus"), "eha": ()}
+# What a car does not read of the vehicle and the road: the one-track cars no second track, roll,
+# bars or seat; the quarter car no axles (one corner, the common values), no wheelbase and no pitch.
+_ONE_TRACK = {"track_width_m", "roll_inertia_kg_m2", "cg_lateral_m", "front_anti_roll_n_m_per_rad",
+              "rear_anti_roll_n_m_per_rad"}
+_AXLES = {"wheelbase_m", "cg_to_front_m", "pitch_inertia_kg_m2", *(f"{axle}_{name}" for axle in ("front", "rear")
+          for name in ("spring_stiffness_n_per_m", "damping_n_s_per_m", "tyre_stiffness_n_per_m"))}
+_NOT_READ_BY_MODEL = {
+    "quarter_car": {"seat": True, "vehicle": _ONE_TRACK | _AXLES, "road": {"left_right", "coherence_length_m"}},
+    "half_car": {"seat": True, "vehicle": _ONE_TRACK, "road": {"left_right", "coherence_length_m"}},
+    "full_car": {},
+}
 
 
 def run_inputs(spec: ScenarioSpec, variant: str) -> dict[str, Any]:
     """What the run of ``variant`` reads of ``spec``: two specs with equal inputs give the same run."""
-    unread = {*NOT_PHYSICS, *_NOT_READ_BY_KIND[variant_kind(variant)], *(() if spec.model == "full_car" else ("seat",))}
+    unread = {**{k: True for k in (*NOT_PHYSICS, *_NOT_READ_BY_KIND[variant_kind(variant)])},
+              **_NOT_READ_BY_MODEL[spec.model]}
     return spec.model_dump(exclude=unread)
 
 

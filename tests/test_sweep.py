@@ -367,6 +367,39 @@ def test_what_a_variant_is_said_not_to_read_does_not_move_its_run(variant):
     assert variant in sc.variants_reading(spec, sc.load("iso8608_c_72kmh", base + [READ[variant]])[0])
 
 
+# What each one-track car is said not to read (``scenario._NOT_READ_BY_MODEL``), all changed at once.
+ONE_TRACK = ["vehicle.track_width_m=1.5", "vehicle.roll_inertia_kg_m2=900", "vehicle.cg_lateral_m=0.2",
+             "vehicle.front_anti_roll_n_m_per_rad=1e5", "vehicle.rear_anti_roll_n_m_per_rad=2e5",
+             "road.left_right=independent", "road.coherence_length_m=3", "seat.x_m=0.3"]
+UNREAD_BY_MODEL = {
+    "iso8608_c_72kmh": ONE_TRACK + ["vehicle.wheelbase_m=2.9", "vehicle.cg_to_front_m=1.2",
+                                    "vehicle.pitch_inertia_kg_m2=3000", "vehicle.front_spring_stiffness_n_per_m=2e5",
+                                    "vehicle.rear_damping_n_s_per_m=5000", "vehicle.front_tyre_stiffness_n_per_m=9e5"],
+    "half_car_iso8608_c_72kmh": ONE_TRACK,
+}
+READ_BY_MODEL = {"iso8608_c_72kmh": "vehicle.sprung_mass_kg=1900", "half_car_iso8608_c_72kmh": "vehicle.wheelbase_m=2.9"}
+
+
+@pytest.mark.parametrize("scenario", list(UNREAD_BY_MODEL))
+def test_what_a_car_is_said_not_to_read_does_not_move_its_run(scenario):
+    """The quarter car has no axles, wheelbase or pitch, and neither one-track car a second track,
+    roll, bars or seat: changing all of those at once leaves every metric of an EHA car to the bit
+    (so a --set of one gets its note). One field it does read moves them."""
+    from suspension import scenario as sc
+
+    base = ["duration_s=0.4", "variants=[baseline]", "expect=[]"]
+    plain = run_case(scenario, base, "baseline")
+    spec, _ = sc.load(scenario, base)
+    changed_spec, _ = sc.load(scenario, base + UNREAD_BY_MODEL[scenario])
+    assert sc.run_inputs(changed_spec, "baseline") == sc.run_inputs(spec, "baseline")
+    changed = run_case(scenario, base + UNREAD_BY_MODEL[scenario], "baseline")
+    numbers = [k for k, v in plain.items() if isinstance(v, float) and k != "wall_s"]
+    assert len(numbers) > 10 and all(changed[k] == plain[k] for k in numbers)
+    read = run_case(scenario, base + [READ_BY_MODEL[scenario]], "baseline")
+    assert read["body_accel_rms"] != plain["body_accel_rms"]
+    assert "baseline" in sc.variants_reading(spec, sc.load(scenario, base + [READ_BY_MODEL[scenario]])[0])
+
+
 def test_design_and_sweeps_refuse_an_axis_their_variants_do_not_read(tmp_path, capsys):
     """Bisecting the passive car's rotor inertia would "meet" a target at the low end whatever the
     design, and such a sweep would give rows that differ only in their labels."""
