@@ -288,10 +288,19 @@ _NOT_READ_BY_MODEL = {
 }
 
 
+# A road that is not random (a bump, a sweep, a profile, flat) reads none of the random road's
+# fields, and one that is not measured no profile path.
+_RANDOM_ROAD = {"road_class", "waviness", "n_min_cycles_per_m", "n_max_cycles_per_m", "seed", "amplitudes",
+                "fade_in_m", "left_right", "coherence_length_m"}
+
+
 def run_inputs(spec: ScenarioSpec, variant: str) -> dict[str, Any]:
     """What the run of ``variant`` reads of ``spec``: two specs with equal inputs give the same run."""
     unread = {**{k: True for k in (*NOT_PHYSICS, *_NOT_READ_BY_KIND[variant_kind(variant)])},
               **_NOT_READ_BY_MODEL[spec.model]}
+    road = set(unread.get("road", ())) | (set() if spec.road.type == "iso8608" else _RANDOM_ROAD)
+    road |= set() if spec.road.type == "csv" else {"csv"}
+    unread["road"] = road
     return spec.model_dump(exclude=unread)
 
 
@@ -372,7 +381,7 @@ def result_notes(spec: ScenarioSpec, metrics: dict[str, dict]) -> list[str]:
 
 def reader_hint(readers: list[str]) -> str:
     """The end of a refusal of a field that the chosen variants do not read: who does."""
-    return f"; it is read by {', '.join(readers)}" if readers else "; no variant reads it on this car"
+    return f"; it is read by {', '.join(readers)}" if readers else "; no variant reads it on this car and road"
 
 
 def _suggest(word: str, options: list[str]) -> str:

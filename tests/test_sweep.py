@@ -377,17 +377,23 @@ UNREAD_BY_MODEL = {
                                     "vehicle.rear_damping_n_s_per_m=5000", "vehicle.front_tyre_stiffness_n_per_m=9e5"],
     "half_car_iso8608_c_72kmh": ONE_TRACK,
 }
-READ_BY_MODEL = {"iso8608_c_72kmh": "vehicle.sprung_mass_kg=1900", "half_car_iso8608_c_72kmh": "vehicle.wheelbase_m=2.9"}
+# And a road that is not random reads none of the random road's fields, nor a profile path.
+UNREAD_BY_MODEL["speed_bump_20kmh"] = ["road.seed=7", "road.class=E", "road.waviness=3", "road.amplitudes=rayleigh",
+                                       "road.n_min_cycles_per_m=0.05", "road.n_max_cycles_per_m=2",
+                                       "road.fade_in_m=0", "road.csv=nowhere.csv", "seat.x_m=0.3"]
+READ_BY_MODEL = {"iso8608_c_72kmh": "vehicle.sprung_mass_kg=1900", "half_car_iso8608_c_72kmh": "vehicle.wheelbase_m=2.9",
+                 "speed_bump_20kmh": "road.height_mm=60"}
 
 
 @pytest.mark.parametrize("scenario", list(UNREAD_BY_MODEL))
 def test_what_a_car_is_said_not_to_read_does_not_move_its_run(scenario):
-    """The quarter car has no axles, wheelbase or pitch, and neither one-track car a second track,
-    roll, bars or seat: changing all of those at once leaves every metric of an EHA car to the bit
-    (so a --set of one gets its note). One field it does read moves them."""
+    """The quarter car has no axles, wheelbase or pitch, neither one-track car a second track, roll,
+    bars or seat, and a bump no random road (a seed study over a bump gave rows that differed only
+    in their labels): changing all of those at once leaves every metric of an EHA car to the bit (so
+    a --set of one gets its note, and a sweep of one is refused). One field it does read moves them."""
     from suspension import scenario as sc
 
-    base = ["duration_s=0.4", "variants=[baseline]", "expect=[]"]
+    base = ["duration_s=0.4", "variants=[baseline]", "expect=[]"] + (["road.x_m=1"] if "bump" in scenario else [])
     plain = run_case(scenario, base, "baseline")
     spec, _ = sc.load(scenario, base)
     changed_spec, _ = sc.load(scenario, base + UNREAD_BY_MODEL[scenario])
@@ -409,7 +415,7 @@ def test_design_and_sweeps_refuse_an_axis_their_variants_do_not_read(tmp_path, c
                                                    "and 1); it is read by baseline, improved"),
             ("controller.sky_damping_n_s_per_m=0:40000", "passive", "it is read by ideal, baseline"),
             ("bus.source_resistance_ohm=0:1", "ideal", "the ideal variant does not read it"),
-            ("seat.x_m=0:1", "baseline", "no variant reads it on this car")]:
+            ("seat.x_m=0:1", "baseline", "no variant reads it on this car and road")]:
         assert main(design_argv + ["--vary", vary, "--variant", variant]) == 2
         err = capsys.readouterr().err.strip()
         assert needle in err and "\n" not in err, err
