@@ -294,13 +294,26 @@ _RANDOM_ROAD = {"road_class", "waviness", "n_min_cycles_per_m", "n_max_cycles_pe
                 "fade_in_m", "left_right", "coherence_length_m"}
 
 
+# The fields each kind of event reads (``_event``); the road itself, when it is random, measured or
+# flat, reads none of them.
+_EVENT_READS = {"bump": {"x_m", "height_mm", "length_m", "shape", "ramp_m", "side"},
+                "pothole": {"x_m", "depth_mm", "length_m", "side"}, "step": {"x_m", "height_mm", "rise_m", "side"},
+                "sweep": {"x_m", "f_start_hz", "f_end_hz", "amplitude_mm", "sweep_duration_s", "side"}}
+
+
+def _unread_event_fields(kind: str) -> set[str]:
+    return set(_EventFields.model_fields) - _EVENT_READS.get(kind, set())
+
+
 def run_inputs(spec: ScenarioSpec, variant: str) -> dict[str, Any]:
     """What the run of ``variant`` reads of ``spec``: two specs with equal inputs give the same run."""
     unread = {**{k: True for k in (*NOT_PHYSICS, *_NOT_READ_BY_KIND[variant_kind(variant)])},
               **_NOT_READ_BY_MODEL[spec.model]}
-    road = set(unread.get("road", ())) | (set() if spec.road.type == "iso8608" else _RANDOM_ROAD)
+    road = set(unread.get("road", ())) | _unread_event_fields(spec.road.type)
+    road |= set() if spec.road.type == "iso8608" else _RANDOM_ROAD
     road |= set() if spec.road.type == "csv" else {"csv"}
-    unread["road"] = road
+    unread["road"] = {**{k: True for k in road},
+                      "events": {i: _unread_event_fields(e.type) for i, e in enumerate(spec.road.events)}}
     return spec.model_dump(exclude=unread)
 
 

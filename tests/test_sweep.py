@@ -381,8 +381,13 @@ UNREAD_BY_MODEL = {
 UNREAD_BY_MODEL["speed_bump_20kmh"] = ["road.seed=7", "road.class=E", "road.waviness=3", "road.amplitudes=rayleigh",
                                        "road.n_min_cycles_per_m=0.05", "road.n_max_cycles_per_m=2",
                                        "road.fade_in_m=0", "road.csv=nowhere.csv", "seat.x_m=0.3"]
+# The road's own event fields on a random road, and the fields a pothole event does not read.
+UNREAD_BY_MODEL["iso8608_c_72kmh"] += ["road.x_m=3", "road.height_mm=10", "road.depth_mm=20", "road.f_start_hz=2",
+                                       "road.side=left"]
+UNREAD_BY_MODEL["pothole_40kmh"] = ["road.events.0.height_mm=10", "road.events.0.f_end_hz=5", "road.events.0.rise_m=1",
+                                    "road.events.0.shape=trapezoid", "road.height_mm=5"]
 READ_BY_MODEL = {"iso8608_c_72kmh": "vehicle.sprung_mass_kg=1900", "half_car_iso8608_c_72kmh": "vehicle.wheelbase_m=2.9",
-                 "speed_bump_20kmh": "road.height_mm=60"}
+                 "speed_bump_20kmh": "road.height_mm=60", "pothole_40kmh": "road.events.0.depth_mm=20"}
 
 
 @pytest.mark.parametrize("scenario", list(UNREAD_BY_MODEL))
@@ -393,7 +398,8 @@ def test_what_a_car_is_said_not_to_read_does_not_move_its_run(scenario):
     a --set of one gets its note, and a sweep of one is refused). One field it does read moves them."""
     from suspension import scenario as sc
 
-    base = ["duration_s=0.4", "variants=[baseline]", "expect=[]"] + (["road.x_m=1"] if "bump" in scenario else [])
+    near = {"speed_bump_20kmh": ["road.x_m=1"], "pothole_40kmh": ["road.events.0.x_m=1"]}  # met within the 0.4 s
+    base = ["duration_s=0.4", "variants=[baseline]", "expect=[]"] + near.get(scenario, [])
     plain = run_case(scenario, base, "baseline")
     spec, _ = sc.load(scenario, base)
     changed_spec, _ = sc.load(scenario, base + UNREAD_BY_MODEL[scenario])
