@@ -32,6 +32,13 @@ def source_fingerprint() -> str:
     return digest.hexdigest()[:16]
 
 
+def code_identity() -> str:
+    """What decides a case's numbers besides its content: this source and MuJoCo's version."""
+    import mujoco
+
+    return f"source {source_fingerprint()}, mujoco {mujoco.__version__}"
+
+
 def versions() -> dict[str, str]:
     """The versions that produce a result: this package's and its source's fingerprint, MuJoCo's,
     numpy's and Python's."""

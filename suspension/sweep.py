@@ -30,7 +30,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from . import scenario as sc
 from .metrics import priced
-from .provenance import source_fingerprint
+from .provenance import code_identity
 
 
 class SweepError(ValueError):
@@ -294,13 +294,11 @@ def _grid(values: AxisValues) -> list[Any]:
 def case_id(resolved: str, variant: str) -> str:
     """A row's identity: the content of the fully resolved case (the scenario after every override,
     and a CSV road's bytes), the variant, and what computes it: the package version, its source's
-    fingerprint and MuJoCo's version (``provenance``). Same content and code, same row."""
-    import mujoco
-
+    fingerprint and MuJoCo's version (``provenance.code_identity``). Same content and code, same row."""
     from . import __version__
 
-    text = json.dumps({"scenario": resolved, "variant": variant, "version": __version__,
-                       "source": source_fingerprint(), "mujoco": mujoco.__version__}, sort_keys=True)
+    text = json.dumps({"scenario": resolved, "variant": variant, "version": __version__, "code": code_identity()},
+                      sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:20]
 
 
@@ -381,9 +379,9 @@ def run_batch(base: str, cases: list[tuple[list[str], str]]) -> list[dict[str, A
 
 
 def _run_batch_signed(base: str, cases: list[tuple[list[str], str]]) -> tuple[str, list[dict[str, Any]]]:
-    """``run_batch`` on a worker, with the fingerprint of the source that ran it: a Dask worker
-    may run another install than the process that names the rows."""
-    return source_fingerprint(), run_batch(base, cases)
+    """``run_batch`` on a worker, with the identity of the code that ran it (``code_identity``): a
+    Dask worker may run another install, or another MuJoCo, than the process that names the rows."""
+    return code_identity(), run_batch(base, cases)
 
 
 def _error_row(exc: Exception, wall_s: float) -> dict[str, Any]:
@@ -534,7 +532,7 @@ def run_sweep(sweep_path: str | Path, out: str | Path, *, workers: int | None = 
 
             client = ThreadPoolExecutor(max_workers=n, thread_name_prefix="sweep")
             submit = lambda fn, *a, key: client.submit(fn, *a)  # noqa: E731
-        here = source_fingerprint()
+        here = code_identity()
         try:
             futures = {}
             for batch in batches(todo, batch_size, n):
@@ -552,8 +550,8 @@ def run_sweep(sweep_path: str | Path, out: str | Path, *, workers: int | None = 
                     lost += len(batch)
                     continue
                 if source != here:  # its rows would carry this code's identity: none is kept
-                    raise SweepError(f"a worker runs other code than this process (source {source}, here {here}): "
-                                     "install the same suspension on the cluster's workers as here")
+                    raise SweepError(f"a worker runs other code than this process ({source}; here {here}): "
+                                     "install the same suspension and mujoco on the cluster's workers as here")
                 for (cid, index, case, v, _), result in zip(batch, results):
                     row = {"case_id": cid, "case_index": index, "variant": v, **case, **result}
                     _write_part(out, row)

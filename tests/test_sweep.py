@@ -2,6 +2,7 @@
 failures, design."""
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -125,7 +126,8 @@ def test_rows_of_other_code_are_never_resumed_nor_mixed(tmp_path, monkeypatch):
     package's sources and MJCF, and MuJoCo's version), not only the package version, which no
     change of the physics bumps. So a sweep resumed after the code changed (a ``git pull``, the
     road's fade-in of 2026-12-14) refuses its folder instead of keeping the old rows beside new
-    ones; and a Dask worker that runs other code than the caller stops the sweep, keeping no row."""
+    ones; and a Dask worker that runs other code (another install, another MuJoCo) than the caller
+    stops the sweep, keeping no row."""
     import suspension.sweep as sweep_module
     from suspension.provenance import source_fingerprint, versions
 
@@ -134,17 +136,20 @@ def test_rows_of_other_code_are_never_resumed_nor_mixed(tmp_path, monkeypatch):
     quiet = dict(workers=1, progress=False, log=lambda *_: None)
     first = run_sweep(sweep, out, **quiet)
     assert len(first) == 2 and run_sweep(sweep, out, **quiet) == first  # the same code: resumed, nothing run
-    monkeypatch.setattr(sweep_module, "source_fingerprint", lambda: "0" * 16)  # as after an edit
+    monkeypatch.setattr(sweep_module, "code_identity", lambda: "source 0, mujoco 0")  # as after an edit
     with pytest.raises(SweepError, match="belong to another sweep .*--fresh"):
         run_sweep(sweep, out, **quiet)
     assert {r["case_id"] for r in run_sweep(sweep, out, fresh=True, **quiet)}.isdisjoint(r["case_id"] for r in first)
     monkeypatch.undo()
 
-    def elsewhere(base, cases):  # a worker with another install
-        return "f" * 16, sweep_module.run_batch(base, cases)
+    import mujoco
+
+    def elsewhere(base, cases):  # a worker with another MuJoCo
+        return f"source {source_fingerprint()}, mujoco 3.0.0", sweep_module.run_batch(base, cases)
     monkeypatch.setattr(sweep_module, "_run_batch_signed", elsewhere)
     other = tmp_path / "other.parquet"
-    with pytest.raises(SweepError, match=r"a worker runs other code than this process \(source f{16}, here "):
+    with pytest.raises(SweepError, match=rf"a worker runs other code than this process \(source \w{{16}}, mujoco 3\.0\.0; "
+                                         rf"here source \w{{16}}, mujoco {re.escape(mujoco.__version__)}\)"):
         run_sweep(sweep, other, **quiet)
     assert not list(sweep_module.parts_dir(other).glob("*.json"))
 
