@@ -354,7 +354,8 @@ class MetricsAccumulator:
         if motors and bus is not None:
             out.update({"bus_voltage_min_v": bus.voltage_min, "bus_energy_j": bus.energy_source,
                         "braking_resistor_energy_j": bus.energy_braking, "bus_source_loss_j": bus.loss_source,
-                        "battery_loss_j": bus.loss_battery, "bus_energy_residual_fraction": bus.residual_fraction})
+                        "battery_loss_j": bus.loss_battery, "bus_energy_residual_fraction": bus.residual_fraction,
+                        "bus_overload_fraction": bus.overload_fraction})
         if len(corners) > 1:
             for suffix, c in zip(suffixes, corners):
                 for key, value in c.items():

@@ -53,9 +53,11 @@ EHA_STATE = np.dtype([
     *((n, f8) for n in ENERGY_FIELDS), *((n, f8) for n in DUTY_FIELDS),
 ])
 
-# A DC bus (one per car, shared by its drives; one per bench rig): its voltage now, V, and its energy
-# accounts since the start, J (``step.bus_step``).
-BUS_FIELDS = ("energy_load", "energy_source", "loss_source", "loss_battery", "energy_braking")
+# A DC bus (one per car, shared by its drives; one per bench rig): its voltage now, V, its energy
+# accounts since the start, J, and its EHA steps, all and past the source's maximum power
+# (``step.bus_step``).
+BUS_FIELDS = ("energy_load", "energy_source", "loss_source", "loss_battery", "energy_braking", "steps",
+              "overload_steps")
 BUS = np.dtype([("voltage", f8), ("voltage_min", f8), *((n, f8) for n in BUS_FIELDS)])
 
 

@@ -375,21 +375,31 @@ def notes(name_or_path: str, sets: list[str], spec: ScenarioSpec) -> list[str]:
 
 
 def result_notes(spec: ScenarioSpec, metrics: dict[str, dict]) -> list[str]:
-    """What the figures of a run (``metrics`` by variant) would not say by themselves: where a
+    """What the figures of a run (``metrics`` by variant) would not say by themselves: where the
+    motors overloaded the bus's source (its figures then are no real source's), and where a
     variant's body acceleration passes ISO 2631-1 §6.3's limits for the basic method (shocks), so
     that its Wk RMS, and the comfort label read from it, may understate it."""
+    out = []
+    overloaded = {name: m["bus_overload_fraction"] for name, m in metrics.items() if m.get("bus_overload_fraction")}
+    if overloaded:
+        r, v_s = spec.bus.source_resistance_ohm, max(build_variant(spec, n).eha.motor.bus_voltage_v for n in overloaded)
+        out.append(f"{', '.join(overloaded)}: the motors drew more than the bus's source can deliver "
+                   f"(V_s²/4R = {v_s * v_s / (4 * r) / 1e3:.3g} kW at bus.source_resistance_ohm = {r:g}) in up to "
+                   f"{max(overloaded.values()) * 100:.2g} % of the steps; there the bus model holds V_s/2 and books "
+                   "energy no such source delivers, where a real drive would trip: its bus and energy figures are "
+                   "not to be trusted (a stiffer source, a lower bus.source_resistance_ohm)")
     passed = {name: basic_method_exceeded(m, spec.duration_s) for name, m in metrics.items()
               if "body_accel_wk_rms" in m}
     passed = {name: p for name, p in passed.items() if p}
     if not passed:
-        return []
+        return out
     worst = {}
     for p in passed.values():
         for ratio, value in p.items():
             worst[ratio] = max(worst.get(ratio, 0.0), value)
     shown = ", ".join(f"{ratio} up to {value:.3g} (> {BASIC_METHOD_LIMITS[ratio]:g})" for ratio, value in worst.items())
-    return [f"{', '.join(passed)}: {shown}: by ISO 2631-1 §6.3 the basic method (the Wk RMS, and the comfort label "
-            "read from it) may understate these shocks; read the MTVV and the VDV beside it"]
+    return out + [f"{', '.join(passed)}: {shown}: by ISO 2631-1 §6.3 the basic method (the Wk RMS, and the comfort "
+                  "label read from it) may understate these shocks; read the MTVV and the VDV beside it"]
 
 
 def reader_hint(readers: list[str]) -> str:

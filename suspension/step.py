@@ -254,18 +254,24 @@ def bus_step(c, bus, power):
     """One EHA step of a DC bus carrying ``power`` (W, the drives' summed electrical power over the
     step, + = drawn): its energy accounts, and its voltage for the next step. A source of
     ``bus_source_v`` behind ``bus_resistance``: V = V_s − R·I with I = P/V, the root
-    V = (V_s + √(V_s² − 4·R·P))/2 (V_s/2 past the source's maximum power). Net regeneration goes back
-    into the source, which keeps ``battery_efficiency`` of what reaches it, or (``regen_battery`` 0)
-    is burnt by the braking chopper, which holds the bus at ``chopper_v``."""
+    V = (V_s + √(V_s² − 4·R·P))/2 (V_s/2, counted as an overload, past the source's maximum power
+    V_s²/(4R)). Net regeneration goes back into the source, which keeps ``battery_efficiency`` of
+    what reaches it, or (``regen_battery`` 0) is burnt by the braking chopper, which holds the bus at
+    ``chopper_v``."""
     dt = c["dt"]
     bus["energy_load"] += power * dt
+    bus["steps"] += 1.0
     if power < 0.0 and not c["regen_battery"]:
         bus["energy_braking"] -= power * dt
         v = c["chopper_v"]
     else:
         v_s, r = c["bus_source_v"], c["bus_resistance"]
         disc = v_s * v_s - 4.0 * r * power
-        v = 0.5 * (v_s + math.sqrt(disc)) if disc > 0.0 else 0.5 * v_s
+        if disc > 0.0:
+            v = 0.5 * (v_s + math.sqrt(disc))
+        else:  # past the source's maximum power: counted, as the figures then are not a real source's
+            v = 0.5 * v_s
+            bus["overload_steps"] += 1.0
         current = power / v
         loss = r * current * current * dt
         bus["loss_source"] += loss

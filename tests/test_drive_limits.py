@@ -67,6 +67,32 @@ def test_a_current_step_sags_the_bus_by_i_times_r():
     assert r.bus.residual_fraction < 1e-5 and abs(r.energy["residual_fraction"]) < 1e-5
 
 
+def test_a_draw_past_the_sources_maximum_power_is_counted_and_said():
+    """A source V_s behind R delivers at most V_s²/(4R) (at V_s/2); past it no bus voltage holds the
+    load's power, and the model's V_s/2 books energy no such source gives. Each such step is
+    counted (``bus_overload_fraction``), and a run with any gets a note: on 5 Ω (4.5 kW) the
+    baseline's drive overloads it, on the ideal bus never."""
+    from suspension import records, step
+    from suspension.eha import EHA
+
+    p = dataclasses.replace(preset("baseline"), bus=BusParams(source_resistance_ohm=5.0))
+    coef = EHA(p, 2e-4).coef
+    bus = records.fresh_buses(coef[None, :])  # one car of one EHA
+    p_max = 300.0 ** 2 / (4 * 5.0)
+    step.bus_step(coef[0], bus[0], 0.9 * p_max)
+    assert bus[0]["voltage"] == pytest.approx(150.0 * (1 + math.sqrt(0.1)), rel=1e-12) and bus[0]["overload_steps"] == 0
+    step.bus_step(coef[0], bus[0], 1.1 * p_max)
+    assert bus[0]["voltage"] == 150.0 and bus[0]["overload_steps"] == 1 and bus[0]["steps"] == 2
+    for resistance, overloaded in ((5.0, True), (0.0, False)):
+        spec, _ = sc.load("iso8608_c_72kmh", ["duration_s=3", "variants=[baseline]", "expect=[]",
+                                              f"bus.source_resistance_ohm={resistance}"])
+        m = simulate(sc.build_config(spec), sc.build_variant(spec, "baseline"), keep_traces=False).metrics
+        notes = sc.result_notes(spec, {"baseline": m})
+        assert (m["bus_overload_fraction"] > 0.01) == overloaded
+        assert any("the motors drew more than the bus's source can deliver (V_s²/4R = 4.5 kW" in n
+                   for n in notes) == overloaded
+
+
 @pytest.mark.parametrize("bus", [{}, {"source_resistance_ohm": 0.3, "battery_efficiency": 0.9},
                                  {"source_resistance_ohm": 0.3, "regen": "resistor"}])
 @pytest.mark.parametrize("name", ["iso8608_c_72kmh", "half_car_pothole_40kmh", "full_car_speed_bump_20kmh"])

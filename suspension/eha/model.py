@@ -116,7 +116,8 @@ class EnergyAccount:
 class BusAccount:
     """A DC bus's energy terms since the start, J (``step.bus_step``): what the drives drew (net),
     what the source delivered (net, regeneration it kept subtracted), and the losses in the source's
-    resistance, in the battery's acceptance and in the braking resistor; the lowest bus voltage, V."""
+    resistance, in the battery's acceptance and in the braking resistor; the lowest bus voltage, V;
+    its steps, and those past the source's maximum power."""
 
     energy_load: float = 0.0
     energy_source: float = 0.0
@@ -124,6 +125,14 @@ class BusAccount:
     loss_battery: float = 0.0
     energy_braking: float = 0.0
     voltage_min: float = math.inf
+    steps: float = 0.0
+    overload_steps: float = 0.0  # steps whose draw passed the source's maximum power V_s²/(4R)
+
+    @property
+    def overload_fraction(self) -> float:
+        """Share of the steps past the source's maximum power: there the bus holds V_s/2 and books
+        energy that no real source behind R could deliver (a collapse a real drive trips on)."""
+        return self.overload_steps / self.steps if self.steps else 0.0
 
     @property
     def residual_fraction(self) -> float:
