@@ -376,7 +376,8 @@ def notes(name_or_path: str, sets: list[str], spec: ScenarioSpec) -> list[str]:
 
 def result_notes(spec: ScenarioSpec, metrics: dict[str, dict]) -> list[str]:
     """What the figures of a run (``metrics`` by variant) would not say by themselves: where the
-    motors overloaded the bus's source (its figures then are no real source's), and where a
+    motors overloaded the bus's source (its figures then are no real source's), where a winding
+    passed its insulation class's limit (``derating: off``), and where a
     variant's body acceleration passes ISO 2631-1 §6.3's limits for the basic method (shocks), so
     that its Wk RMS, and the comfort label read from it, may understate it."""
     out = []
@@ -388,6 +389,15 @@ def result_notes(spec: ScenarioSpec, metrics: dict[str, dict]) -> list[str]:
                    f"{max(overloaded.values()) * 100:.2g} % of the steps; there the bus model holds V_s/2 and books "
                    "energy no such source delivers, where a real drive would trip: its bus and energy figures are "
                    "not to be trusted (a stiffer source, a lower bus.source_resistance_ohm)")
+    hot = {name: (m["winding_temperature_peak_c"], build_variant(spec, name).eha.thermal.limit_c)
+           for name, m in metrics.items() if variant_kind(name) == "eha" and "winding_temperature_peak_c" in m}
+    hot = {name: (peak, limit) for name, (peak, limit) in hot.items() if peak > limit}
+    if hot:
+        shown = ", ".join(f"{name} {peak:.4g} °C" for name, (peak, _) in hot.items())
+        limit = max(limit for _, limit in hot.values())
+        out.append(f"the winding passed its insulation class's limit ({limit:g} °C): {shown}, where a real drive "
+                   f"derates or trips{'' if spec.derating else ' (derating: on models it)'}: these figures are of a "
+                   "motor run past its rating")
     passed = {name: basic_method_exceeded(m, spec.duration_s) for name, m in metrics.items()
               if "body_accel_wk_rms" in m}
     passed = {name: p for name, p in passed.items() if p}

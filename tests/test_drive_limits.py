@@ -122,6 +122,11 @@ def test_lqr_on_class_c_with_derating_keeps_every_winding_at_its_limit_and_costs
         off = simulate(sc.build_config(off_spec), sc.build_variant(off_spec, name), keep_traces=False).metrics
         assert off["winding_temperature_peak_c"] > 180.0  # what the drive would do without derating
         assert on["winding_temperature_peak_c"] <= 155.0 + 1.0
+        # the run without derating says its winding passed the limit; the one with derating does not
+        assert any(n.startswith(f"the winding passed its insulation class's limit (155 °C): {name} ")
+                   and n.endswith("(derating: on models it): these figures are of a motor run past its rating")
+                   for n in sc.result_notes(off_spec, {name: off}))
+        assert not any("insulation" in n for n in sc.result_notes(spec, {name: on}))
         assert on["derated_time_fraction"] > 0.05
         assert on["body_accel_rms"] > off["body_accel_rms"]  # the comfort it could not keep
 
