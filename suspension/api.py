@@ -122,9 +122,12 @@ def simulate(scenario: Scenario | str, variant: str = "improved", *, duration_s:
         raise _scenario.ScenarioError(f"unknown variant {variant!r}; allowed: {', '.join(_scenario.variant_names())}")
     if variant not in spec.variants:
         _scenario.check_rates(spec.model_copy(update={"variants": [variant]}), scenario.source)
-    run = _simulate(_scenario.build_config(spec), _scenario.build_variant(spec, variant), keep_traces=traces)
+    roads = _scenario.build_roads(spec)  # the run's, and the notes' (a road off level at the start)
+    cfg = _scenario.build_config(spec, roads=roads)
+    run = _simulate(cfg, _scenario.build_variant(spec, variant), keep_traces=traces)
+    alone = spec.model_copy(update={"variants": [variant]})
     for note in (_scenario.result_notes(spec, {variant: run.metrics})
-                 + _scenario.notes(scenario.source, list(scenario.sets), spec.model_copy(update={"variants": [variant]}))):
+                 + _scenario.notes(scenario.source, list(scenario.sets), alone, roads=roads)):
         warnings.warn(note, UserWarning, stacklevel=2)
     metrics = {k: v for k, v in run.metrics.items() if isinstance(v, float)}
     names = trace_names(run.signals)

@@ -105,10 +105,11 @@ def _jsonable(x: Any) -> Any:
 
 # -- vehicle runs ------------------------------------------------------------------------------------
 def _run_and_write(args: argparse.Namespace, sc, spec, text: str, cfg, variants,
-                   recorder, notes: list[str]) -> tuple[dict, list]:
+                   recorder, notes: list[str]) -> tuple[dict, list, list[str]]:
     """Run every variant, streaming the recording (``--rrd``: ``recorder``, a ``RecordingWriter``,
     else None) as it goes, then write the output files; each output is renamed into place only
-    when all of it succeeded. ``notes``: the scenario's (``scenario.notes``), for the report."""
+    when all of it succeeded. ``notes``: the scenario's (``scenario.notes``); returned after the
+    run's own (``scenario.result_notes``), as the report shows them."""
     from .sim import simulate
 
     with contextlib.ExitStack() as stack:
@@ -143,6 +144,7 @@ def _run_and_write(args: argparse.Namespace, sc, spec, text: str, cfg, variants,
             if recorder is not None:
                 recorder.end_variant(v.name, result.info)
         expect = [] if args.skip_expect else sc.check_expectations(spec, metrics)
+        said = sc.result_notes(spec, metrics) + notes
         from .provenance import versions
 
         payload = {"scenario": spec.model_dump(by_alias=True), "scenario_text": text, "versions": versions(),
@@ -157,7 +159,6 @@ def _run_and_write(args: argparse.Namespace, sc, spec, text: str, cfg, variants,
 
             facts = (f"{spec.model}, {spec.duration_s:g} s at {cfg.speed_m_s * 3.6:g} km/h, physics step "
                      f"{cfg.physics_dt:g} s, log {cfg.log_hz:g} Hz; {payload['versions']}")
-            said = sc.result_notes(spec, metrics) + notes
             _atomic_write(args.report, lambda p: write_report(p, f"suspension: {spec.name}", kept, text,
                                                               cfg.vehicle.stroke_half_m, spec.model, facts, said))
         if recorder is not None:
@@ -165,7 +166,7 @@ def _run_and_write(args: argparse.Namespace, sc, spec, text: str, cfg, variants,
                 recorder.finish(metrics)
             except RuntimeError as exc:  # the recording process failed (full disk, …): one line, no file
                 raise UsageError(f"--rrd {args.rrd}: {exc}") from None
-        return metrics, expect
+        return metrics, expect, said
 
 
 def _write_traces(path: Path, suffix: str, columns: dict[str, "object"]) -> None:
@@ -226,9 +227,9 @@ def _load_and_run(args: argparse.Namespace, names: list[str] | None, recorder) -
         raise UsageError(f"--report {args.report}: give an .html path")
     for v in variants:  # every variant's memory before the first step (a recording streams: no traces)
         check_memory(cfg, v, keep_traces=bool(args.traces or args.report))
-    notes = sc.notes(args.scenario, sets, spec)  # printed after the run (and in the report)
+    notes = sc.notes(args.scenario, sets, spec, roads=(cfg.road, cfg.road_right))  # printed after the run
     try:
-        metrics, expect = _run_and_write(args, sc, spec, text, cfg, variants, recorder, notes)
+        metrics, expect, notes = _run_and_write(args, sc, spec, text, cfg, variants, recorder, notes)
     except DivergenceError as exc:  # raised inside the outputs' context: no file is left
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_EXPECT
@@ -238,7 +239,7 @@ def _load_and_run(args: argparse.Namespace, names: list[str] | None, recorder) -
     if args.skip_expect and spec.expect:
         print(f"skipped {len(spec.expect)} expectation(s) of the scenario (--skip-expect)")
     _note_end_stops(spec, metrics)
-    for note in sc.result_notes(spec, metrics) + notes:  # after the run: a note never precedes an error
+    for note in notes:  # after the run: a note never precedes an error
         print(f"note: {note}", file=sys.stderr)
     if args.rrd:
         print(f"wrote {args.rrd}")

@@ -337,11 +337,13 @@ def metrics_of(spec: ScenarioSpec, variant: str) -> list[str]:
 START_LEVEL_TOLERANCE_M = 1e-3  # a road this far off z = 0 where the wheels start is a jolt
 
 
-def notes(name_or_path: str, sets: list[str], spec: ScenarioSpec) -> list[str]:
+def notes(name_or_path: str, sets: list[str], spec: ScenarioSpec,
+          roads: tuple[RoadProfile, RoadProfile | None] | None = None) -> list[str]:
     """What a run of ``spec`` (the scenario ``name_or_path`` with ``sets``) would not say by itself:
     each ``--set`` that none of its variants reads (an EHA parameter on the passive car), a road that
     does not start level under the wheels (a measured one, a random one without its fade-in), and
-    each road event that starts beyond the run's distance (a pothole scenario cut to 1 s)."""
+    each road event that starts beyond the run's distance (a pothole scenario cut to 1 s).
+    ``roads``: the (left, right) profiles the run built (``build_roads``), else built here."""
     out = []
     for k, item in enumerate(sets):
         if item.split("=", 1)[0].split(".", 1)[0].strip() in NOT_PHYSICS:
@@ -358,7 +360,8 @@ def notes(name_or_path: str, sets: list[str], spec: ScenarioSpec) -> list[str]:
     # The car starts at rest on z = 0: a road off level under a wheel at t = 0 is a step in its
     # first physics step (a measured road's own level, a random road without its fade-in).
     wheelbase = spec.vehicle.wheelbase_m if spec.model != "quarter_car" else 0.0
-    off = max(abs(float(road.height(x))) for road in build_roads(spec) if road is not None for x in (0.0, -wheelbase))
+    off = max(abs(float(road.height(x))) for road in (roads or build_roads(spec)) if road is not None
+              for x in (0.0, -wheelbase))
     if off > START_LEVEL_TOLERANCE_M:
         where = "x_m = 0" + (", or the wheelbase behind it" if wheelbase else "")
         fix = {"csv": "to start at rest, give the profile's heights relative to its start",
@@ -381,17 +384,17 @@ def result_notes(spec: ScenarioSpec, metrics: dict[str, dict]) -> list[str]:
     variant's body acceleration passes ISO 2631-1 §6.3's limits for the basic method (shocks), so
     that its Wk RMS, and the comfort label read from it, may understate it."""
     out = []
+    ehas = {name: build_variant(spec, name).eha for name in metrics if variant_kind(name) == "eha"}
     overloaded = {name: m["bus_overload_fraction"] for name, m in metrics.items() if m.get("bus_overload_fraction")}
     if overloaded:
-        r, v_s = spec.bus.source_resistance_ohm, max(build_variant(spec, n).eha.motor.bus_voltage_v for n in overloaded)
+        r, v_s = spec.bus.source_resistance_ohm, max(ehas[n].motor.bus_voltage_v for n in overloaded)
         out.append(f"{', '.join(overloaded)}: the motors drew more than the bus's source can deliver "
                    f"(V_s²/4R = {v_s * v_s / (4 * r) / 1e3:.3g} kW at bus.source_resistance_ohm = {r:g}) in up to "
                    f"{max(overloaded.values()) * 100:.2g} % of the steps; there the bus model holds V_s/2 and books "
                    "energy no such source delivers, where a real drive would trip: its bus and energy figures are "
                    "not to be trusted (a stiffer source, a lower bus.source_resistance_ohm)")
-    hot = {name: (m["winding_temperature_peak_c"], build_variant(spec, name).eha.thermal.limit_c)
-           for name, m in metrics.items() if variant_kind(name) == "eha" and "winding_temperature_peak_c" in m}
-    hot = {name: (peak, limit) for name, (peak, limit) in hot.items() if peak > limit}
+    hot = {name: (metrics[name]["winding_temperature_peak_c"], eha.thermal.limit_c) for name, eha in ehas.items()
+           if metrics[name]["winding_temperature_peak_c"] > eha.thermal.limit_c}
     if hot:
         shown = ", ".join(f"{name} {peak:.4g} °C" for name, (peak, _) in hot.items())
         limit = max(limit for _, limit in hot.values())
