@@ -145,6 +145,8 @@ def compare(scenario: Scenario | str, variants: list[str] | None = None, **same)
         # A lone "improved" would otherwise be read as the variants "i", "m", …, and [] as every variant.
         raise _scenario.ScenarioError(f"variants: a non-empty list of variant names (or None for the scenario's) is "
                                       f"needed, got {variants!r}; allowed: {', '.join(_scenario.variant_names())}")
+    if variants is not None and (twice := _scenario.listed_twice(list(variants))) is not None:
+        raise _scenario.ScenarioError(f"variants: {twice!r} is listed twice; list each variant once")
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     return {v: simulate(scenario, v, **same) for v in (variants if variants is not None else scenario.variants)}

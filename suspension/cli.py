@@ -215,6 +215,8 @@ def _load_and_run(args: argparse.Namespace, names: list[str] | None, recorder) -
         unknown = [n for n in names if n not in sc.variant_names()]
         if unknown:
             raise UsageError(f"unknown variant {unknown[0]!r}; allowed: {', '.join(sc.variant_names())}")
+        if (twice := sc.listed_twice(names)) is not None:
+            raise UsageError(f"--variants: {twice!r} is listed twice; list each variant once")
         spec = spec.model_copy(update={"variants": names,
                                        "expect": [e for e in spec.expect if e.variant in names
                                                   and (e.below_variant is None or e.below_variant in names)]})
@@ -411,6 +413,7 @@ def cmd_road(args: argparse.Namespace) -> int:
 # -- EHA study ----------------------------------------------------------------------------------------
 def _eha_variants(text: str | None, default: str = "baseline,improved") -> list[str]:
     from .eha.params import PRESETS
+    from .scenario import listed_twice
 
     if text is not None and not text.strip():
         raise UsageError(f"--variants: give comma-separated EHA presets ({', '.join(PRESETS)}), or leave the flag "
@@ -419,6 +422,8 @@ def _eha_variants(text: str | None, default: str = "baseline,improved") -> list[
     for n in names:
         if n not in PRESETS:
             raise UsageError(f"unknown EHA variant {n!r}; allowed: {', '.join(PRESETS)}")
+    if (twice := listed_twice(names)) is not None:
+        raise UsageError(f"--variants: {twice!r} is listed twice; list each EHA variant once")
     return names
 
 

@@ -227,6 +227,9 @@ class ScenarioSpec(_Strict):
                 raise ValueError(f"unknown variant {name!r}{_suggest(name, allowed)}; allowed: {', '.join(allowed)}")
         if not value:
             raise ValueError("at least one variant is needed")
+        twice = listed_twice(value)
+        if twice is not None:  # one column per variant: a second would be dropped unsaid
+            raise ValueError(f"{twice!r} is listed twice; list each variant once")
         return value
 
     @model_validator(mode="after")
@@ -418,6 +421,14 @@ def result_notes(spec: ScenarioSpec, metrics: dict[str, dict]) -> list[str]:
 def reader_hint(readers: list[str]) -> str:
     """The end of a refusal of a field that the chosen variants do not read: who does."""
     return f"; it is read by {', '.join(readers)}" if readers else "; no variant reads it on this car and road"
+
+
+def listed_twice(values: list) -> object | None:
+    """The first value that ``values`` lists a second time (1 and 1.0 are one value), or None."""
+    for k, value in enumerate(values):
+        if value in values[:k]:
+            return value
+    return None
 
 
 def _suggest(word: str, options: list[str]) -> str:

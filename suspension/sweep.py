@@ -98,6 +98,9 @@ def _axis(path: str, values: Any) -> AxisValues:
         raise ValueError(f"axes.{path}: the values must be all numbers or all strings, got {values!r}")
     if all(numbers) and not all(math.isfinite(v) for v in values):
         raise ValueError(f"axes.{path}: every value must be a finite number, got {values!r}")
+    twice = sc.listed_twice(values)
+    if twice is not None:  # the same case twice: one row (rows are identified by their content)
+        raise ValueError(f"axes.{path}: {twice!r} is listed twice; list each value once")
     return values
 
 
@@ -192,6 +195,9 @@ def load_sweep(path: str | Path, sets: list[str] | None = None) -> tuple[SweepSp
     for v in spec.variants or []:
         if v not in sc.variant_names():
             raise SweepError(f"{path}: unknown variant {v!r}; allowed: {', '.join(sc.variant_names())}")
+    twice = sc.listed_twice(spec.variants or [])
+    if twice is not None:
+        raise SweepError(f"{path}: variants: {twice!r} is listed twice; list each variant once")
     # An axis that none of the variants reads (an EHA parameter swept on the passive car) would give
     # rows that differ only in their labels.
     start = probed[0][1]
@@ -505,17 +511,23 @@ def run_sweep(sweep_path: str | Path, out: str | Path, *, workers: int | None = 
     base_raw = sc.load_raw(base)
     variants = spec.variants or base_spec.variants
     cases = expand_cases(spec)
-    tasks = []
+    tasks, seen = [], set()
     for index, case in enumerate(cases):
         resolved = resolve_case(base_raw, _assignments({**spec.set, **case}))
         for v in variants:
-            tasks.append((case_id(resolved, v), index, case, v, fleet_group(resolved)))
+            cid = case_id(resolved, v)
+            if cid not in seen:  # random picks from a list axis can draw a case twice: one run, one row
+                seen.add(cid)
+                tasks.append((cid, index, case, v, fleet_group(resolved)))
+    repeated = len(cases) * len(variants) - len(tasks)
     sweep_id = hashlib.sha256("".join(sorted(t[0] for t in tasks)).encode()).hexdigest()[:20]
     out.parent.mkdir(parents=True, exist_ok=True)
     _claim_folder(out, sweep_id, str(Path(sweep_path).resolve()), fresh)
     rows = done_rows(out)
     todo = [t for t in tasks if t[0] not in rows]
-    log(f"sweep {Path(sweep_path).name}: {len(cases)} cases × {len(variants)} variants = {len(tasks)} runs; "
+    log(f"sweep {Path(sweep_path).name}: {len(cases)} cases × {len(variants)} variants = "
+        f"{len(cases) * len(variants)} runs"
+        f"{f' ({repeated} the same as an earlier one: {len(tasks)} distinct, a row each)' if repeated else ''}; "
         f"{len(tasks) - len(todo)} on disk, {len(todo)} to run")
     if todo:
         n = workers or os.cpu_count() or 1

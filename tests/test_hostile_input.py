@@ -173,6 +173,21 @@ def test_an_empty_list_of_variants_is_refused_not_read_as_every_variant(capsys):
     _refused(capsys, ["eha", "bench", "--test", "step", "--variants", "baseline,,improved"], "unknown EHA variant ''")
 
 
+def test_a_variant_listed_twice_is_refused_not_dropped(capsys):
+    """Each variant has one column (and one row in a sweep): a second mention was dropped unsaid."""
+    _refused(capsys, ["compare", "iso8608_c_72kmh", "--variants", "ideal,passive,ideal"],
+             "--variants: 'ideal' is listed twice; list each variant once")
+    _refused(capsys, ["run", "iso8608_c_72kmh", "--set", "variants=[ideal, ideal]", "--set", "expect=[]"],
+             "field 'variants': 'ideal' is listed twice; list each variant once")
+    _refused(capsys, ["eha", "bench", "--test", "step", "--variants", "baseline,baseline"],
+             "--variants: 'baseline' is listed twice; list each EHA variant once")
+    import suspension
+    from suspension.scenario import ScenarioError
+
+    with pytest.raises(ScenarioError, match="variants: 'ideal' is listed twice"):
+        suspension.compare("iso8608_c_72kmh", ["ideal", "ideal"])
+
+
 def test_mujoco_leaves_no_log_file_in_the_working_folder(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     code = subprocess.run([sys.executable, "-c", (
@@ -204,11 +219,40 @@ def _sweep(tmp_path, axes, extra="", name="s.yaml", base=None):
     ("  eha.inertia_scale: {range: [0.5, 1]}\n", "sample: {random: 1000000000}\n", "sample.random"),
     ("  eha.inertia_scale: {range: [0.5, 1]}\n", "sample: {lhs: 2, seed: -1}\n", "sample.seed"),
     ("  road.class: [C, Q]\n", "", "road.class"),  # every value is validated, not only the first
+    # The same case twice is one row (rows are their content): the sweep said 3 rows and wrote 2.
+    ("  road.seed: [1, 2, 1]\n", "", "axes.road.seed: 1 is listed twice; list each value once"),
+    ("  vehicle.sprung_mass_kg: [300, 300.0]\n", "", "axes.vehicle.sprung_mass_kg: 300.0 is listed twice"),
 ])
 def test_bad_sweep_files_are_refused(tmp_path, capsys, axes, extra, needle):
     out = tmp_path / "r.parquet"
     _refused(capsys, ["sweep", _sweep(tmp_path, axes, extra), "--workers", "1", "--out", str(out)], needle)
     assert not out.exists() and not (tmp_path / "r.parquet.parts").exists()
+
+
+def test_a_variant_twice_in_a_sweep_is_refused(tmp_path, capsys):
+    path = tmp_path / "s.yaml"
+    path.write_text(f"base: {ROADS / 'iso8608_c_72kmh.yaml'}\nvariants: [passive, ideal, passive]\n"
+                    "set: {duration_s: 0.3}\naxes:\n  road.seed: [1, 2]\n")
+    _refused(capsys, ["sweep", str(path), "--out", str(tmp_path / "r.parquet")],
+             "variants: 'passive' is listed twice; list each variant once")
+    assert not (tmp_path / "r.parquet").exists()
+
+
+def test_a_case_drawn_twice_runs_once_and_the_count_says_so(tmp_path):
+    """Random sampling draws a list axis's values with replacement: 6 draws of 2 classes repeat
+    cases. Each distinct case runs once and has one row, and what the sweep says it wrote is what
+    the file holds."""
+    from suspension.sweep import run_sweep
+
+    said = []
+    rows = run_sweep(_sweep(tmp_path, "  road.class: [B, C]\n", "sample: {random: 6, seed: 1}\n"),
+                     tmp_path / "r.parquet", workers=1, progress=False, log=said.append)
+    table = read_table(tmp_path / "r.parquet")
+    ids = [r["case_id"] for r in rows]
+    assert len(ids) == len(set(ids)) == len(table) == 2
+    assert sorted(r["road.class"] for r in table) == ["B", "C"]
+    assert "6 cases × 1 variants = 6 runs (4 the same as an earlier one: 2 distinct, a row each)" in said[0]
+    assert said[-1].endswith(": 2 rows, 0 failed")
 
 
 def test_a_field_both_fixed_and_swept_is_refused(tmp_path, capsys):
