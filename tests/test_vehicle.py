@@ -171,6 +171,25 @@ def test_every_scenario_runs_finite_and_deterministic(name):
     assert np.array_equal(again["body_accel"], r["body_accel"])
 
 
+@pytest.mark.parametrize("model, variant", [("quarter_car", "improved"), ("full_car", "improved"),
+                                            ("half_car", "passive")])
+def test_a_run_is_the_start_of_a_longer_run_to_the_bit(model, variant):
+    """Causality: what a car does in its first second does not depend on how long the run lasts
+    (the road, its fade-in, the blocks and the drive's state are all laid out from the start)."""
+    import warnings
+
+    import suspension
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the notes of a short run (a --set no variant reads, …)
+        short, long_ = (suspension.simulate(suspension.load_scenario(
+            "iso8608_c_72kmh", {"model": model, "expect": [], "duration_s": d}), variant) for d in (1.0, 2.5))
+    n = len(short.time)
+    assert np.array_equal(short.time, long_.time[:n])
+    for name, trace in short.traces.items():
+        assert np.array_equal(trace, long_.traces[name][:n]), name
+
+
 def test_metrics_equal_the_statistics_of_per_step_traces():
     """Logged at the physics rate, every trace is a per-step value: each metric is its statistic."""
     for model in ("quarter_car", "half_car"):
