@@ -632,17 +632,30 @@ def report(path: str | Path, plot_dir: str | Path | None = None, metric: str = "
             lines.append(f"  {label:>12}: {np.mean(vals):.4g}  (n={len(vals)}, min {np.min(vals):.4g}, max {np.max(vals):.4g})")
     # The ideal actuator has no electrical model: its 0 J is no energy cost, and it would dominate.
     costed = [r for r in rows if priced(sc.variant_kind(str(r.get("variant"))), "energy_electrical_j")]
-    pareto = pareto_front(costed, metric, "energy_electrical_j")
-    lines.append(f"\nPareto front, {metric} vs energy_electrical_j ({len(pareto)} points"
-                 + (f"; the {len(rows) - len(costed)} ideal rows left out: no electrical model" if len(costed) < len(rows)
-                    else "") + "):")
+    left_out = (f"; the {len(rows) - len(costed)} ideal rows left out: no electrical model" if len(costed) < len(rows)
+                else "")
+    # A front compares designs on the same roads: a design on an easier road (a gentler seed) would
+    # otherwise take the front's place for its road, not for itself.
+    roads = road_axes(axes)
+    designs = [a for a in axes if a not in roads]
+    means = design_means(costed, roads, designs, [metric, "energy_electrical_j"]) if roads else None
+    points, named = (means, designs) if means is not None else (costed, axes)
+    pareto = pareto_front(points, metric, "energy_electrical_j")
+    if means is not None:
+        lines.append(f"\nPareto front over the designs, {metric} vs energy_electrical_j, each the mean over the "
+                     f"{means[0]['roads'] if means else 0} roads it met ({', '.join(roads)}) ({len(pareto)} points"
+                     f"{left_out}):")
+    else:
+        lines.append(f"\nPareto front, {metric} vs energy_electrical_j ({len(pareto)} points{left_out}"
+                     + (f"; the rows differ in {', '.join(roads)} as well as in design, so a point may owe its "
+                        "place to an easier road" if roads else "") + "):")
     for r in pareto:
-        desc = ", ".join(f"{a}={r[a]}" for a in axes)
+        desc = ", ".join(f"{a}={r[a]}" for a in named)
         lines.append(f"  {r[metric]:.4g}  {r['energy_electrical_j'] / 1e3:.1f} kJ  {r['variant']}  {desc}")
     if plot_dir is not None:
         from .plots import plot_sweep
 
-        plot_sweep(Path(plot_dir), rows, axes, metric, pareto, title=Path(path).stem)
+        plot_sweep(Path(plot_dir), rows, axes, metric, pareto, title=Path(path).stem, points=points, named=named)
         lines.append(f"\nwrote plots to {plot_dir}")
     return "\n".join(lines)
 
@@ -665,6 +678,28 @@ def axis_groups(rows: list[dict[str, Any]], axis: str, metric: str) -> list[tupl
     for r in rows:
         groups[index_of(r[axis])].append(r[metric])
     return [(label, vals) for label, vals in zip(labels, groups) if vals]
+
+
+def road_axes(axes: list[str]) -> list[str]:
+    """The axes that set the road the car meets (its profile, seed and speed), not the car."""
+    return [a for a in axes if a.split(".")[0] == "road"]
+
+
+def design_means(rows: list[dict[str, Any]], roads: list[str], designs: list[str],
+                 figures: list[str]) -> list[dict[str, Any]] | None:
+    """Each design's (its variant and ``designs`` axes') mean of each of ``figures`` over the roads it
+    met (the values of the ``roads`` axes), with ``roads`` its number of them; None unless every design
+    met the same two or more roads (a grid, not a random sample)."""
+    groups: dict[tuple, list[dict[str, Any]]] = {}
+    for r in rows:
+        groups.setdefault((r["variant"], *(r[a] for a in designs)), []).append(r)
+    met = {frozenset(tuple(r[a] for a in roads) for r in members) for members in groups.values()}
+    if len(met) != 1 or any(len(members) != len(next(iter(met))) for members in groups.values()):
+        return None
+    if len(next(iter(met))) < 2:
+        return None
+    return [{"variant": members[0]["variant"], **{a: members[0][a] for a in designs}, "roads": len(members),
+             **{f: float(np.mean([r[f] for r in members])) for f in figures}} for members in groups.values()]
 
 
 def pareto_front(rows: list[dict[str, Any]], a: str, b: str) -> list[dict[str, Any]]:

@@ -274,8 +274,34 @@ def test_the_pareto_front_leaves_out_the_ideal_actuator_which_has_no_electrical_
     write_table(tmp_path / "r.parquet", rows)
     text = report(tmp_path / "r.parquet")
     front = text.split("Pareto front")[1].splitlines()
-    assert front[0] == ", body_accel_wk_rms vs energy_electrical_j (2 points; the 2 ideal rows left out: no electrical model):"
-    assert [line.split()[3] for line in front[1:3]] == ["improved", "passive"]  # 1.0 at 50 kJ, 1.2 at 0 kJ
+    assert front[0] == (" over the designs, body_accel_wk_rms vs energy_electrical_j, each the mean over the 2 roads it "
+                        "met (road.seed) (2 points; the 2 ideal rows left out: no electrical model):")
+    # 1.005 at 50 kJ, 1.205 at 0 kJ: each the mean over its two roads
+    assert [line.split()[:4] for line in front[1:3]] == [["1.005", "50.0", "kJ", "improved"],
+                                                          ["1.205", "0.0", "kJ", "passive"]]
+
+
+def test_the_pareto_front_compares_designs_on_the_same_roads(tmp_path):
+    """Design A is better than B on each road, but B on the gentle road beats A on the rough one: a
+    front of rows put B there. The front is over designs, each the mean over the roads it met; where
+    the designs met different roads (a random sample), it is of rows, and says they differ."""
+    from suspension.sweep import report, write_table
+
+    rows = [{"case_id": f"{d}{seed}", "case_index": k, "variant": "improved", "eha.inertia_scale": inertia,
+             "road.seed": seed, "status": "ok", "error": "", "body_accel_wk_rms": comfort + (0.5 if seed == 1 else 0.0),
+             "energy_electrical_j": 1e4}
+            for k, (d, inertia, comfort, seed) in enumerate(
+                (d, inertia, comfort, seed) for d, inertia, comfort in (("a", 0.5, 1.0), ("b", 1.0, 1.1))
+                for seed in (1, 2))]
+    write_table(tmp_path / "r.parquet", rows)
+    front = report(tmp_path / "r.parquet").split("Pareto front")[1].splitlines()
+    assert front[0].startswith(" over the designs,") and "(1 points" in front[0]
+    assert front[1].split() == ["1.25", "10.0", "kJ", "improved", "eha.inertia_scale=0.5"]
+    # Each design on its own road: the rows' front, with the warning.
+    write_table(tmp_path / "s.parquet", [r for r in rows if (r["case_id"] in ("a1", "b2"))])
+    front = report(tmp_path / "s.parquet").split("Pareto front")[1].splitlines()
+    assert "the rows differ in road.seed as well as in design, so a point may owe its place to an easier road" in front[0]
+    assert front[1].split()[:4] == ["1.1", "10.0", "kJ", "improved"]
 
 
 def test_shipped_sweeps_and_bases_by_stem_and_fixed_overrides_from_the_command_line(tmp_path, capsys):
