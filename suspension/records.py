@@ -24,7 +24,9 @@ EHA_COEF = np.dtype([
     ("resistance", f8), ("inductance", f8), ("inertia", f8), ("viscous", f8), ("torque_constant", f8),
     ("back_emf", f8), ("piston_area", f8), ("displacement", f8), ("capacitance", f8), ("pump_leakage", f8),
     ("cylinder_leakage", f8), ("bypass", f8), ("leak_total", f8), ("piston_damping", f8), ("relief_pressure", f8),
-    ("thermal_decay", f8), ("thermal_resistance", f8), ("ambient", f8), ("speed_at_limit", f8),
+    ("thermal_decay", f8), ("thermal_resistance", f8), ("ambient", f8),
+    ("resistance_rise_per_k", f8),  # dR/dT of the winding, Ω/K (``ThermalParams.copper_coefficient_per_k``)
+    ("speed_at_limit", f8),
     ("position_mode", i8), ("ratio_current", i8), ("ratio_speed", i8), ("ratio_outer", i8),
     ("t_current", f8), ("t_speed", f8), ("t_outer", f8), ("kp_i", f8), ("ki_i", f8), ("kp_w", f8), ("ki_w", f8),
     ("kx", f8), ("ki_x", f8), ("kv_ff", f8), ("kp_p", f8), ("ki_p", f8), ("ff_inertia", f8), ("ff_load", f8),

@@ -1,9 +1,11 @@
 """An independent reference for the coupled quarter car: one ODE, integrated by SciPy.
 
 The vehicle (sprung and unsprung mass, preloaded spring, damper, lift-off tyre) and the EHA's
-continuous equations (Eq. 2, 3, 7-9, with the bypass orifice) form a single state vector
-y = [z_s, ż_s, z_w, ż_w, i, ω, p] (z from static equilibrium, + up). The discrete parts — the
-suspension controller and the EHA drive — run at their own ticks exactly as in ``sim``; between
+continuous equations (Eq. 2, 3, 7-9, with the bypass orifice) and its winding's heat (its
+resistance rising with its temperature, ``ThermalParams``) form a single state vector
+y = [z_s, ż_s, z_w, ż_w, i, ω, p, θ] (z from static equilibrium, + up; θ the winding above
+ambient). The discrete parts — the suspension controller and the EHA drive — run at their own
+ticks exactly as in ``sim``; between
 drive ticks ``solve_ivp`` integrates the ODE with the phase voltage held, at a tight tolerance.
 Used to validate the MuJoCo coupling (tests) and as the "usual way" in the benchmarks.
 Relief valve and end stops are not modelled here: runs that reach them are refused.
@@ -24,8 +26,9 @@ from .sim import SimConfig, Variant, eha_for_vehicle, steps_per
 
 def monolithic_quarter_car(cfg: SimConfig, variant: Variant, *, rtol: float = 1e-9, atol: float = 1e-12,
                            method: str = "RK45") -> Result:
-    """Body acceleration (m/s²) and suspension travel (m) at the log rate, by one SciPy ODE; the
-    acceleration is the mean over each log interval (its velocity change over it), as ours."""
+    """Body acceleration (m/s²), suspension travel (m) and, for an EHA, the winding's temperature
+    (°C) at the log rate, by one SciPy ODE; the acceleration is the mean over each log interval (its
+    velocity change over it), as ours."""
     if cfg.model != "quarter_car":
         raise ValueError("the monolithic reference covers the quarter car only")
     p = cfg.vehicle
@@ -53,6 +56,8 @@ def monolithic_quarter_car(cfg: SimConfig, variant: Variant, *, rtol: float = 1e
         R, L, kc, ktq, J, kvm, kvp = (m.resistance_ohm, m.inductance_h, m.back_emf_v_s_per_rad,
                                       m.torque_constant_nm_per_a, m.inertia, m.viscous_nm_s_per_rad,
                                       h.piston_damping_n_s_per_m)
+        th = eha.params.thermal
+        alpha, r_th, c_th = th.copper_coefficient_per_k, th.resistance_k_per_w, th.capacitance_j_per_k
         p_relief = h.relief_pressure
     road = cfg.road
     speed = cfg.speed_m_s
@@ -67,11 +72,13 @@ def monolithic_quarter_car(cfg: SimConfig, variant: Variant, *, rtol: float = 1e
         strut = -ks * ext - c_damper * ext_v  # spring about the preload, + = extension
         dy = np.zeros_like(y)
         if eha is not None:
-            i, w, pl = y[4], y[5], y[6]
+            i, w, pl, heat = y[4], y[5], y[6], y[7]
+            r_now = R * (1.0 + alpha * heat)
             strut += area * pl - kvp * ext_v
-            dy[4] = (u_volt - R * i - kc * w) / L
+            dy[4] = (u_volt - r_now * i - kc * w) / L
             dy[5] = (ktq * i - kvm * w - disp * pl) / J
             dy[6] = (disp * w - area * ext_v - k_flow * pl) / cap
+            dy[7] = (r_now * i * i - heat / r_th) / c_th
         else:
             strut += f_ideal
         dy[0], dy[2] = vs, vw
@@ -79,9 +86,9 @@ def monolithic_quarter_car(cfg: SimConfig, variant: Variant, *, rtol: float = 1e
         dy[3] = (-strut + tyre - static_tyre) / mu  # gravity and the spring preload cancel the static load
         return dy
 
-    y = np.zeros(7)
+    y = np.zeros(8)
     n_out = n_steps // n_log
-    acc, travel = np.zeros(n_out), np.zeros(n_out)
+    acc, travel, winding = np.zeros(n_out), np.zeros(n_out), np.zeros(n_out)
     demand, u_volt, f_ideal = 0.0, 0.0, 0.0
     v_logged = 0.0  # the body's velocity at the last log sample
     for step in range(n_steps):
@@ -105,10 +112,14 @@ def monolithic_quarter_car(cfg: SimConfig, variant: Variant, *, rtol: float = 1e
             acc[k] = (y[1] - v_logged) / (n_log * dt)
             v_logged = y[1]
             travel[k] = y[0] - y[2]
+            winding[k] = y[7] + (eha.params.thermal.ambient_c if eha is not None else 0.0)
         if not math.isfinite(y[1]):
             raise ValueError(f"reference diverged at t = {t0:.4f} s")
     time = (np.arange(n_out) + 1) * n_log * dt
-    return Result(time=time, signals={"body_accel": acc, "suspension_travel": travel}, info={})
+    signals = {"body_accel": acc, "suspension_travel": travel}
+    if eha is not None:
+        signals["winding_temperature"] = winding
+    return Result(time=time, signals=signals, info={})
 
 
 def _smooth_clamp(x: float, limit: float) -> float:
@@ -153,6 +164,8 @@ def continuous_quarter_car(cfg: SimConfig, variant: Variant, *, method: str = "L
     c_bypass = area ** 2 / h.bypass_m3_per_s_pa
     R, L, kc, ktq, J, kvm, kvp = (m.resistance_ohm, m.inductance_h, m.back_emf_v_s_per_rad, m.torque_constant_nm_per_a,
                                   m.inertia, m.viscous_nm_s_per_rad, h.piston_damping_n_s_per_m)
+    th = params.thermal
+    alpha, r_th, c_th = th.copper_coefficient_per_k, th.resistance_k_per_w, th.capacitance_j_per_k
     c_sky = cfg.controller.sky_damping_n_s_per_m
     speed = cfg.speed_m_s
     road = cfg.road
@@ -163,7 +176,7 @@ def continuous_quarter_car(cfg: SimConfig, variant: Variant, *, method: str = "L
     ff_j = drive.ff_inertia * drive.inertia
 
     def rhs(t, y):
-        zs, vs, zw, vw, i, w, pl, int_i, int_w, int_p, w_ref_lag = y
+        zs, vs, zw, vw, i, w, pl, int_i, int_w, int_p, w_ref_lag, heat = y
         zr, sr = road.height_slope(speed * t)
         vr = sr * speed
         tyre = kt * (defl0 + zr - zw) + ct * (vr - vw)
@@ -186,18 +199,19 @@ def continuous_quarter_car(cfg: SimConfig, variant: Variant, *, method: str = "L
         u_unsat = drive.kp_i * e_i + int_i + kc * w
         u = _smooth_clamp(u_unsat, drive.u_max)
         strut = -ks * ext + area * pl - kvp * ext_v
+        r_now = R * (1.0 + alpha * heat)  # the winding's resistance at its temperature
         return [vs, strut / ms, vw, (-strut + tyre - static_tyre) / mu,
-                (u - R * i - kc * w) / L, (ktq * i - kvm * w - disp * pl) / J, (disp * w - area * ext_v - k_flow * pl) / cap,
+                (u - r_now * i - kc * w) / L, (ktq * i - kvm * w - disp * pl) / J, (disp * w - area * ext_v - k_flow * pl) / cap,
                 drive.ki_i * e_i + (u - u_unsat) / (t_i * drive.kp_i),
                 drive.ki_w * e_w + (i_ref - i_unsat) / (t_w * drive.kp_w),
                 drive.ki_p * e_p + (w_ref - w_unsat) * disp / t_p,
-                w_ref_rate]
+                w_ref_rate, (r_now * i * i - heat / r_th) / c_th]
 
     n_log = steps_per("log_hz", cfg.log_hz, cfg.physics_dt)
     n_out = int(round(cfg.duration_s / cfg.physics_dt)) // n_log
     t_eval = (np.arange(n_out) + 1) * n_log * cfg.physics_dt
-    scale = np.array([1e-3, 1e-2, 1e-3, 1e-2, 1.0, 10.0, 1e5, 1.0, 1.0, 1e-5, 10.0])
-    sol = solve_ivp(rhs, (0.0, float(t_eval[-1])), np.zeros(11), method=method, t_eval=t_eval, rtol=rtol,
+    scale = np.array([1e-3, 1e-2, 1e-3, 1e-2, 1.0, 10.0, 1e5, 1.0, 1.0, 1e-5, 10.0, 1.0])
+    sol = solve_ivp(rhs, (0.0, float(t_eval[-1])), np.zeros(12), method=method, t_eval=t_eval, rtol=rtol,
                     atol=scale * rtol if atol is None else atol)
     if sol.status != 0:
         raise RuntimeError(f"solve_ivp({method}) failed: {sol.message}")

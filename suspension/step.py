@@ -319,6 +319,10 @@ def eha_step(c, s, command, piston_velocity, piston_position, load_force):
         exo = velocity
     drive_update(c, s, command, i0, w0, p0, position, velocity)
     u = s["voltage"]
+    # The winding's resistance above its value at ambient, which the linear core (``ad``) holds: its
+    # drop, at the step's start current, comes off the phase voltage the core sees.
+    d_r = c["resistance_rise_per_k"] * (s["temperature"] - c["ambient"])
+    u_core = u - d_r * i0
     ad, bu, be = c["ad"], c["bd_voltage"], c["bd_external"]
     n = c["n_states"]
     new0 = ad[0, 0] * i0 + ad[0, 1] * w0 + ad[0, 2] * p0
@@ -329,11 +333,11 @@ def eha_step(c, s, command, piston_velocity, piston_position, load_force):
         new0 += ad[0, 3] * x[3] + ad[0, 4] * x[4]
         new1 += ad[1, 3] * x[3] + ad[1, 4] * x[4]
         new2 += ad[2, 3] * x[3] + ad[2, 4] * x[4]
-        new3 = ad[3, 0] * i0 + ad[3, 1] * w0 + ad[3, 2] * p0 + ad[3, 3] * x[3] + ad[3, 4] * x[4] + bu[3] * u + be[3] * exo
-        new4 = ad[4, 0] * i0 + ad[4, 1] * w0 + ad[4, 2] * p0 + ad[4, 3] * x[3] + ad[4, 4] * x[4] + bu[4] * u + be[4] * exo
-    i1 = new0 + bu[0] * u + be[0] * exo
-    w1 = new1 + bu[1] * u + be[1] * exo
-    p1 = new2 + bu[2] * u + be[2] * exo
+        new3 = ad[3, 0] * i0 + ad[3, 1] * w0 + ad[3, 2] * p0 + ad[3, 3] * x[3] + ad[3, 4] * x[4] + bu[3] * u_core + be[3] * exo
+        new4 = ad[4, 0] * i0 + ad[4, 1] * w0 + ad[4, 2] * p0 + ad[4, 3] * x[3] + ad[4, 4] * x[4] + bu[4] * u_core + be[4] * exo
+    i1 = new0 + bu[0] * u_core + be[0] * exo
+    w1 = new1 + bu[1] * u_core + be[1] * exo
+    p1 = new2 + bu[2] * u_core + be[2] * exo
     # Cross-port relief: the oil above the setting is vented, its compression energy lost.
     p_cap = clamp(p1, c["relief_pressure"])
     relief_loss = 0.5 * c["capacitance"] * (p1 * p1 - p_cap * p_cap)
@@ -345,7 +349,7 @@ def eha_step(c, s, command, piston_velocity, piston_position, load_force):
     pp = p0 * p0 + p1 * p1
     step_energy = h * u * (i0 + i1)
     s["electrical_in"] += step_energy
-    copper = h * c["resistance"] * (i0 * i0 + i1 * i1)
+    copper = h * (c["resistance"] + d_r) * (i0 * i0 + i1 * i1)
     s["copper_loss"] += copper
     s["motor_viscous_loss"] += h * c["viscous"] * (w0 * w0 + w1 * w1)
     s["pump_leakage_loss"] += h * c["pump_leakage"] * pp

@@ -31,6 +31,10 @@ def test_mujoco_eha_coupling_matches_monolithic_ode(variant):
     ref = monolithic_quarter_car(cfg, variant, rtol=1e-8, atol=1e-10)
     assert rms(ours["body_accel"]) == pytest.approx(rms(ref["body_accel"]), rel=0.01)
     assert rms(ours["suspension_travel"]) == pytest.approx(rms(ref["suspension_travel"]), rel=0.01)
+    if variant.kind == "eha":  # the winding's heat, its resistance rising with it (a state of the reference's ODE)
+        rise, ref_rise = (np.max(trace) - variant.eha.thermal.ambient_c
+                          for trace in (ours["eha_temperature"], ref["winding_temperature"]))
+        assert rise > 5.0 and rise == pytest.approx(ref_rise, rel=2e-3)
 
 
 def test_continuous_peer_converges_and_agrees_with_the_discrete_drive():

@@ -25,35 +25,50 @@ def _thermal(params, derating):
     return dataclasses.replace(params, thermal=dataclasses.replace(params.thermal, derating=derating))
 
 
-def test_constant_current_heats_the_winding_as_the_thermal_odes_closed_form():
-    """Derating off, a held load at 40 A: from the moment the current is steady the winding follows
-    T(t) = T_ss + (T₀ − T_ss)·exp(−t/τ), T_ss = T_amb + R·i²·R_th, τ = C·R_th."""
-    p = _thermal(preset("baseline"), False)
-    r = run_bench(p, lambda t: 0.0, 60.0, dt=1e-4, load_force=lambda t: _held_load(p, 40.0))
+def _steady_rise_and_time_constant(params, current_a):
+    """The thermal ODE at a constant current, C·dθ/dt = R·(1 + α·θ)·i² − θ/R_th (θ = T − T_amb), is
+    linear in θ: θ_ss = R·i²·R_th / (1 − α·R·i²·R_th), τ = C·R_th / (1 − α·R·i²·R_th)."""
+    th, res = params.thermal, params.motor.resistance_ohm
+    gain = th.copper_coefficient_per_k * res * current_a ** 2 * th.resistance_k_per_w
+    return (res * current_a ** 2 * th.resistance_k_per_w / (1.0 - gain),
+            th.capacitance_j_per_k * th.resistance_k_per_w / (1.0 - gain))
+
+
+@pytest.mark.parametrize("copper", [True, False])
+def test_constant_current_heats_the_winding_as_the_thermal_odes_closed_form(copper):
+    """Derating off, a held load at 30 A: from the moment the current is steady the winding follows
+    T(t) = T_ss + (T₀ − T_ss)·exp(−t/τ), with the resistance rising as copper's (T_ss 40 + 178 °C,
+    τ 105 s) or held (α = 0: T_ss = T_amb + R·i²·R_th = 148 °C, τ = C·R_th = 64 s)."""
+    p = _thermal(preset("baseline", **({} if copper else {"copper_coefficient_per_k": 0.0})), False)
+    r = run_bench(p, lambda t: 0.0, 60.0, dt=1e-4, load_force=lambda t: _held_load(p, 30.0))
     steady = r.time >= 3.0
     i = r.current[steady]
     assert np.ptp(i) < 1e-3 * abs(i.mean())  # the current is constant
-    th, res = p.thermal, p.motor.resistance_ohm
-    t_ss = th.ambient_c + res * i.mean() ** 2 * th.resistance_k_per_w
-    tau = th.capacitance_j_per_k * th.resistance_k_per_w
+    rise, tau = _steady_rise_and_time_constant(p, i.mean())
+    assert (rise, tau) == (pytest.approx(178.0, abs=1.0), pytest.approx(105.0, abs=1.0)) if copper else \
+        (pytest.approx(108.0, abs=0.5), pytest.approx(64.0))
+    t_ss = p.thermal.ambient_c + rise
     t0, temp0 = r.time[steady][0], r.winding_temperature_c[steady][0]
     closed = t_ss + (temp0 - t_ss) * np.exp(-(r.time[steady] - t0) / tau)
     assert np.max(np.abs(r.winding_temperature_c[steady] - closed)) < 0.01  # °C
 
 
 def test_above_the_floor_current_the_winding_settles_at_its_limit():
-    """A load that needs 45 A, above the 31 A continuous current: derated, the winding settles at
-    155 °C within 1 °C and never passes 156 °C; without derating it heads for 283 °C."""
+    """A load that needs 45 A, above the 26 A continuous current (the one whose copper loss at the
+    limit's resistance holds 155 °C): derated, the winding settles at 155 °C within 1 °C and never
+    passes 156 °C; without derating its rising resistance runs it away (past 1000 °C in 600 s)."""
     base = preset("baseline")
-    assert base.continuous_current_a == pytest.approx(math.sqrt(115.0 / (1.5 * 0.08)))
+    assert base.continuous_current_a == pytest.approx(math.sqrt(115.0 / (1.5 * (1 + 115.0 / 275.0) * 0.08)))
+    assert base.continuous_current_a == pytest.approx(26.0, abs=0.05)
     load = _held_load(base, 45.0)
     on = run_bench(_thermal(base, True), lambda t: 0.0, 600.0, dt=2e-4, load_force=lambda t: load)
     assert on.winding_temperature_c.max() <= base.thermal.limit_c + 1.0
     assert abs(on.winding_temperature_c[-1] - base.thermal.limit_c) <= 1.0
     assert abs(on.current[-1]) == pytest.approx(base.continuous_current_a, rel=0.02)  # held at the floor
     off = run_bench(_thermal(base, False), lambda t: 0.0, 600.0, dt=2e-4, load_force=lambda t: load)
-    t_ss = 40.0 + 1.5 * 45.0 ** 2 * 0.08
-    assert off.winding_temperature_c[-1] > 270.0 and t_ss == pytest.approx(283.0)
+    rise, tau = _steady_rise_and_time_constant(base, 45.0)
+    assert rise > 2000.0 and tau > 500.0  # 88 % of the heat it sheds comes back as resistance
+    assert off.winding_temperature_c[-1] > 1000.0
 
 
 def test_a_current_step_sags_the_bus_by_i_times_r():

@@ -223,15 +223,18 @@ def test_default_scenario_metrics_are_pinned(engine):
     (a new realisation of each seed). Re-pinned on 2026-12-14, when the ISO road's fade-in was
     anchored where the front wheel starts (x = 0), not 5 m behind the rear wheel: every run had
     started with the front tyre on half the random height, a jolt in every figure (up to 24 % in
-    these 5 s). Nothing else may move them: with ``derating: off`` and the
-    ideal bus, the drive limits of 2026-12-13 (thermal derating, the bus, the saturation-aware
-    force loop) leave them to 1e-9."""
+    these 5 s). Nothing else may move them: with ``derating: off``, the ideal bus and a winding
+    resistance that does not rise with temperature (``copper_coefficient_per_k`` 0), the drive
+    limits of 2026-12-13 (thermal derating, the bus, the saturation-aware force loop) and the
+    copper winding of 2026-12-14 leave them to 1e-9."""
     import json
     from pathlib import Path
 
     pinned = json.loads((Path(__file__).parent / "data" / "default_scenario_5s_metrics.json").read_text())
-    # Derating off and the ideal bus (the default bus): the drive as it was when they were pinned.
-    spec, _ = sc.load(pinned["scenario"], [f"duration_s={pinned['duration_s']}", "derating=off"])
+    # Derating off, the ideal bus (the default bus) and a constant winding resistance: the drive as
+    # it was when they were pinned.
+    spec, _ = sc.load(pinned["scenario"], [f"duration_s={pinned['duration_s']}", "derating=off",
+                                           "eha.copper_coefficient_per_k=0"])
     assert spec.bus == sc.BusSpec()
     cfg = sc.build_config(spec)
     for name, expected in pinned["variants"].items():

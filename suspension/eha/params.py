@@ -87,7 +87,7 @@ class HydraulicParams:
 class MotorParams:
     """BLDC motor and the pump rotor (Table 2, Section 3.2)."""
 
-    resistance_ohm: float = 1.5
+    resistance_ohm: float = 1.5  # the winding's at ThermalParams.ambient_c (it rises as the winding warms)
     inductance_h: float = 2.3e-3
     back_emf_v_s_per_rad: float = 0.2
     torque_constant_nm_per_a: float = 0.2
@@ -123,10 +123,18 @@ class MotorParams:
         return self.peak_torque_nm / self.torque_constant_nm_per_a
 
 
+AMBIENT_C = 40.0  # the winding's and the oil's surroundings, where the motor's resistance is given
+# IEC 60034-1's k for copper (°C): a copper winding's resistance is proportional to k + T, so it rises
+# by 1/(k + T_amb) of its value at T_amb per kelvin above it.
+COPPER_K_C = 235.0
+
+
 @dataclass(frozen=True)
 class ThermalParams:
-    """Lumped winding thermal model: C·dT/dt = R·i² − (T − T_amb)/R_th (assumed values, see README),
-    and the drive's thermal derating: as the winding warms from ``derating_start_c`` to ``limit_c``
+    """Lumped winding thermal model: C·dT/dt = R(T)·i² − (T − T_amb)/R_th (assumed values, see
+    docs/reference.md), R(T) = R·(1 + α·(T − T_amb)) with R the motor's resistance at T_amb and α
+    ``copper_coefficient_per_k`` (copper's; 0: a resistance that does not rise), and the drive's
+    thermal derating: as the winding warms from ``derating_start_c`` to ``limit_c``
     the current limit falls linearly from the peak-torque current to the continuous current (the one
     that holds the winding at ``limit_c`` in steady state, ``EHAParams.continuous_current_a``);
     above ``limit_c`` the drive trips to that floor. ``derating`` False: no derating, and the drive's
@@ -134,13 +142,15 @@ class ThermalParams:
 
     capacitance_j_per_k: float = 800.0
     resistance_k_per_w: float = 0.08
-    ambient_c: float = 40.0
+    ambient_c: float = AMBIENT_C
+    copper_coefficient_per_k: float = 1.0 / (COPPER_K_C + AMBIENT_C)  # 3.64e-3 /K at 40 °C
     limit_c: float = 155.0  # insulation class F
     derating_start_c: float = 140.0
     derating: bool = True
 
     def __post_init__(self) -> None:
         _require_positive(self, "capacitance_j_per_k", "resistance_k_per_w", "limit_c")
+        _require_non_negative(self, "copper_coefficient_per_k")
         if not self.ambient_c < self.derating_start_c < self.limit_c:
             raise ParameterError(f"EHA thermal band: need ambient_c < derating_start_c < limit_c, got "
                                  f"{self.ambient_c:g}, {self.derating_start_c:g}, {self.limit_c:g} °C")
@@ -225,9 +235,14 @@ class EHAParams:
     @property
     def continuous_current_a(self) -> float:
         """The current that holds the winding at ``thermal.limit_c`` in steady state, A:
-        T_amb + R·I²·R_th = T_limit."""
+        T_amb + R(T_limit)·I²·R_th = T_limit."""
         th = self.thermal
-        return math.sqrt((th.limit_c - th.ambient_c) / (self.motor.resistance_ohm * th.resistance_k_per_w))
+        return math.sqrt((th.limit_c - th.ambient_c) / (self.winding_resistance(th.limit_c) * th.resistance_k_per_w))
+
+    def winding_resistance(self, temperature_c: float) -> float:
+        """The winding's resistance at ``temperature_c`` (°C), Ω (``ThermalParams``)."""
+        th = self.thermal
+        return self.motor.resistance_ohm * (1.0 + th.copper_coefficient_per_k * (temperature_c - th.ambient_c))
 
     def with_overrides(self, **overrides: float) -> "EHAParams":
         """Flat overrides by field name, e.g. ``inertia_scale=0.46, peak_torque_nm=20`` (numbers only:
