@@ -209,7 +209,7 @@ class EHA:
             relief_pressure=hyd.relief_pressure,
             thermal_decay=math.exp(-dt / (th.resistance_k_per_w * th.capacitance_j_per_k)),
             thermal_resistance=th.resistance_k_per_w, ambient=th.ambient_c,
-            resistance_rise_per_k=mot.resistance_ohm * th.copper_coefficient_per_k,
+            resistance_rise_per_k=params.resistance_rise_per_k,
             speed_at_limit=SPEED_LIMIT_FRACTION * mot.max_speed_rad_s,
             position_mode=int(mode == "position"), ratio_current=d.ratio_current, ratio_speed=d.ratio_speed,
             ratio_outer=d.ratio_outer, t_current=d.t_current, t_speed=d.t_speed, t_outer=d.t_outer, kp_i=d.kp_i,

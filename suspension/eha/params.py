@@ -239,10 +239,15 @@ class EHAParams:
         th = self.thermal
         return math.sqrt((th.limit_c - th.ambient_c) / (self.winding_resistance(th.limit_c) * th.resistance_k_per_w))
 
+    @property
+    def resistance_rise_per_k(self) -> float:
+        """dR/dT of the winding, Ω/K: its resistance at ambient times ``copper_coefficient_per_k``."""
+        return self.motor.resistance_ohm * self.thermal.copper_coefficient_per_k
+
     def winding_resistance(self, temperature_c: float) -> float:
-        """The winding's resistance at ``temperature_c`` (°C), Ω (``ThermalParams``)."""
-        th = self.thermal
-        return self.motor.resistance_ohm * (1.0 + th.copper_coefficient_per_k * (temperature_c - th.ambient_c))
+        """The winding's resistance at ``temperature_c`` (°C), Ω: R + dR/dT·(T − T_amb) (``ThermalParams``;
+        the compiled step adds the same rise, ``step.eha_step``)."""
+        return self.motor.resistance_ohm + self.resistance_rise_per_k * (temperature_c - self.thermal.ambient_c)
 
     def with_overrides(self, **overrides: float) -> "EHAParams":
         """Flat overrides by field name, e.g. ``inertia_scale=0.46, peak_torque_nm=20`` (numbers only:
