@@ -103,10 +103,12 @@ def plot_bode(directory: Path, curves: dict) -> None:
 
 
 def plot_sweep(directory: Path, rows: list[dict], axes: list[str], metric: str, pareto: list[dict],
-               title: str = "", points: list[dict] | None = None, named: list[str] | None = None) -> None:
+               title: str = "", points: list[dict] | None = None, named: list[str] | None = None,
+               points_label: str = "runs") -> None:
     """Heatmap over inertia scale × peak torque, the comfort–energy Pareto front of ``points``
-    (default: the rows; each front point labelled with its ``named`` axes, default all), each axis'
-    marginal (mean with the min–max spread); ``title`` names the sweep."""
+    (default: the rows; shown as ``points_label``; each front point labelled with its ``named``
+    axes, default all), each axis' marginal (mean with the min–max spread); ``title`` names the
+    sweep."""
     from .sweep import axis_groups, axis_levels
 
     plt = _plt()
@@ -138,7 +140,7 @@ def plot_sweep(directory: Path, rows: list[dict], axes: list[str], metric: str, 
     points, named = (rows if points is None else points), (axes if named is None else named)
     fig, ax = plt.subplots(figsize=(7, 5), layout="constrained")
     ax.scatter([r["energy_electrical_j"] / 1e3 for r in points], [r[metric] for r in points], s=12, alpha=0.6,
-               label="runs" if points is rows else "designs (mean over their roads)")
+               label=points_label)
     ax.plot([r["energy_electrical_j"] / 1e3 for r in pareto], [r[metric] for r in pareto], "r.-", label="Pareto front")
     for r in pareto:  # each front point named by its design
         ax.annotate(", ".join(f"{a.split('.')[-1]}={r[a]:g}" if isinstance(r[a], (int, float)) else f"{r[a]}"

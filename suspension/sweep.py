@@ -643,7 +643,7 @@ def report(path: str | Path, plot_dir: str | Path | None = None, metric: str = "
     pareto = pareto_front(points, metric, "energy_electrical_j")
     if means is not None:
         lines.append(f"\nPareto front over the designs, {metric} vs energy_electrical_j, each the mean over the "
-                     f"{means[0]['roads'] if means else 0} roads it met ({', '.join(roads)}) ({len(pareto)} points"
+                     f"{means[0]['roads']} roads it met ({', '.join(roads)}) ({len(pareto)} points"
                      f"{left_out}):")
     else:
         lines.append(f"\nPareto front, {metric} vs energy_electrical_j ({len(pareto)} points{left_out}"
@@ -655,7 +655,10 @@ def report(path: str | Path, plot_dir: str | Path | None = None, metric: str = "
     if plot_dir is not None:
         from .plots import plot_sweep
 
-        plot_sweep(Path(plot_dir), rows, axes, metric, pareto, title=Path(path).stem, points=points, named=named)
+        # A front of rows (no road axes, or designs on different roads) is drawn among the rows it was taken of.
+        label = "runs" if means is None else "designs (each the mean over its roads)"
+        plot_sweep(Path(plot_dir), rows, axes, metric, pareto, title=Path(path).stem, points=points, named=named,
+                   points_label=label)
         lines.append(f"\nwrote plots to {plot_dir}")
     return "\n".join(lines)
 
@@ -694,9 +697,10 @@ def design_means(rows: list[dict[str, Any]], roads: list[str], designs: list[str
     for r in rows:
         groups.setdefault((r["variant"], *(r[a] for a in designs)), []).append(r)
     met = {frozenset(tuple(r[a] for a in roads) for r in members) for members in groups.values()}
-    if len(met) != 1 or any(len(members) != len(next(iter(met))) for members in groups.values()):
+    if len(met) != 1:
         return None
-    if len(next(iter(met))) < 2:
+    shared = next(iter(met))
+    if len(shared) < 2 or any(len(members) != len(shared) for members in groups.values()):
         return None
     return [{"variant": members[0]["variant"], **{a: members[0][a] for a in designs}, "roads": len(members),
              **{f: float(np.mean([r[f] for r in members])) for f in figures}} for members in groups.values()]
