@@ -24,6 +24,9 @@ EHA_COEF = np.dtype([
     ("resistance", f8), ("inductance", f8), ("inertia", f8), ("viscous", f8), ("torque_constant", f8),
     ("back_emf", f8), ("piston_area", f8), ("displacement", f8), ("capacitance", f8), ("pump_leakage", f8),
     ("cylinder_leakage", f8), ("bypass", f8), ("leak_total", f8), ("piston_damping", f8), ("relief_pressure", f8),
+    # seal friction (``HydraulicParams``): Coulomb force F_C (N), Stribeck gain √(2e)(F_brk − F_C) (N),
+    # 1/v_St and 1/v_Coul (s/m)
+    ("friction_coulomb", f8), ("friction_stribeck", f8), ("per_v_stribeck", f8), ("per_v_coulomb", f8),
     ("thermal_decay", f8), ("thermal_resistance", f8), ("ambient", f8),
     ("resistance_rise_per_k", f8),  # dR/dT of the winding, Ω/K (``ThermalParams.copper_coefficient_per_k``)
     ("speed_at_limit", f8),

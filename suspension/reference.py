@@ -74,7 +74,7 @@ def monolithic_quarter_car(cfg: SimConfig, variant: Variant, *, rtol: float = 1e
         if eha is not None:
             i, w, pl, heat = y[4], y[5], y[6], y[7]
             r_now = R * (1.0 + alpha * heat)
-            strut += area * pl - kvp * ext_v
+            strut += area * pl - kvp * ext_v - _seal_friction(h, ext_v)
             dy[4] = (u_volt - r_now * i - kc * w) / L
             dy[5] = (ktq * i - kvm * w - disp * pl) / J
             dy[6] = (disp * w - area * ext_v - k_flow * pl) / cap
@@ -120,6 +120,17 @@ def monolithic_quarter_car(cfg: SimConfig, variant: Variant, *, rtol: float = 1e
     if eha is not None:
         signals["winding_temperature"] = winding
     return Result(time=time, signals=signals, info={})
+
+
+def _seal_friction(hyd, v: float) -> float:
+    """Simscape's Translational Friction without its viscous part (the cylinder's K_vp), N, + for
+    v > 0: √(2e)(F_brk − F_C)·exp(−(v/v_St)²)·v/v_St + F_C·tanh(v/v_Coul), v_St = √2·v_brk,
+    v_Coul = v_brk/10 (written here from its definition, apart from ``step``)."""
+    f_c, v_brk = hyd.seal_coulomb_friction_n, hyd.seal_breakaway_velocity_m_s
+    f_brk = hyd.seal_breakaway_ratio * f_c
+    v_st = math.sqrt(2.0) * v_brk
+    return (math.sqrt(2.0 * math.e) * (f_brk - f_c) * math.exp(-(v / v_st) ** 2) * v / v_st
+            + f_c * math.tanh(v / (v_brk / 10.0)))
 
 
 def _smooth_clamp(x: float, limit: float) -> float:
@@ -198,7 +209,7 @@ def continuous_quarter_car(cfg: SimConfig, variant: Variant, *, method: str = "L
         e_i = i_ref - i
         u_unsat = drive.kp_i * e_i + int_i + kc * w
         u = _smooth_clamp(u_unsat, drive.u_max)
-        strut = -ks * ext + area * pl - kvp * ext_v
+        strut = -ks * ext + area * pl - kvp * ext_v - _seal_friction(h, ext_v)
         r_now = R * (1.0 + alpha * heat)  # the winding's resistance at its temperature
         return [vs, strut / ms, vw, (-strut + tyre - static_tyre) / mu,
                 (u - r_now * i - kc * w) / L, (ktq * i - kvm * w - disp * pl) / J, (disp * w - area * ext_v - k_flow * pl) / cap,

@@ -28,7 +28,7 @@ import numpy as np
 
 from .control import LQR, Controller, design_full_car_lqr, design_lqr
 from .eha import EHA, EHAParams
-from .eha.model import BusAccount
+from .eha.model import FRICTION_STEP_LIMIT, BusAccount, seal_friction_too_steep
 from .eha.drive import CascadeDrive
 from . import engine as step_engine
 from .engine import CarSetup, FleetRun
@@ -37,7 +37,7 @@ from .metrics import END_STOP_FRACTION, CarTotals, MetricsAccumulator, Motor, Re
 from .records import CAR_TOTALS, STRUT_TOTALS
 from .road import RoadProfile
 from .signals import BODY_SIGNALS, CORNER_SIGNALS, SUFFIXES
-from .vehicle import MODELS, Fleet, VehicleParams, corners
+from .vehicle import GRAVITY, MODELS, Fleet, VehicleParams, corners
 
 
 class DivergenceError(RuntimeError):
@@ -146,6 +146,22 @@ def check_rates(physics_dt: float, controller_hz: float, log_hz: float, eha: EHA
 # The tyre force is explicit in the state (computed from it at each step's start): its wheel-hop
 # mode is integrated stably for ω·dt < 2 and accurately (phase error below 1 %) up to about 0.5.
 TYRE_STEP_LIMIT = 0.5
+
+
+def check_friction_step(model: str, vehicle: VehicleParams, physics_dt: float, eha: EHAParams) -> None:
+    """Raise ValueError (one line) when the EHA's seal friction is too steep at rest for the physics
+    step (s): the strut's force is held over a step, so the friction acts between the body and the
+    wheel as an explicit damping of its slope, on their reduced mass (``FRICTION_STEP_LIMIT``)."""
+    hyd = eha.hydraulic
+    if hyd.seal_friction_slope == 0.0:
+        return
+    m_u = vehicle.unsprung_mass_kg
+    for c in corners(model, vehicle):
+        m_s = c.static_load_n / GRAVITY
+        reduced = m_s * m_u / (m_s + m_u)
+        if hyd.seal_friction_slope * physics_dt / reduced > FRICTION_STEP_LIMIT:
+            raise ValueError(seal_friction_too_steep(hyd, physics_dt, reduced,
+                                                     f"the {c.name} strut's {reduced:.3g} kg (body and wheel, reduced)"))
 
 
 def check_tyre_step(model: str, vehicle: VehicleParams, physics_dt: float) -> None:

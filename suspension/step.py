@@ -288,6 +288,17 @@ def bus_step(c, bus, power):
 
 # -- the EHA (eha.model.EHA derives the coefficients) ---------------------------------------------
 @jit
+def seal_friction(c, v):
+    """The seal friction at piston velocity ``v`` (m/s), N, + for v > 0 (it opposes the motion), after
+    Simscape's Translational Friction: √(2e)(F_brk − F_C)·exp(−(v/v_St)²)·v/v_St + F_C·tanh(v/v_Coul)
+    (its viscous part is K_vp); 0 where the cylinder has none, as in the paper."""
+    if c["friction_coulomb"] == 0.0:
+        return 0.0
+    r = v * c["per_v_stribeck"]
+    return c["friction_stribeck"] * math.exp(-r * r) * r + c["friction_coulomb"] * math.tanh(v * c["per_v_coulomb"])
+
+
+@jit
 def stored_energy(c, s):
     """Energy in the inductance, the rotor, the oil (and on the bench the load mass), J."""
     x = s["x"]
@@ -301,10 +312,12 @@ def stored_energy(c, s):
 def eha_step(c, s, command, piston_velocity, piston_position, load_force):
     """One EHA step of ``c["dt"]``: the drive, the exact ZOH of the linear core (Eq. 2, 3, 7-9) with
     the phase voltage and the piston velocity (strut) or external force (bench) held, the relief
-    valve, then the energy (trapezoidal) and duty accounts. Returns the rod force A·p − K_vp·v (N).
+    valve, then the energy (trapezoidal) and duty accounts. Returns the rod force
+    A·p − K_vp·v − F_f (N), F_f the seal friction at the step's start velocity, held over the step.
 
     Strut: the piston's motion is given at the step start. Bench: the load mass is a state, pushed
-    back by ``load_force`` (N, opposing extension when positive) and by the end stops."""
+    back by ``load_force`` (N, opposing extension when positive), by the end stops and by the seal
+    friction."""
     x = s["x"]
     i0, w0, p0 = x[0], x[1], x[2]
     if c["bench"]:
@@ -313,9 +326,11 @@ def eha_step(c, s, command, piston_velocity, piston_position, load_force):
         f_ext = load_force
         if over > 0:
             f_ext += math.copysign(END_STOP_STIFFNESS_N_PER_M * over, position) + END_STOP_DAMPING_N_S_PER_M * velocity
-        exo = f_ext
+        friction = seal_friction(c, velocity)
+        exo = f_ext + friction
     else:
         position, velocity, f_ext = piston_position, piston_velocity, 0.0
+        friction = seal_friction(c, velocity)
         exo = velocity
     drive_update(c, s, command, i0, w0, p0, position, velocity)
     u = s["voltage"]
@@ -356,11 +371,15 @@ def eha_step(c, s, command, piston_velocity, piston_position, load_force):
     s["cylinder_leakage_loss"] += h * c["cylinder_leakage"] * pp
     s["bypass_loss"] += h * c["bypass"] * pp
     s["piston_damping_loss"] += h * c["piston_damping"] * (velocity * velocity + v1 * v1)
-    if c["bench"]:
-        s["mechanical_work_out"] += h * f_ext * (velocity + v1)
+    if c["bench"]:  # forces held on the load over the step: their work is exact on its travel
+        travel = new3 - position
+        s["seal_friction_loss"] += friction * travel
+        s["mechanical_work_out"] += f_ext * travel
     else:
+        s["seal_friction_loss"] += 2.0 * h * friction * velocity
         area, kvp = c["piston_area"], c["piston_damping"]
-        s["mechanical_work_out"] += h * ((area * p0 - kvp * velocity) * velocity + (area * p1 - kvp * velocity) * velocity)
+        s["mechanical_work_out"] += h * ((area * p0 - kvp * velocity - friction) * velocity
+                                         + (area * p1 - kvp * velocity - friction) * velocity)
     s["relief_loss"] += relief_loss
     x[0], x[1], x[2] = i1, w1, p1
     if n == 5:
@@ -382,7 +401,7 @@ def eha_step(c, s, command, piston_velocity, piston_position, load_force):
     s["duty_temperature_peak"] = max(s["duty_temperature_peak"], s["temperature"])
     s["duty_derated_steps"] += s["derated"]
     s["time"] += c["dt"]
-    return c["piston_area"] * p1 - c["piston_damping"] * v1
+    return c["piston_area"] * p1 - c["piston_damping"] * v1 - friction
 
 
 BENCH_ROWS = ("position", "current", "speed", "pressure", "voltage", "winding_temperature_c", "at_current_limit",

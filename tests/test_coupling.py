@@ -37,6 +37,21 @@ def test_mujoco_eha_coupling_matches_monolithic_ode(variant):
         assert rise > 5.0 and rise == pytest.approx(ref_rise, rel=2e-3)
 
 
+def test_seal_friction_in_the_car_matches_the_monolithic_ode():
+    """Our step holds the seal friction over a physics step (computed at its start); the reference
+    integrates it inside its ODE. Over 4 s with 300 N Coulomb and a 1.5× breakaway, the two agree
+    within 0.1 % (measured 0.03 %), while the friction moves the body's RMS by about 5 %."""
+    cfg = _cfg()
+    rubbing = Variant("improved", "eha", preset("improved", seal_coulomb_friction_n=300.0, seal_breakaway_ratio=1.5))
+    ours = simulate(cfg, rubbing)
+    ref = monolithic_quarter_car(cfg, rubbing, rtol=1e-8, atol=1e-10)
+    smooth = simulate(cfg, Variant("improved", "eha", preset("improved")))
+    assert rms(ours["body_accel"]) == pytest.approx(rms(ref["body_accel"]), rel=1e-3)
+    assert rms(ours["suspension_travel"]) == pytest.approx(rms(ref["suspension_travel"]), rel=1e-3)
+    assert rms(ours["body_accel"]) > 1.03 * rms(smooth["body_accel"])
+    assert ours.info["eha_energy_seal_friction_loss_j"] > 100.0
+
+
 def test_continuous_peer_converges_and_agrees_with_the_discrete_drive():
     """The benchmark's solve_ivp peer (continuous drive, limits rounded over 2 %) is the same system:
     for the improved EHA, which seldom saturates, within 1.5 % of ours already at rtol 1e-2, and

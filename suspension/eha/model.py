@@ -7,10 +7,11 @@ States of the linear core (Eq. 2, 3, 7-9), SI units:
 * ``p``  load pressure p_1 − p_2, Pa; (V_1/B)·dp/dt = D·ω − A·v − (K_lk + K_b)·p (Eq. 1-2)
 
 and, on the bench (``load_mass_kg`` given), the load mass on the piston (Eq. 3):
-``x`` (m), ``v`` (m/s), M·dv/dt = A·p − K_vp·v − F_ext.
+``x`` (m), ``v`` (m/s), M·dv/dt = A·p − K_vp·v − F_f(v) − F_ext.
 
 Sign convention: + piston displacement/velocity = extension; + pressure pushes the piston out;
-the force returned to a strut mount is F = A·p − K_vp·v on the rod, + = extension.
+the force returned to a strut mount is F = A·p − K_vp·v − F_f(v) on the rod, + = extension, where
+F_f is the seal friction (``step.seal_friction``; none by default, as in the paper).
 
 The arithmetic of a step lives in ``step`` (shared with the vehicle runs); this module builds the
 coefficients and reads the state. Between drive ticks the inputs (phase voltage U and piston velocity or external force) are held,
@@ -32,6 +33,10 @@ from scipy.linalg import expm
 from .drive import CascadeDrive
 from .params import EHAParams
 
+# The seal friction is computed from the velocity at a step's start, so near rest it acts as a
+# damping of its slope (``HydraulicParams.seal_friction_slope``), integrated explicitly: smooth (no
+# chatter through rest) while slope·dt/m stays at most this, as the tyre's damping (``sim``).
+FRICTION_STEP_LIMIT = 0.5
 SPEED_LIMIT_FRACTION = 0.99  # |ω| at or above this share of the speed limit counts as "at the speed limit"
 
 
@@ -59,6 +64,17 @@ def continuous_matrices(params: EHAParams, load_mass_kg: float | None = None) ->
     return a, b
 
 
+def seal_friction_too_steep(hyd, dt: float, mass_kg: float, what: str) -> str:
+    """The one-line refusal of a seal friction too steep at rest for a step of ``dt`` (s) moving
+    ``mass_kg`` (``FRICTION_STEP_LIMIT``), naming the field to change and its allowed range."""
+    slope = hyd.seal_friction_slope
+    v_min = hyd.seal_breakaway_velocity_m_s * slope * dt / (mass_kg * FRICTION_STEP_LIMIT)
+    return (f"eha.seal_breakaway_velocity_m_s = {hyd.seal_breakaway_velocity_m_s:g} m/s makes the seal friction "
+            f"(seal_coulomb_friction_n = {hyd.seal_coulomb_friction_n:g} N) too steep at rest for a {dt:g} s step on "
+            f"{what}: slope·dt/m = {slope * dt / mass_kg:.3g} > {FRICTION_STEP_LIMIT:g}; allowed: "
+            f"seal_breakaway_velocity_m_s >= {v_min:.3g} m/s, a smaller friction force, or a smaller step")
+
+
 def zoh(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """Exact zero-order-hold discretisation (Ad, Bd) over dt seconds."""
     n, m = b.shape
@@ -80,6 +96,7 @@ class EnergyAccount:
     bypass_loss: float = 0.0
     relief_loss: float = 0.0
     piston_damping_loss: float = 0.0
+    seal_friction_loss: float = 0.0
     mechanical_work_out: float = 0.0
     stored_initial: float = 0.0
     stored_final: float = 0.0
@@ -92,19 +109,19 @@ class EnergyAccount:
     def residual(self) -> float:
         return (self.electrical_in - self.copper_loss - self.motor_viscous_loss - self.pump_leakage_loss
                 - self.cylinder_leakage_loss - self.bypass_loss - self.relief_loss - self.piston_damping_loss
-                - self.mechanical_work_out - self.stored_change)
+                - self.seal_friction_loss - self.mechanical_work_out - self.stored_change)
 
     @property
     def residual_fraction(self) -> float:
         """|residual| over the larger of |electrical in| and the total throughput of losses and work."""
         scale = max(abs(self.electrical_in), self.copper_loss + self.motor_viscous_loss + self.pump_leakage_loss
                     + self.cylinder_leakage_loss + self.bypass_loss + self.relief_loss
-                    + self.piston_damping_loss + abs(self.mechanical_work_out), 1e-300)
+                    + self.piston_damping_loss + self.seal_friction_loss + abs(self.mechanical_work_out), 1e-300)
         return abs(self.residual) / scale
 
     def as_dict(self) -> dict[str, float]:
         names = ("electrical_in", "copper_loss", "motor_viscous_loss", "pump_leakage_loss", "cylinder_leakage_loss",
-                 "bypass_loss", "relief_loss", "piston_damping_loss", "mechanical_work_out")
+                 "bypass_loss", "relief_loss", "piston_damping_loss", "seal_friction_loss", "mechanical_work_out")
         out = {f"{n}_j": getattr(self, n) for n in names}
         out["stored_change_j"] = self.stored_change
         out["residual_j"] = self.residual
@@ -186,6 +203,9 @@ class EHA:
             raise ValueError(f"EHA step dt must be > 0 s, got {dt!r}")
         if load_mass_kg is not None and not load_mass_kg > 0:
             raise ValueError(f"load_mass_kg must be > 0 kg, got {load_mass_kg!r}")
+        hyd = params.hydraulic
+        if load_mass_kg is not None and hyd.seal_friction_slope * dt / load_mass_kg > FRICTION_STEP_LIMIT:
+            raise ValueError(seal_friction_too_steep(hyd, dt, load_mass_kg, f"a {load_mass_kg:g} kg bench load"))
         self.params = params
         self.dt = dt
         self.bench = load_mass_kg is not None
@@ -206,7 +226,9 @@ class EHA:
             displacement=hyd.displacement_m3_per_rad, capacitance=hyd.oil_capacitance,
             pump_leakage=hyd.pump_leakage_m3_per_s_pa, cylinder_leakage=hyd.cylinder_leakage_m3_per_s_pa,
             bypass=hyd.bypass_m3_per_s_pa, leak_total=d.leak_total, piston_damping=hyd.piston_damping_n_s_per_m,
-            relief_pressure=hyd.relief_pressure,
+            relief_pressure=hyd.relief_pressure, friction_coulomb=hyd.seal_coulomb_friction_n,
+            friction_stribeck=hyd.seal_stribeck_gain, per_v_stribeck=1.0 / hyd.seal_stribeck_velocity,
+            per_v_coulomb=1.0 / hyd.seal_coulomb_velocity,
             thermal_decay=math.exp(-dt / (th.resistance_k_per_w * th.capacitance_j_per_k)),
             thermal_resistance=th.resistance_k_per_w, ambient=th.ambient_c,
             resistance_rise_per_k=params.resistance_rise_per_k,

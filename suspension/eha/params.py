@@ -45,6 +45,12 @@ class HydraulicParams:
     cylinder_volume_m3: float = 4.5e-4  # V_1 of Eq. 2
     bulk_modulus_pa: float = 6.5e8
     piston_damping_n_s_per_m: float = 150.0  # K_vp
+    # Seal friction between piston and cylinder, after Simscape's Translational Friction (Coulomb
+    # plus a Stribeck peak at breakaway, smoothed through rest): 0 N = the paper's viscous-only
+    # cylinder (K_vp). Breakaway force = ratio × Coulomb force; 0.1 m/s is Simscape's default velocity.
+    seal_coulomb_friction_n: float = 0.0
+    seal_breakaway_ratio: float = 1.0  # >= 1; 1 = no Stribeck peak
+    seal_breakaway_velocity_m_s: float = 0.1
     bypass_m3_per_s_pa: float = 0.0  # laminar orifice between chambers; 0 = the paper's bench
     relief_pressure_pa: float | None = None  # None: max_force_n / piston_area_m2
     reservoir_pressure_pa: float = 1.0e6  # boost (make-up) pressure of the closed circuit
@@ -52,9 +58,15 @@ class HydraulicParams:
 
     def __post_init__(self) -> None:
         _require_positive(self, "stroke_half_m", "max_force_n", "displacement_m3_per_rad", "piston_area_m2",
-                          "cylinder_volume_m3", "bulk_modulus_pa", "reservoir_pressure_pa")
+                          "cylinder_volume_m3", "bulk_modulus_pa", "reservoir_pressure_pa",
+                          "seal_breakaway_velocity_m_s")
         _require_non_negative(self, "pump_leakage_m3_per_s_pa", "cylinder_leakage_m3_per_s_pa",
-                              "piston_damping_n_s_per_m", "bypass_m3_per_s_pa", "vapour_pressure_pa")
+                              "piston_damping_n_s_per_m", "bypass_m3_per_s_pa", "vapour_pressure_pa",
+                              "seal_coulomb_friction_n")
+        if not (isinstance(self.seal_breakaway_ratio, (int, float)) and math.isfinite(self.seal_breakaway_ratio)
+                and self.seal_breakaway_ratio >= 1.0):
+            raise ParameterError(f"HydraulicParams.seal_breakaway_ratio (breakaway over Coulomb force) must be a "
+                                 f"finite number >= 1, got {self.seal_breakaway_ratio!r}")
         if self.relief_pressure_pa is not None:
             _require_positive(self, "relief_pressure_pa")
         if self.reservoir_pressure_pa <= self.vapour_pressure_pa:
@@ -66,6 +78,27 @@ class HydraulicParams:
     def relief_pressure(self) -> float:
         """Cross-port relief setting in Pa (default: the rated force over the piston area)."""
         return self.relief_pressure_pa if self.relief_pressure_pa is not None else self.max_force_n / self.piston_area_m2
+
+    @property
+    def seal_coulomb_velocity(self) -> float:
+        """v_Coul = v_brk/10, m/s: the friction's tanh reaches 76 % of the Coulomb force here."""
+        return self.seal_breakaway_velocity_m_s / 10.0
+
+    @property
+    def seal_stribeck_velocity(self) -> float:
+        """v_St = √2·v_brk, m/s: the Stribeck term peaks at v_brk, where the friction is the breakaway force."""
+        return math.sqrt(2.0) * self.seal_breakaway_velocity_m_s
+
+    @property
+    def seal_stribeck_gain(self) -> float:
+        """√(2e)·(F_brk − F_C), N: the Stribeck term's factor."""
+        return math.sqrt(2.0 * math.e) * (self.seal_breakaway_ratio - 1.0) * self.seal_coulomb_friction_n
+
+    @property
+    def seal_friction_slope(self) -> float:
+        """The seal friction's steepest slope, dF/dv at rest, N·s/m: √(2e)(F_brk − F_C)/v_St + F_C/v_Coul.
+        A force computed at a step's start acts as this much damping, integrated explicitly."""
+        return self.seal_stribeck_gain / self.seal_stribeck_velocity + self.seal_coulomb_friction_n / self.seal_coulomb_velocity
 
     @property
     def total_leakage(self) -> float:

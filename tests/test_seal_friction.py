@@ -1,0 +1,109 @@
+"""The cylinder's seal friction (``HydraulicParams.seal_*``): Simscape's law, Den Hartog's
+dissipation, the energy balance, the explicit step's bound, and the paper's default of none."""
+
+import math
+
+import numpy as np
+import pytest
+
+from suspension import scenario as sc
+from suspension.cli import main
+from suspension.eha import EHA, preset
+from suspension.eha.bench import BENCH_LOAD_MASS_KG
+from suspension.eha.params import ParameterError
+
+DT = 2e-4
+
+
+def _strut(**friction) -> EHA:
+    return EHA(preset("improved", **friction), DT, mode="force")
+
+
+def _friction_at(velocity: float, **friction) -> float:
+    """The seal friction at ``velocity`` (m/s), N: the rod force of a strut without it minus one with
+    it, after the same step (in a strut the friction does not enter the oil's states)."""
+    plain, rubbing = _strut(), _strut(**friction)
+    return plain.step(500.0, piston_velocity=velocity) - rubbing.step(500.0, piston_velocity=velocity)
+
+
+def test_the_friction_is_simscapes_breakaway_and_coulomb_law():
+    """Simscape's Translational Friction: the breakaway force at the breakaway velocity (the
+    Stribeck peak, where the tanh is 1 − 4e−9), the Coulomb force well past it, none at rest, odd."""
+    law = dict(seal_coulomb_friction_n=200.0, seal_breakaway_ratio=1.5, seal_breakaway_velocity_m_s=0.05)
+    assert _friction_at(0.05, **law) == pytest.approx(300.0, rel=1e-8)
+    assert _friction_at(-0.05, **law) == pytest.approx(-300.0, rel=1e-8)
+    assert _friction_at(0.5, **law) == pytest.approx(200.0, rel=1e-9)
+    assert _friction_at(0.0, **law) == 0.0
+    assert _friction_at(0.002, **law) == pytest.approx(-_friction_at(-0.002, **law), rel=1e-12)
+    # the Stribeck peak: more than the Coulomb force from below the breakaway velocity on
+    assert 200.0 < _friction_at(0.03, **law) < 300.0 and 200.0 < _friction_at(0.08, **law) < 300.0
+
+
+def test_a_coulomb_seal_dissipates_four_times_force_times_amplitude_per_cycle():
+    """Den Hartog: a Coulomb friction F on a harmonic stroke of amplitude X dissipates 4·F·X per
+    cycle (the smoothing through rest takes π²v_c²/(24X²ω²) of it, 1e-5 here)."""
+    force, amplitude, omega, cycles = 150.0, 0.02, 2 * math.pi * 1.5, 3
+    plain, rubbing = _strut(), _strut(seal_coulomb_friction_n=force, seal_breakaway_velocity_m_s=0.01)
+    steps = int(round(cycles * 2 * math.pi / omega / DT))
+    for eha in (plain, rubbing):
+        for k in range(steps):
+            t = k * DT
+            eha.step(0.0, piston_velocity=amplitude * omega * math.cos(omega * t),
+                     piston_position=amplitude * math.sin(omega * t))
+    assert rubbing.energy.seal_friction_loss == pytest.approx(4 * force * amplitude * cycles, rel=1e-3)
+    # its work leaves the rod exactly as it is booked: the balance's residual is the frictionless one
+    assert rubbing.energy.residual == pytest.approx(plain.energy.residual, rel=1e-9)
+
+
+def test_the_bench_load_rubs_and_the_energy_balance_closes():
+    """On the bench the friction acts on the load mass (a state): it costs the positioning work it
+    dissipates, and every joule is still accounted for."""
+    def run(**friction):
+        eha = EHA(preset("improved", **friction), DT, mode="position", load_mass_kg=BENCH_LOAD_MASS_KG)
+        for k in range(5000):
+            eha.step(0.01 * math.sin(2 * math.pi * 2.0 * k * DT), load_force=1000.0)
+        return eha
+
+    plain, rubbing = run(), run(seal_coulomb_friction_n=300.0, seal_breakaway_ratio=1.3)
+    assert plain.energy.seal_friction_loss == 0.0
+    assert rubbing.energy.seal_friction_loss > 10.0
+    assert rubbing.energy.residual_fraction < 1e-3
+    assert rubbing.energy.electrical_in > plain.energy.electrical_in
+
+
+def test_a_friction_too_steep_for_the_step_is_refused_naming_the_field(tmp_path, capsys):
+    """The friction is computed at a step's start: near rest it acts as an explicit damping of its
+    slope, which must stay within 0.5·m/dt (no chatter through rest), on the bench and in the car."""
+    hyd = preset("improved", seal_coulomb_friction_n=200.0, seal_breakaway_velocity_m_s=0.001).hydraulic
+    assert hyd.seal_friction_slope == pytest.approx(200.0 / 1e-4)
+    with pytest.raises(ValueError, match="seal_breakaway_velocity_m_s >= 0.8 m/s"):
+        EHA(preset("improved", seal_coulomb_friction_n=200.0, seal_breakaway_velocity_m_s=0.001), DT,
+            mode="position", load_mass_kg=1.0)
+    with pytest.raises(sc.ScenarioError, match=r"eha\.seal_breakaway_velocity_m_s = 0\.001 m/s .* allowed: "
+                                               r"seal_breakaway_velocity_m_s >= 0\.00307 m/s"):
+        sc.load("iso8608_c_72kmh", ["eha.seal_coulomb_friction_n=200", "eha.seal_breakaway_velocity_m_s=0.001"])
+    sc.load("iso8608_c_72kmh", ["eha.seal_coulomb_friction_n=200", "eha.seal_breakaway_velocity_m_s=0.0031"])
+    out = tmp_path / "run.json"
+    assert main(["run", "iso8608_c_72kmh", "--set", "eha.seal_coulomb_friction_n=200", "--set",
+                 "eha.seal_breakaway_velocity_m_s=0.001", "--json", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "Traceback" not in err and not out.exists()
+
+
+@pytest.mark.parametrize("key, value, needle", [
+    ("seal_coulomb_friction_n", -1.0, ">= 0"), ("seal_breakaway_ratio", 0.9, ">= 1"),
+    ("seal_breakaway_velocity_m_s", 0.0, "> 0"), ("seal_coulomb_friction_n", math.inf, "finite")])
+def test_bad_friction_parameters_are_refused(key, value, needle):
+    with pytest.raises(ParameterError, match=needle):
+        preset("improved", **{key: value})
+
+
+def test_the_paper_s_cylinder_has_no_seal_friction():
+    """The paper's cylinder is viscous only (K_vp): the default friction is none, so the shipped
+    figures are the paper's model."""
+    hyd = preset("baseline").hydraulic
+    assert hyd.seal_coulomb_friction_n == 0.0 and hyd.seal_friction_slope == 0.0
+    eha = _strut()
+    for k in range(100):
+        eha.step(800.0, piston_velocity=0.1 * np.sin(k / 10.0))
+    assert eha.energy.seal_friction_loss == 0.0
