@@ -40,7 +40,8 @@ def test_mujoco_eha_coupling_matches_monolithic_ode(variant):
 def test_seal_friction_in_the_car_matches_the_monolithic_ode():
     """Our step holds the seal friction over a physics step (computed at its start); the reference
     integrates it inside its ODE. Over 4 s with 300 N Coulomb and a 1.5× breakaway, the two agree
-    within 0.1 % (measured 0.03 %), while the friction moves the body's RMS by about 5 %."""
+    within 0.1 % (measured −0.035 % body, +0.017 % travel), while the friction moves the body's RMS
+    +5.5 %."""
     cfg = _cfg()
     rubbing = Variant("improved", "eha", preset("improved", seal_coulomb_friction_n=300.0, seal_breakaway_ratio=1.5))
     ours = simulate(cfg, rubbing)

@@ -41,7 +41,8 @@ def test_the_friction_is_simscapes_breakaway_and_coulomb_law():
 
 def test_a_coulomb_seal_dissipates_four_times_force_times_amplitude_per_cycle():
     """Den Hartog: a Coulomb friction F on a harmonic stroke of amplitude X dissipates 4·F·X per
-    cycle (the smoothing through rest takes π²v_c²/(24X²ω²) of it, 1e-5 here)."""
+    cycle. The tanh through rest takes π²v_c²/(24X²ω²) of it (1.16e-5 here: at each reversal,
+    ∫(|v| − v·tanh(v/v_c)) dt = v_c²/(Xω²)·π²/12), and the account gets that too, to 1e-7."""
     force, amplitude, omega, cycles = 150.0, 0.02, 2 * math.pi * 1.5, 3
     plain, rubbing = _strut(), _strut(seal_coulomb_friction_n=force, seal_breakaway_velocity_m_s=0.01)
     steps = int(round(cycles * 2 * math.pi / omega / DT))
@@ -50,7 +51,9 @@ def test_a_coulomb_seal_dissipates_four_times_force_times_amplitude_per_cycle():
             t = k * DT
             eha.step(0.0, piston_velocity=amplitude * omega * math.cos(omega * t),
                      piston_position=amplitude * math.sin(omega * t))
-    assert rubbing.energy.seal_friction_loss == pytest.approx(4 * force * amplitude * cycles, rel=1e-3)
+    v_c = 0.01 / 10
+    smoothing = math.pi ** 2 * v_c ** 2 / (24 * amplitude ** 2 * omega ** 2)
+    assert rubbing.energy.seal_friction_loss == pytest.approx(4 * force * amplitude * cycles * (1 - smoothing), rel=1e-7)
     # its work leaves the rod exactly as it is booked: the balance's residual is the frictionless one
     assert rubbing.energy.residual == pytest.approx(plain.energy.residual, rel=1e-9)
 
