@@ -24,9 +24,12 @@ EHA_COEF = np.dtype([
     ("resistance", f8), ("inductance", f8), ("inertia", f8), ("viscous", f8), ("torque_constant", f8),
     ("back_emf", f8), ("piston_area", f8), ("displacement", f8), ("capacitance", f8), ("pump_leakage", f8),
     ("cylinder_leakage", f8), ("bypass", f8), ("leak_total", f8), ("piston_damping", f8), ("relief_pressure", f8),
-    # seal friction (``HydraulicParams``): Coulomb force F_C (N), Stribeck gain √(2e)(F_brk − F_C) (N),
-    # 1/v_St and 1/v_Coul (s/m)
-    ("friction_coulomb", f8), ("friction_stribeck", f8), ("per_v_stribeck", f8), ("per_v_coulomb", f8),
+    # dry frictions (``FrictionLaw``) of the seals (N over m/s) and the rotor (N·m over rad/s): Coulomb
+    # friction F_C, Stribeck gain √(2e)(F_brk − F_C), 1/v_St and 1/v_Coul; the rotor's torque enters
+    # the core through ``bd_torque``
+    ("seal_coulomb", f8), ("seal_stribeck", f8), ("seal_per_v_stribeck", f8), ("seal_per_v_coulomb", f8),
+    ("rotor_coulomb", f8), ("rotor_stribeck", f8), ("rotor_per_v_stribeck", f8), ("rotor_per_v_coulomb", f8),
+    ("bd_torque", f8, (EHA_STATES,)),
     ("thermal_decay", f8), ("thermal_resistance", f8), ("ambient", f8),
     ("resistance_rise_per_k", f8),  # dR/dT of the winding, Ω/K (``ThermalParams.copper_coefficient_per_k``)
     ("speed_at_limit", f8),

@@ -49,6 +49,7 @@ def monolithic_quarter_car(cfg: SimConfig, variant: Variant, *, rtol: float = 1e
     if variant.kind == "eha":
         eha = EHA(eha_for_vehicle(variant.eha, p, cfg.size_bypass_to_damper), dt, mode="force")
         h, m = eha.params.hydraulic, eha.params.motor
+        seal, rotor = _frictions(h, m)
         area, disp, cap = h.piston_area_m2, h.displacement_m3_per_rad, h.oil_capacitance
         k_flow = h.total_leakage + h.bypass_m3_per_s_pa
         c_bypass = area ** 2 / h.bypass_m3_per_s_pa
@@ -74,9 +75,9 @@ def monolithic_quarter_car(cfg: SimConfig, variant: Variant, *, rtol: float = 1e
         if eha is not None:
             i, w, pl, heat = y[4], y[5], y[6], y[7]
             r_now = R * (1.0 + alpha * heat)
-            strut += area * pl - kvp * ext_v - _seal_friction(h, ext_v)
+            strut += area * pl - kvp * ext_v - seal(ext_v)
             dy[4] = (u_volt - r_now * i - kc * w) / L
-            dy[5] = (ktq * i - kvm * w - disp * pl) / J
+            dy[5] = (ktq * i - kvm * w - disp * pl - rotor(w)) / J
             dy[6] = (disp * w - area * ext_v - k_flow * pl) / cap
             dy[7] = (r_now * i * i - heat / r_th) / c_th
         else:
@@ -122,15 +123,22 @@ def monolithic_quarter_car(cfg: SimConfig, variant: Variant, *, rtol: float = 1e
     return Result(time=time, signals=signals, info={})
 
 
-def _seal_friction(hyd, v: float) -> float:
-    """Simscape's Translational Friction without its viscous part (the cylinder's K_vp), N, + for
+def _dry_friction(f_c: float, breakaway_ratio: float, v_brk: float, v: float) -> float:
+    """Simscape's Translational (Rotational) Friction without its viscous part (K_vp, K_vm), + for
     v > 0: √(2e)(F_brk − F_C)·exp(−(v/v_St)²)·v/v_St + F_C·tanh(v/v_Coul), v_St = √2·v_brk,
     v_Coul = v_brk/10 (written here from its definition, apart from ``step``)."""
-    f_c, v_brk = hyd.seal_coulomb_friction_n, hyd.seal_breakaway_velocity_m_s
-    f_brk = hyd.seal_breakaway_ratio * f_c
+    f_brk = breakaway_ratio * f_c
     v_st = math.sqrt(2.0) * v_brk
     return (math.sqrt(2.0 * math.e) * (f_brk - f_c) * math.exp(-(v / v_st) ** 2) * v / v_st
             + f_c * math.tanh(v / (v_brk / 10.0)))
+
+
+def _frictions(h, m):
+    """The seals' friction (N) over the piston's velocity and the rotor's (N·m) over its speed."""
+    return (lambda v: _dry_friction(h.seal_coulomb_friction_n, h.seal_breakaway_ratio,
+                                    h.seal_breakaway_velocity_m_s, v),
+            lambda w: _dry_friction(m.rotor_coulomb_friction_nm, m.rotor_breakaway_ratio,
+                                    m.rotor_breakaway_velocity_rad_s, w))
 
 
 def _smooth_clamp(x: float, limit: float) -> float:
@@ -170,6 +178,7 @@ def continuous_quarter_car(cfg: SimConfig, variant: Variant, *, method: str = "L
     params = eha_for_vehicle(variant.eha, p, cfg.size_bypass_to_damper)
     drive = EHA(params, cfg.physics_dt, mode="force").drive  # the same gains and limits as the discrete drive
     h, m = params.hydraulic, params.motor
+    seal, rotor = _frictions(h, m)
     area, disp, cap = h.piston_area_m2, h.displacement_m3_per_rad, h.oil_capacitance
     k_flow = h.total_leakage + h.bypass_m3_per_s_pa
     c_bypass = area ** 2 / h.bypass_m3_per_s_pa
@@ -209,10 +218,11 @@ def continuous_quarter_car(cfg: SimConfig, variant: Variant, *, method: str = "L
         e_i = i_ref - i
         u_unsat = drive.kp_i * e_i + int_i + kc * w
         u = _smooth_clamp(u_unsat, drive.u_max)
-        strut = -ks * ext + area * pl - kvp * ext_v - _seal_friction(h, ext_v)
+        strut = -ks * ext + area * pl - kvp * ext_v - seal(ext_v)
         r_now = R * (1.0 + alpha * heat)  # the winding's resistance at its temperature
         return [vs, strut / ms, vw, (-strut + tyre - static_tyre) / mu,
-                (u - r_now * i - kc * w) / L, (ktq * i - kvm * w - disp * pl) / J, (disp * w - area * ext_v - k_flow * pl) / cap,
+                (u - r_now * i - kc * w) / L, (ktq * i - kvm * w - disp * pl - rotor(w)) / J,
+                (disp * w - area * ext_v - k_flow * pl) / cap,
                 drive.ki_i * e_i + (u - u_unsat) / (t_i * drive.kp_i),
                 drive.ki_w * e_w + (i_ref - i_unsat) / (t_w * drive.kp_w),
                 drive.ki_p * e_p + (w_ref - w_unsat) * disp / t_p,

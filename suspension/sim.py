@@ -28,7 +28,7 @@ import numpy as np
 
 from .control import LQR, Controller, design_full_car_lqr, design_lqr
 from .eha import EHA, EHAParams
-from .eha.model import FRICTION_STEP_LIMIT, BusAccount, seal_friction_too_steep
+from .eha.model import BusAccount, check_friction_step as check_law_step, check_rotor_friction
 from .eha.drive import CascadeDrive
 from . import engine as step_engine
 from .engine import CarSetup, FleetRun
@@ -140,7 +140,9 @@ def check_rates(physics_dt: float, controller_hz: float, log_hz: float, eha: EHA
     steps_per("controller_hz", controller_hz, physics_dt)
     steps_per("log_hz", log_hz, physics_dt)
     if eha is not None:
-        CascadeDrive(eha, physics_dt / eha_substeps(eha, physics_dt), "force")
+        eha_dt = physics_dt / eha_substeps(eha, physics_dt)
+        CascadeDrive(eha, eha_dt, "force")
+        check_rotor_friction(eha, eha_dt)
 
 
 # The tyre force is explicit in the state (computed from it at each step's start): its wheel-hop
@@ -152,16 +154,12 @@ def check_friction_step(model: str, vehicle: VehicleParams, physics_dt: float, e
     """Raise ValueError (one line) when the EHA's seal friction is too steep at rest for the physics
     step (s): the strut's force is held over a step, so the friction acts between the body and the
     wheel as an explicit damping of its slope, on their reduced mass (``FRICTION_STEP_LIMIT``)."""
-    hyd = eha.hydraulic
-    if hyd.seal_friction_slope == 0.0:
-        return
     m_u = vehicle.unsprung_mass_kg
     for c in corners(model, vehicle):
         m_s = c.static_load_n / GRAVITY
         reduced = m_s * m_u / (m_s + m_u)
-        if hyd.seal_friction_slope * physics_dt / reduced > FRICTION_STEP_LIMIT:
-            raise ValueError(seal_friction_too_steep(hyd, physics_dt, reduced,
-                                                     f"the {c.name} strut's {reduced:.3g} kg (body and wheel, reduced)"))
+        check_law_step(eha.hydraulic.seal_friction, physics_dt, reduced,
+                       f"the {c.name} strut's {reduced:.3g} kg (body and wheel, reduced)", "seal", "n m/s")
 
 
 def check_tyre_step(model: str, vehicle: VehicleParams, physics_dt: float) -> None:

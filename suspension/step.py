@@ -288,14 +288,15 @@ def bus_step(c, bus, power):
 
 # -- the EHA (eha.model.EHA derives the coefficients) ---------------------------------------------
 @jit
-def seal_friction(c, v):
-    """The seal friction at piston velocity ``v`` (m/s), N, + for v > 0 (it opposes the motion), after
-    Simscape's Translational Friction: √(2e)(F_brk − F_C)·exp(−(v/v_St)²)·v/v_St + F_C·tanh(v/v_Coul)
-    (its viscous part is K_vp); 0 where the cylinder has none, as in the paper."""
-    if c["friction_coulomb"] == 0.0:
+def dry_friction(coulomb, stribeck, per_v_stribeck, per_v_coulomb, v):
+    """A dry friction at velocity ``v``, + for v > 0 (it opposes the motion), after Simscape's
+    Translational and Rotational Friction (``eha.params.FrictionLaw``):
+    √(2e)(F_brk − F_C)·exp(−(v/v_St)²)·v/v_St + F_C·tanh(v/v_Coul), its viscous part being K_vp or
+    K_vm; 0 where there is none (the paper's EHA)."""
+    if coulomb == 0.0:
         return 0.0
-    r = v * c["per_v_stribeck"]
-    return c["friction_stribeck"] * math.exp(-r * r) * r + c["friction_coulomb"] * math.tanh(v * c["per_v_coulomb"])
+    r = v * per_v_stribeck
+    return stribeck * math.exp(-r * r) * r + coulomb * math.tanh(v * per_v_coulomb)
 
 
 @jit
@@ -326,12 +327,14 @@ def eha_step(c, s, command, piston_velocity, piston_position, load_force):
         f_ext = load_force
         if over > 0:
             f_ext += math.copysign(END_STOP_STIFFNESS_N_PER_M * over, position) + END_STOP_DAMPING_N_S_PER_M * velocity
-        friction = seal_friction(c, velocity)
-        exo = f_ext + friction
     else:
         position, velocity, f_ext = piston_position, piston_velocity, 0.0
-        friction = seal_friction(c, velocity)
-        exo = velocity
+    # the seals' friction on the piston and the rotor's, at the step's start, held over it
+    friction = dry_friction(c["seal_coulomb"], c["seal_stribeck"], c["seal_per_v_stribeck"], c["seal_per_v_coulomb"],
+                            velocity)
+    torque_friction = dry_friction(c["rotor_coulomb"], c["rotor_stribeck"], c["rotor_per_v_stribeck"],
+                                   c["rotor_per_v_coulomb"], w0)
+    exo = f_ext + friction if c["bench"] else velocity
     drive_update(c, s, command, i0, w0, p0, position, velocity)
     u = s["voltage"]
     # The winding's resistance above its value at ambient, which the linear core (``ad``) holds: its
@@ -353,6 +356,13 @@ def eha_step(c, s, command, piston_velocity, piston_position, load_force):
     i1 = new0 + bu[0] * u_core + be[0] * exo
     w1 = new1 + bu[1] * u_core + be[1] * exo
     p1 = new2 + bu[2] * u_core + be[2] * exo
+    if torque_friction != 0.0:  # (skipped where the rotor has none: the core's numbers stay its own)
+        bt = c["bd_torque"]
+        i1 += bt[0] * torque_friction
+        w1 += bt[1] * torque_friction
+        p1 += bt[2] * torque_friction
+        new3 += bt[3] * torque_friction
+        new4 += bt[4] * torque_friction
     # Cross-port relief: the oil above the setting is vented, its compression energy lost.
     p_cap = clamp(p1, c["relief_pressure"])
     relief_loss = 0.5 * c["capacitance"] * (p1 * p1 - p_cap * p_cap)
@@ -367,6 +377,7 @@ def eha_step(c, s, command, piston_velocity, piston_position, load_force):
     copper = h * (c["resistance"] + d_r) * (i0 * i0 + i1 * i1)
     s["copper_loss"] += copper
     s["motor_viscous_loss"] += h * c["viscous"] * (w0 * w0 + w1 * w1)
+    s["rotor_friction_loss"] += h * torque_friction * (w0 + w1)
     s["pump_leakage_loss"] += h * c["pump_leakage"] * pp
     s["cylinder_leakage_loss"] += h * c["cylinder_leakage"] * pp
     s["bypass_loss"] += h * c["bypass"] * pp

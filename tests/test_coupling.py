@@ -37,20 +37,28 @@ def test_mujoco_eha_coupling_matches_monolithic_ode(variant):
         assert rise > 5.0 and rise == pytest.approx(ref_rise, rel=2e-3)
 
 
-def test_seal_friction_in_the_car_matches_the_monolithic_ode():
-    """Our step holds the seal friction over a physics step (computed at its start); the reference
-    integrates it inside its ODE. Over 4 s with 300 N Coulomb and a 1.5× breakaway, the two agree
-    within 0.1 % (measured −0.035 % body, +0.017 % travel), while the friction moves the body's RMS
-    +5.5 %."""
+@pytest.mark.parametrize("name, friction", [
+    ("improved", {"seal_coulomb_friction_n": 300.0, "seal_breakaway_ratio": 1.5}),
+    ("baseline", {"seal_coulomb_friction_n": 200.0, "seal_breakaway_ratio": 1.5, "rotor_coulomb_friction_nm": 0.2,
+                  "rotor_breakaway_ratio": 1.5})], ids=["seal", "seal-and-rotor"])
+def test_dry_friction_in_the_car_matches_the_monolithic_ode(name, friction):
+    """Our step holds the seals' and the rotor's friction over a step (computed at its start); the
+    reference integrates them inside its ODE. Over 4 s the two agree within 0.1 % (measured: body
+    −0.035 % and −0.014 %, travel +0.017 % and +0.026 %; the winding's rise +0.11 % and +0.04 %),
+    while the friction moves the body's RMS +5.5 % and +3.0 %."""
     cfg = _cfg()
-    rubbing = Variant("improved", "eha", preset("improved", seal_coulomb_friction_n=300.0, seal_breakaway_ratio=1.5))
+    rubbing = Variant(name, "eha", preset(name, **friction))
     ours = simulate(cfg, rubbing)
     ref = monolithic_quarter_car(cfg, rubbing, rtol=1e-8, atol=1e-10)
-    smooth = simulate(cfg, Variant("improved", "eha", preset("improved")))
+    smooth = simulate(cfg, Variant(name, "eha", preset(name)))
     assert rms(ours["body_accel"]) == pytest.approx(rms(ref["body_accel"]), rel=1e-3)
     assert rms(ours["suspension_travel"]) == pytest.approx(rms(ref["suspension_travel"]), rel=1e-3)
-    assert rms(ours["body_accel"]) > 1.03 * rms(smooth["body_accel"])
+    rise, ref_rise = (np.max(trace) - rubbing.eha.thermal.ambient_c
+                      for trace in (ours["eha_temperature"], ref["winding_temperature"]))
+    assert rise == pytest.approx(ref_rise, rel=2e-3)
+    assert rms(ours["body_accel"]) > 1.02 * rms(smooth["body_accel"])
     assert ours.info["eha_energy_seal_friction_loss_j"] > 100.0
+    assert (ours.info["eha_energy_rotor_friction_loss_j"] > 100.0) == ("rotor_coulomb_friction_nm" in friction)
 
 
 def test_continuous_peer_converges_and_agrees_with_the_discrete_drive():

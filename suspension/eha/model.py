@@ -11,7 +11,8 @@ and, on the bench (``load_mass_kg`` given), the load mass on the piston (Eq. 3):
 
 Sign convention: + piston displacement/velocity = extension; + pressure pushes the piston out;
 the force returned to a strut mount is F = A·p − K_vp·v − F_f(v) on the rod, + = extension, where
-F_f is the seal friction (``step.seal_friction``; none by default, as in the paper).
+F_f is the seals' friction; and J·dω/dt has the rotor's dry friction T_f(ω) too. Both are
+``step.dry_friction``, held over a step from its start velocity, none by default (the paper's).
 
 The arithmetic of a step lives in ``step`` (shared with the vehicle runs); this module builds the
 coefficients and reads the state. Between drive ticks the inputs (phase voltage U and piston velocity or external force) are held,
@@ -31,11 +32,12 @@ import numpy as np
 from scipy.linalg import expm
 
 from .drive import CascadeDrive
-from .params import EHAParams
+from .params import EHAParams, FrictionLaw
 
-# The seal friction is computed from the velocity at a step's start, so near rest it acts as a
-# damping of its slope (``HydraulicParams.seal_friction_slope``), integrated explicitly: smooth (no
-# chatter through rest) while slope·dt/m stays at most this, as the tyre's damping (``sim``).
+# A dry friction (the seals', the rotor's) is computed from the velocity at a step's start and held
+# over it, so near rest it acts as a damping of its slope (``FrictionLaw.slope_at_rest``), integrated
+# explicitly: smooth (no chatter through rest) while slope·dt/m stays at most this, as the tyre's
+# damping (``sim``).
 FRICTION_STEP_LIMIT = 0.5
 SPEED_LIMIT_FRACTION = 0.99  # |ω| at or above this share of the speed limit counts as "at the speed limit"
 
@@ -64,15 +66,28 @@ def continuous_matrices(params: EHAParams, load_mass_kg: float | None = None) ->
     return a, b
 
 
-def seal_friction_too_steep(hyd, dt: float, mass_kg: float, what: str) -> str:
-    """The one-line refusal of a seal friction too steep at rest for a step of ``dt`` (s) moving
-    ``mass_kg`` (``FRICTION_STEP_LIMIT``), naming the field to change and its allowed range."""
-    slope = hyd.seal_friction_slope
-    v_min = hyd.seal_breakaway_velocity_m_s * slope * dt / (mass_kg * FRICTION_STEP_LIMIT)
-    return (f"eha.seal_breakaway_velocity_m_s = {hyd.seal_breakaway_velocity_m_s:g} m/s makes the seal friction "
-            f"(seal_coulomb_friction_n = {hyd.seal_coulomb_friction_n:g} N) too steep at rest for a {dt:g} s step on "
-            f"{what}: slope·dt/m = {slope * dt / mass_kg:.3g} > {FRICTION_STEP_LIMIT:g}; allowed: "
-            f"seal_breakaway_velocity_m_s >= {v_min:.3g} m/s, a smaller friction force, or a smaller step")
+def check_friction_step(law: FrictionLaw, dt: float, inertia: float, what: str, prefix: str, units: str) -> None:
+    """Raise ValueError (one line, naming the field to change and its allowed range) when ``law`` is
+    too steep at rest for a step of ``dt`` (s) on ``inertia`` (kg or kg·m², ``what`` it is):
+    ``FRICTION_STEP_LIMIT``. ``prefix``: the parameters' (``seal``, ``rotor``); ``units``: of the
+    Coulomb friction and the velocity (``"n m/s"``, ``"nm rad/s"``)."""
+    ratio = law.slope_at_rest * dt / inertia
+    if ratio <= FRICTION_STEP_LIMIT:
+        return
+    force_unit, velocity_unit = units.split()
+    velocity = f"{prefix}_breakaway_velocity_{velocity_unit.replace('/', '_')}"
+    v_min = law.breakaway_velocity * ratio / FRICTION_STEP_LIMIT
+    raise ValueError(f"eha.{velocity} = {law.breakaway_velocity:g} {velocity_unit} makes the {prefix} friction "
+                     f"({prefix}_coulomb_friction_{force_unit} = {law.coulomb:g}) too steep at rest for a {dt:g} s "
+                     f"step on {what}: slope·dt/inertia = {ratio:.3g} > {FRICTION_STEP_LIMIT:g}; allowed: {velocity} "
+                     f">= {v_min:.3g} {velocity_unit}, a smaller friction, or a smaller step")
+
+
+def check_rotor_friction(params: EHAParams, dt: float) -> None:
+    """The rotor's dry friction must fit the EHA step ``dt`` (s) on its inertia (``check_friction_step``)."""
+    mot = params.motor
+    check_friction_step(mot.rotor_friction, dt, mot.inertia, f"the {mot.inertia:.3g} kg·m² rotor", "rotor",
+                        "nm rad/s")
 
 
 def zoh(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -97,6 +112,7 @@ class EnergyAccount:
     relief_loss: float = 0.0
     piston_damping_loss: float = 0.0
     seal_friction_loss: float = 0.0
+    rotor_friction_loss: float = 0.0
     mechanical_work_out: float = 0.0
     stored_initial: float = 0.0
     stored_final: float = 0.0
@@ -109,19 +125,21 @@ class EnergyAccount:
     def residual(self) -> float:
         return (self.electrical_in - self.copper_loss - self.motor_viscous_loss - self.pump_leakage_loss
                 - self.cylinder_leakage_loss - self.bypass_loss - self.relief_loss - self.piston_damping_loss
-                - self.seal_friction_loss - self.mechanical_work_out - self.stored_change)
+                - self.seal_friction_loss - self.rotor_friction_loss - self.mechanical_work_out - self.stored_change)
 
     @property
     def residual_fraction(self) -> float:
         """|residual| over the larger of |electrical in| and the total throughput of losses and work."""
         scale = max(abs(self.electrical_in), self.copper_loss + self.motor_viscous_loss + self.pump_leakage_loss
                     + self.cylinder_leakage_loss + self.bypass_loss + self.relief_loss
-                    + self.piston_damping_loss + self.seal_friction_loss + abs(self.mechanical_work_out), 1e-300)
+                    + self.piston_damping_loss + self.seal_friction_loss + self.rotor_friction_loss
+                    + abs(self.mechanical_work_out), 1e-300)
         return abs(self.residual) / scale
 
     def as_dict(self) -> dict[str, float]:
         names = ("electrical_in", "copper_loss", "motor_viscous_loss", "pump_leakage_loss", "cylinder_leakage_loss",
-                 "bypass_loss", "relief_loss", "piston_damping_loss", "seal_friction_loss", "mechanical_work_out")
+                 "bypass_loss", "relief_loss", "piston_damping_loss", "seal_friction_loss",
+                 "rotor_friction_loss", "mechanical_work_out")
         out = {f"{n}_j": getattr(self, n) for n in names}
         out["stored_change_j"] = self.stored_change
         out["residual_j"] = self.residual
@@ -203,9 +221,10 @@ class EHA:
             raise ValueError(f"EHA step dt must be > 0 s, got {dt!r}")
         if load_mass_kg is not None and not load_mass_kg > 0:
             raise ValueError(f"load_mass_kg must be > 0 kg, got {load_mass_kg!r}")
-        hyd = params.hydraulic
-        if load_mass_kg is not None and hyd.seal_friction_slope * dt / load_mass_kg > FRICTION_STEP_LIMIT:
-            raise ValueError(seal_friction_too_steep(hyd, dt, load_mass_kg, f"a {load_mass_kg:g} kg bench load"))
+        if load_mass_kg is not None:
+            check_friction_step(params.hydraulic.seal_friction, dt, load_mass_kg, f"a {load_mass_kg:g} kg bench load",
+                                "seal", "n m/s")
+        check_rotor_friction(params, dt)
         self.params = params
         self.dt = dt
         self.bench = load_mass_kg is not None
@@ -218,6 +237,11 @@ class EHA:
         c = self.coef[0]
         n = ad.shape[0]
         c["ad"][:n, :n], c["bd_voltage"][:n], c["bd_external"][:n] = ad, bd[:, 0], bd[:, 1]
+        # The rotor's friction torque, held over the step, is a third input (its own ZOH, so the
+        # others' coefficients are those of the core without it, to the bit).
+        torque_input = np.zeros((n, 1))
+        torque_input[1, 0] = -1.0 / params.motor.inertia
+        c["bd_torque"][:n] = zoh(a, torque_input, dt)[1][:, 0]
         values = dict(
             n_states=n, bench=int(self.bench), load_mass=load_mass_kg or 0.0, stroke=hyd.stroke_half_m, dt=dt,
             resistance=mot.resistance_ohm, inductance=mot.inductance_h, inertia=mot.inertia,
@@ -226,9 +250,11 @@ class EHA:
             displacement=hyd.displacement_m3_per_rad, capacitance=hyd.oil_capacitance,
             pump_leakage=hyd.pump_leakage_m3_per_s_pa, cylinder_leakage=hyd.cylinder_leakage_m3_per_s_pa,
             bypass=hyd.bypass_m3_per_s_pa, leak_total=d.leak_total, piston_damping=hyd.piston_damping_n_s_per_m,
-            relief_pressure=hyd.relief_pressure, friction_coulomb=hyd.seal_coulomb_friction_n,
-            friction_stribeck=hyd.seal_stribeck_gain, per_v_stribeck=1.0 / hyd.seal_stribeck_velocity,
-            per_v_coulomb=1.0 / hyd.seal_coulomb_velocity,
+            relief_pressure=hyd.relief_pressure,
+            **{f"{part}_{key}": value for part, law in (("seal", hyd.seal_friction), ("rotor", mot.rotor_friction))
+               for key, value in (("coulomb", law.coulomb), ("stribeck", law.stribeck_gain),
+                                  ("per_v_stribeck", 1.0 / law.stribeck_velocity),
+                                  ("per_v_coulomb", 1.0 / law.coulomb_velocity))},
             thermal_decay=math.exp(-dt / (th.resistance_k_per_w * th.capacitance_j_per_k)),
             thermal_resistance=th.resistance_k_per_w, ambient=th.ambient_c,
             resistance_rise_per_k=params.resistance_rise_per_k,

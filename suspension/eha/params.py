@@ -32,6 +32,47 @@ def _require_non_negative(obj: object, *names: str) -> None:
             raise ParameterError(f"{type(obj).__name__}.{name} must be a finite number >= 0, got {value!r}")
 
 
+def _require_breakaway_ratio(obj: object, name: str) -> None:
+    value = getattr(obj, name)
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 1.0):
+        raise ParameterError(f"{type(obj).__name__}.{name} (breakaway over Coulomb friction) must be a finite "
+                             f"number >= 1, got {value!r}")
+
+
+@dataclass(frozen=True)
+class FrictionLaw:
+    """A dry friction in the form of Simscape's Translational and Rotational Friction blocks, without
+    their viscous part: F = √(2e)·(F_brk − F_C)·exp(−(v/v_St)²)·v/v_St + F_C·tanh(v/v_Coul),
+    v_St = √2·v_brk, v_Coul = v_brk/10 (``step.dry_friction`` evaluates it). ``coulomb``: F_C (N or
+    N·m); ``breakaway_ratio``: F_brk/F_C; ``breakaway_velocity``: v_brk (m/s or rad/s), where the
+    Stribeck peak and so the breakaway force lie."""
+
+    coulomb: float
+    breakaway_ratio: float
+    breakaway_velocity: float
+
+    @property
+    def coulomb_velocity(self) -> float:
+        """v_Coul = v_brk/10: the tanh reaches 76 % of the Coulomb friction here."""
+        return self.breakaway_velocity / 10.0
+
+    @property
+    def stribeck_velocity(self) -> float:
+        """v_St = √2·v_brk: the Stribeck term peaks at v_brk, where the friction is the breakaway force."""
+        return math.sqrt(2.0) * self.breakaway_velocity
+
+    @property
+    def stribeck_gain(self) -> float:
+        """√(2e)·(F_brk − F_C): the Stribeck term's factor."""
+        return math.sqrt(2.0 * math.e) * (self.breakaway_ratio - 1.0) * self.coulomb
+
+    @property
+    def slope_at_rest(self) -> float:
+        """The steepest slope, dF/dv at rest: √(2e)(F_brk − F_C)/v_St + F_C/v_Coul. A friction computed
+        at a step's start acts as this much damping, integrated explicitly."""
+        return self.stribeck_gain / self.stribeck_velocity + self.coulomb / self.coulomb_velocity
+
+
 @dataclass(frozen=True)
 class HydraulicParams:
     """Pump, cylinder and valve block (Table 1; valve block after Fig. 1)."""
@@ -63,10 +104,7 @@ class HydraulicParams:
         _require_non_negative(self, "pump_leakage_m3_per_s_pa", "cylinder_leakage_m3_per_s_pa",
                               "piston_damping_n_s_per_m", "bypass_m3_per_s_pa", "vapour_pressure_pa",
                               "seal_coulomb_friction_n")
-        if not (isinstance(self.seal_breakaway_ratio, (int, float)) and math.isfinite(self.seal_breakaway_ratio)
-                and self.seal_breakaway_ratio >= 1.0):
-            raise ParameterError(f"HydraulicParams.seal_breakaway_ratio (breakaway over Coulomb force) must be a "
-                                 f"finite number >= 1, got {self.seal_breakaway_ratio!r}")
+        _require_breakaway_ratio(self, "seal_breakaway_ratio")
         if self.relief_pressure_pa is not None:
             _require_positive(self, "relief_pressure_pa")
         if self.reservoir_pressure_pa <= self.vapour_pressure_pa:
@@ -80,25 +118,9 @@ class HydraulicParams:
         return self.relief_pressure_pa if self.relief_pressure_pa is not None else self.max_force_n / self.piston_area_m2
 
     @property
-    def seal_coulomb_velocity(self) -> float:
-        """v_Coul = v_brk/10, m/s: the friction's tanh reaches 76 % of the Coulomb force here."""
-        return self.seal_breakaway_velocity_m_s / 10.0
-
-    @property
-    def seal_stribeck_velocity(self) -> float:
-        """v_St = √2·v_brk, m/s: the Stribeck term peaks at v_brk, where the friction is the breakaway force."""
-        return math.sqrt(2.0) * self.seal_breakaway_velocity_m_s
-
-    @property
-    def seal_stribeck_gain(self) -> float:
-        """√(2e)·(F_brk − F_C), N: the Stribeck term's factor."""
-        return math.sqrt(2.0 * math.e) * (self.seal_breakaway_ratio - 1.0) * self.seal_coulomb_friction_n
-
-    @property
-    def seal_friction_slope(self) -> float:
-        """The seal friction's steepest slope, dF/dv at rest, N·s/m: √(2e)(F_brk − F_C)/v_St + F_C/v_Coul.
-        A force computed at a step's start acts as this much damping, integrated explicitly."""
-        return self.seal_stribeck_gain / self.seal_stribeck_velocity + self.seal_coulomb_friction_n / self.seal_coulomb_velocity
+    def seal_friction(self) -> FrictionLaw:
+        """The seals' friction on the piston (N, over its velocity in m/s)."""
+        return FrictionLaw(self.seal_coulomb_friction_n, self.seal_breakaway_ratio, self.seal_breakaway_velocity_m_s)
 
     @property
     def total_leakage(self) -> float:
@@ -130,6 +152,13 @@ class MotorParams:
     pump_inertia_kg_m2: float = 3.24e-4
     inertia_scale: float = 1.0  # multiplies both rotor inertias (Section 4.1: 0.7, 0.46)
     viscous_nm_s_per_rad: float = 4.2e-4
+    # Dry friction of the motor's and the pump's rotor (bearings, shaft seal, the pump's sliding
+    # parts), in the form of Simscape's Rotational Friction: 0 N·m = the paper's viscous-only rotor
+    # (K_vm). The breakaway speed is 1 rad/s (Simscape's default is 0.1): the friction is held over
+    # an EHA step, and 0.1 rad/s would make 0.02 N·m too steep for the light rotor's 0.2 ms step.
+    rotor_coulomb_friction_nm: float = 0.0
+    rotor_breakaway_ratio: float = 1.0  # >= 1; 1 = no Stribeck peak
+    rotor_breakaway_velocity_rad_s: float = 1.0
     peak_torque_nm: float = 10.0
     max_speed_rad_s: float = 10_000 * RPM
     max_power_w: float = 10_000.0
@@ -138,8 +167,16 @@ class MotorParams:
     def __post_init__(self) -> None:
         _require_positive(self, "resistance_ohm", "inductance_h", "back_emf_v_s_per_rad",
                           "torque_constant_nm_per_a", "motor_inertia_kg_m2", "inertia_scale",
-                          "peak_torque_nm", "max_speed_rad_s", "max_power_w", "bus_voltage_v")
-        _require_non_negative(self, "pump_inertia_kg_m2", "viscous_nm_s_per_rad")
+                          "peak_torque_nm", "max_speed_rad_s", "max_power_w", "bus_voltage_v",
+                          "rotor_breakaway_velocity_rad_s")
+        _require_non_negative(self, "pump_inertia_kg_m2", "viscous_nm_s_per_rad", "rotor_coulomb_friction_nm")
+        _require_breakaway_ratio(self, "rotor_breakaway_ratio")
+
+    @property
+    def rotor_friction(self) -> FrictionLaw:
+        """The rotor's dry friction (N·m, over its speed in rad/s)."""
+        return FrictionLaw(self.rotor_coulomb_friction_nm, self.rotor_breakaway_ratio,
+                           self.rotor_breakaway_velocity_rad_s)
 
     @property
     def inertia(self) -> float:

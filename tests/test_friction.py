@@ -1,5 +1,6 @@
-"""The cylinder's seal friction (``HydraulicParams.seal_*``): Simscape's law, Den Hartog's
-dissipation, the energy balance, the explicit step's bound, and the paper's default of none."""
+"""The dry frictions of the seals (``HydraulicParams.seal_*``) and of the rotor (``MotorParams.rotor_*``):
+Simscape's law, Den Hartog's dissipation, the rotor's torque balance, the energy balance, the
+explicit step's bound, and the paper's default of none."""
 
 import math
 
@@ -78,7 +79,7 @@ def test_a_friction_too_steep_for_the_step_is_refused_naming_the_field(tmp_path,
     """The friction is computed at a step's start: near rest it acts as an explicit damping of its
     slope, which must stay within 0.5·m/dt (no chatter through rest), on the bench and in the car."""
     hyd = preset("improved", seal_coulomb_friction_n=200.0, seal_breakaway_velocity_m_s=0.001).hydraulic
-    assert hyd.seal_friction_slope == pytest.approx(200.0 / 1e-4)
+    assert hyd.seal_friction.slope_at_rest == pytest.approx(200.0 / 1e-4)
     with pytest.raises(ValueError, match="seal_breakaway_velocity_m_s >= 0.8 m/s"):
         EHA(preset("improved", seal_coulomb_friction_n=200.0, seal_breakaway_velocity_m_s=0.001), DT,
             mode="position", load_mass_kg=1.0)
@@ -95,7 +96,9 @@ def test_a_friction_too_steep_for_the_step_is_refused_naming_the_field(tmp_path,
 
 @pytest.mark.parametrize("key, value, needle", [
     ("seal_coulomb_friction_n", -1.0, ">= 0"), ("seal_breakaway_ratio", 0.9, ">= 1"),
-    ("seal_breakaway_velocity_m_s", 0.0, "> 0"), ("seal_coulomb_friction_n", math.inf, "finite")])
+    ("seal_breakaway_velocity_m_s", 0.0, "> 0"), ("seal_coulomb_friction_n", math.inf, "finite"),
+    ("rotor_coulomb_friction_nm", -0.1, ">= 0"), ("rotor_breakaway_ratio", 0.5, ">= 1"),
+    ("rotor_breakaway_velocity_rad_s", -1.0, "> 0")])
 def test_bad_friction_parameters_are_refused(key, value, needle):
     with pytest.raises(ParameterError, match=needle):
         preset("improved", **{key: value})
@@ -105,8 +108,42 @@ def test_the_paper_s_cylinder_has_no_seal_friction():
     """The paper's cylinder is viscous only (K_vp): the default friction is none, so the shipped
     figures are the paper's model."""
     hyd = preset("baseline").hydraulic
-    assert hyd.seal_coulomb_friction_n == 0.0 and hyd.seal_friction_slope == 0.0
+    assert hyd.seal_coulomb_friction_n == 0.0 and hyd.seal_friction.slope_at_rest == 0.0
+    assert preset("baseline").motor.rotor_friction.slope_at_rest == 0.0
     eha = _strut()
     for k in range(100):
         eha.step(800.0, piston_velocity=0.1 * np.sin(k / 10.0))
-    assert eha.energy.seal_friction_loss == 0.0
+    assert eha.energy.seal_friction_loss == 0.0 and eha.energy.rotor_friction_loss == 0.0
+
+
+def test_the_rotor_friction_takes_its_torque_from_the_motor_at_rest():
+    """A strut held still under a constant force demand: the pump turns only to feed the leakage, and
+    in steady state the motor's torque K_t·i balances K_vm·ω + D·p + T_f(ω), T_f the rotor's friction
+    at that speed (Simscape's law, evaluated here apart from the step): the current rises by T_f/K_t."""
+    law = dict(rotor_coulomb_friction_nm=0.1, rotor_breakaway_ratio=1.5)
+    plain, rubbing = _strut(), _strut(**law)
+    for eha in (plain, rubbing):
+        for _ in range(int(round(3.0 / DT))):
+            eha.step(5000.0, piston_velocity=0.0)
+    mot, hyd = rubbing.params.motor, rubbing.params.hydraulic
+    w, p, i = rubbing.speed, rubbing.pressure, rubbing.current
+    assert w > 0.5  # the leakage's flow at this pressure, within the Stribeck peak
+    v_st, v_c = math.sqrt(2.0) * 1.0, 1.0 / 10
+    t_f = math.sqrt(2 * math.e) * 0.05 * math.exp(-(w / v_st) ** 2) * w / v_st + 0.1 * math.tanh(w / v_c)
+    torque = mot.torque_constant_nm_per_a * i
+    assert torque == pytest.approx(mot.viscous_nm_s_per_rad * w + hyd.displacement_m3_per_rad * p + t_f, rel=1e-6)
+    assert (i - plain.current) * mot.torque_constant_nm_per_a == pytest.approx(t_f, rel=1e-3)
+    assert rubbing.energy.rotor_friction_loss > 0.0 and rubbing.energy.residual_fraction < 1e-3
+
+
+def test_a_rotor_friction_too_steep_for_the_eha_step_is_refused_naming_the_field():
+    """On the 0.2 ms EHA step at the default 1 rad/s breakaway speed, the improved EHA's light rotor
+    (5.52e-4 kg·m²) takes at most 0.138 N·m, the baseline's (1.2e-3) 0.3 N·m."""
+    sc.load("iso8608_c_72kmh", ["eha.rotor_coulomb_friction_nm=0.13"])
+    with pytest.raises(sc.ScenarioError, match=r"eha\.rotor_breakaway_velocity_rad_s = 1 rad/s makes the rotor "
+                                               r"friction .* on the 0\.000552 kg·m² rotor: .* allowed: "
+                                               r"rotor_breakaway_velocity_rad_s >= 1\.45 rad/s"):
+        sc.load("iso8608_c_72kmh", ["eha.rotor_coulomb_friction_nm=0.2"])
+    sc.load("iso8608_c_72kmh", ["eha.rotor_coulomb_friction_nm=0.2", "variants=[passive,baseline]", "expect=[]"])
+    with pytest.raises(ValueError, match="rotor_breakaway_velocity_rad_s >= 3.62 rad/s"):
+        EHA(preset("improved", rotor_coulomb_friction_nm=0.5), DT)
