@@ -246,10 +246,10 @@ CORNER_WORST = ("suspension_travel_rms", "suspension_travel_max", "end_stop_time
                 "motor_current_peak_a", "motor_current_rms_a", "current_limit_time_fraction",
                 "speed_limit_time_fraction", "speed_reference_clamped_fraction", "pressure_peak_pa",
                 "relief_active_fraction", "winding_temperature_peak_c", "derated_time_fraction")
-CORNER_SUMMED = ("energy_electrical_j", "energy_regenerated_j")
+CORNER_SUMMED = ("energy_electrical_j", "energy_regenerated_j", "inverter_loss_j")
 # An actuator's electrical figures. The ideal actuator has no electrical model: its 0 is no energy
 # cost, so tables show "–" and the sweep report's Pareto front leaves it out (its metrics keep 0.0).
-ELECTRICAL = ("energy_electrical_j", "energy_regenerated_j", "power_mean_w", "power_peak_w")
+ELECTRICAL = ("energy_electrical_j", "energy_regenerated_j", "power_mean_w", "power_peak_w", "inverter_loss_j")
 
 
 def priced(kind: str, key: str) -> bool:
@@ -270,6 +270,7 @@ def motor_metrics(m: Motor) -> dict[str, float]:
     d, kt = m.duty, m.torque_constant_nm_per_a
     current_rms = math.sqrt(d.current_sq / d.steps)
     return {"energy_electrical_j": m.energy.electrical_in, "energy_regenerated_j": d.regenerated,
+            "inverter_loss_j": d.inverter_loss,
             "power_peak_w": d.power_peak,
             "motor_torque_peak_nm": kt * d.current_peak, "motor_torque_rms_nm": kt * current_rms,
             "motor_current_peak_a": d.current_peak, "motor_current_rms_a": current_rms,

@@ -228,7 +228,8 @@ def drive_update(c, s, command, current, speed, pressure, position, velocity):
         s["next_current"] = tick + c["ratio_current"]
         error = s["i_ref"] - current
         u_unsat = c["kp_i"] * error + s["int_i"] + c["back_emf"] * speed
-        u = clamp(u_unsat, s["voltage_limit"])  # the bus voltage now (``bus_step``)
+        # the bus voltage now (``bus_step``), less the inverter's drop at this current
+        u = clamp(u_unsat, s["voltage_limit"] - c["inverter_drop"] - c["inverter_resistance"] * abs(current))
         saturated = u != u_unsat
         s["sat_voltage"] = 1.0 if saturated else 0.0
         free = not (saturated and error * u_unsat > 0)
@@ -399,6 +400,11 @@ def eha_step(c, s, command, piston_velocity, piston_position, load_force):
     steady = c["ambient"] + (copper * c["per_dt"]) * c["thermal_resistance"]
     s["temperature"] = steady + (s["temperature"] - steady) * c["thermal_decay"]
     s["step_power"] = step_energy * c["per_dt"]
+    if c["inverter"]:  # its two conducting devices' drop and resistance, and one device's switching
+        i_mean = 0.5 * (abs(i0) + abs(i1))
+        s["inverter_power"] = (c["inverter_drop"] * i_mean + c["inverter_resistance"] * 0.5 * (i0 * i0 + i1 * i1)
+                               + c["inverter_switching"] * s["voltage_limit"] * i_mean)
+        s["duty_inverter_loss"] += s["inverter_power"] * c["dt"]
     s["duty_steps"] += 1.0
     s["duty_current_sq"] += i1 * i1
     s["duty_current_peak"] = max(s["duty_current_peak"], abs(i1))
@@ -430,7 +436,7 @@ def bench_run(coef, state, bus, command, load_force, out):
     for k in range(command.shape[0]):
         s["voltage_limit"] = bus[0]["voltage"]
         eha_step(c, s, command[k], 0.0, 0.0, load_force[k])
-        bus_step(c, bus[0], s["step_power"])
+        bus_step(c, bus[0], s["step_power"] + s["inverter_power"])
         x = s["x"]
         out[0, k] = x[3]
         out[1, k] = x[0]
@@ -622,7 +628,7 @@ def actuate(qpos, qvel, qacc, car, cs, coef, eha, bus):
                 vs = velocity + accel * ts
                 forces[k] += eha_step(coef[k], eha[k], demand[k] - car["c_bypass"][k] * vs, vs,
                                       travel + (velocity + 0.5 * accel * ts) * ts, 0.0)
-                power += eha[k]["step_power"]
+                power += eha[k]["step_power"] + eha[k]["inverter_power"]
             if power > cs["power_peak"]:  # the motors share one bus: the car's peak is of their sum
                 cs["power_peak"] = power
             bus_step(coef[0], bus, power)

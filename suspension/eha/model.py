@@ -200,6 +200,7 @@ class DutyAccount:
     relief_steps: float = 0.0  # the relief valve vents oil
     temperature_peak: float = -math.inf  # °C
     derated_steps: float = 0.0  # the thermal derating holds the current limit below the drive's own
+    inverter_loss: float = 0.0  # J, the inverter's conduction and switching losses (drawn from the bus)
 
 
 class EHA:
@@ -251,6 +252,12 @@ class EHA:
             pump_leakage=hyd.pump_leakage_m3_per_s_pa, cylinder_leakage=hyd.cylinder_leakage_m3_per_s_pa,
             bypass=hyd.bypass_m3_per_s_pa, leak_total=d.leak_total, piston_damping=hyd.piston_damping_n_s_per_m,
             relief_pressure=hyd.relief_pressure,
+            # a BLDC's current flows through two of the bridge's devices at a time; one of them switches
+            inverter=int(params.drive.inverter_threshold_v > 0 or params.drive.inverter_resistance_ohm > 0
+                         or params.drive.inverter_switching_time_s > 0),
+            inverter_drop=2.0 * params.drive.inverter_threshold_v,
+            inverter_resistance=2.0 * params.drive.inverter_resistance_ohm,
+            inverter_switching=0.5 * params.drive.inverter_switching_time_s * params.drive.pwm_hz,
             **{f"{part}_{key}": value for part, law in (("seal", hyd.seal_friction), ("rotor", mot.rotor_friction))
                for key, value in (("coulomb", law.coulomb), ("stribeck", law.stribeck_gain),
                                   ("per_v_stribeck", 1.0 / law.stribeck_velocity),

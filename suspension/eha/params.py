@@ -275,11 +275,22 @@ class DriveParams:
     pressure_feedback_m3_per_s_pa: float = 8.0e-11  # position mode: damps the oil-column resonance
     inertia_feedforward: float = 1.0  # share of J·dω_ref/dt fed to the current reference
     load_torque_feedforward: float = 0.0  # share of D·p fed to the current reference
+    # The inverter between the bus and the motor: each device a threshold voltage and a slope
+    # resistance (conduction), and hard switching of t_rise + t_fall once per PWM period. 0 = the
+    # paper's model, whose electrical power is the motor's, at its terminals.
+    inverter_threshold_v: float = 0.0
+    inverter_resistance_ohm: float = 0.0
+    inverter_switching_time_s: float = 0.0
+    pwm_hz: float = 20_000.0
 
     def __post_init__(self) -> None:
         _require_positive(self, "current_loop_hz", "speed_loop_hz", "outer_loop_hz", "current_bandwidth_hz",
                           "speed_bandwidth_hz", "tuned_inertia_kg_m2", "position_bandwidth_hz",
-                          "pressure_bandwidth_hz")
+                          "pressure_bandwidth_hz", "pwm_hz")
+        _require_non_negative(self, "inverter_threshold_v", "inverter_resistance_ohm", "inverter_switching_time_s")
+        if self.inverter_switching_time_s * self.pwm_hz >= 1.0:
+            raise ParameterError(f"DriveParams.inverter_switching_time_s ({self.inverter_switching_time_s:g} s) must be "
+                                 f"shorter than a PWM period (1/pwm_hz = {1.0 / self.pwm_hz:g} s)")
         _require_non_negative(self, "speed_integral_ratio", "position_integral_per_s",
                               "position_velocity_feedforward", "pressure_integral_per_s",
                               "pressure_feedback_m3_per_s_pa", "braking_torque_fraction", "inertia_feedforward", "load_torque_feedforward")
