@@ -332,7 +332,8 @@ TABLE_ROWS = [("body_accel_rms", "body accel RMS", "m/s²", 1), ("body_accel_wk_
               ("speed_limit_time_fraction", "time at speed limit", "%", 100),
               ("winding_temperature_peak_c", "peak winding temp.", "°C", 1),
               ("derated_time_fraction", "time derated (thermal)", "%", 100),
-              ("bus_voltage_min_v", "lowest bus voltage", "V", 1)]
+              ("bus_voltage_min_v", "lowest bus voltage", "V", 1), ("inverter_loss_j", "inverter loss", "kJ", 1e-3)]
+SHOWN_WHERE_NONZERO = {"inverter_loss_j"}  # a part the paper's EHA has none of: its row only where it is set
 
 
 def _print_table(name: str, metrics: dict[str, dict[str, float]]) -> None:
@@ -345,6 +346,8 @@ def _print_table(name: str, metrics: dict[str, dict[str, float]]) -> None:
     print(f"{'metric':26s}{'unit':>9s}" + "".join(f"{n:>18s}" for n in names))
     for key, label, unit, scale in TABLE_ROWS:
         if not any(key in m for m in metrics.values()):
+            continue
+        if key in SHOWN_WHERE_NONZERO and not any(m.get(key) for m in metrics.values()):
             continue
         cells = []
         for n in names:

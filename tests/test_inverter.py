@@ -71,3 +71,15 @@ def test_the_phase_voltage_stops_the_inverters_drop_short_of_the_bus():
 def test_bad_inverter_parameters_are_refused_naming_the_field(key, value, needle):
     with pytest.raises(ParameterError, match=needle):
         preset("improved", **{key: value})
+
+
+def test_the_comparison_table_shows_the_inverter_only_where_it_is_set(capsys):
+    from suspension.cli import main
+
+    base = ["compare", "iso8608_c_72kmh", "--variants", "passive,improved", "--set", "duration_s=0.5",
+            "--set", "expect=[]"]  # the scenario's expect: block is written for 60 s
+    assert main(base) == 0
+    assert "inverter loss" not in capsys.readouterr().out
+    assert main([*base, "--set", "eha.inverter_threshold_v=1.2"]) == 0
+    row = next(line for line in capsys.readouterr().out.splitlines() if line.startswith("inverter loss"))
+    assert float(row.split()[-1]) > 0.0
