@@ -18,7 +18,8 @@ def _floats(metrics):
 
 
 def _mixed_fleet(name, sets):
-    """Cars that differ in every per-car input: vehicle, controller type and gains, actuator, road, speed."""
+    """Cars that differ in every per-car input: vehicle, controller type and gains, actuator (one with dry
+    friction and an inverter), road, speed."""
     spec, _ = sc.load(name, sets)
     cfg = sc.build_config(spec)
     other_road = sc.build_road(sc.load(name, [*sets, "road.seed=9"])[0]) if spec.road.type != "bump" else cfg.road
@@ -28,7 +29,8 @@ def _mixed_fleet(name, sets):
         (replace(cfg, road=other_road, controller=Groundhook(7e3)), Variant("improved", "eha", preset("improved"))),
         (replace(cfg, vehicle=replace(p, sprung_mass_kg=1600.0, spring_stiffness_n_per_m=1.3e5),
                  controller=Hybrid(1.5e4, 8e3, 0.6)),
-         Variant("mid", "eha", preset("baseline", inertia_scale=0.7, peak_torque_nm=15.0))),
+         Variant("mid", "eha", preset("baseline", inertia_scale=0.7, peak_torque_nm=15.0, seal_coulomb_friction_n=200.0,
+                                      rotor_coulomb_friction_nm=0.05, inverter_threshold_v=1.2))),
         (replace(cfg, controller=LQR(), speed_m_s=cfg.speed_m_s * 0.8), Variant("ideal", "ideal")),
         (replace(cfg, vehicle=replace(p, damping_n_s_per_m=6e3), controller=Skyhook(1e4)),
          Variant("passive", "passive")),
