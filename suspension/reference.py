@@ -204,7 +204,8 @@ def continuous_quarter_car(cfg: SimConfig, variant: Variant, *, method: str = "L
         ext, ext_v = zs - zw, vs - vw
         # skyhook + the damper's law, tracked as a load pressure with flow feed-forward
         command = -c_sky * vs - c_bypass * ext_v
-        p_ref = _smooth_clamp((command + kvp * ext_v) / area, drive.p_relief)
+        p_ref = _smooth_clamp((command + kvp * ext_v + params.drive.seal_friction_feedforward * seal(ext_v)) / area,
+                              drive.p_relief)
         e_p = p_ref - pl
         flow = area * ext_v + k_flow * p_ref + drive.kp_p * e_p + int_p
         w_unsat = flow / disp

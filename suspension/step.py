@@ -162,10 +162,11 @@ def comfort_block(sos, state, a, aw, tail, window, stats):
 
 # -- the drive (eha.drive.CascadeDrive derives the gains) -----------------------------------------
 @jit
-def drive_update(c, s, command, current, speed, pressure, position, velocity):
+def drive_update(c, s, command, current, speed, pressure, position, velocity, friction):
     """Advance the loops due at this tick (outer ⊃ speed ⊃ current, PI with clamping anti-windup)
     and set ``s["voltage"]``, the phase voltage U (V). ``command``: force demand (N, force mode)
-    or piston position (m, position mode)."""
+    or piston position (m, position mode); ``friction``: the seals' friction at ``velocity`` (N),
+    of which force mode feeds ``ff_friction`` forward."""
     # A loop runs at every ratio-th tick; counters rather than tick % ratio, a division per loop.
     tick = s["tick"]
     if tick == s["next_outer"]:
@@ -178,7 +179,8 @@ def drive_update(c, s, command, current, speed, pressure, position, velocity):
                     + (c["leak_total"] - c["k_pf"]) * pressure)
             gain_i = c["ki_x"]
         else:  # force mode: a load-pressure reference with flow feed-forward
-            p_ref = clamp((command + c["piston_damping"] * velocity) * c["per_piston_area"], c["relief_pressure"])
+            demand = command + c["piston_damping"] * velocity + c["ff_friction"] * friction
+            p_ref = clamp(demand * c["per_piston_area"], c["relief_pressure"])
             if c["derating"]:  # saturation-aware: no more pressure than the present current limit holds
                 p_ref = clamp(p_ref, c["torque_constant"] * s["i_limit"] * c["per_displacement"])
             s["pressure_ref"] = p_ref
@@ -336,7 +338,7 @@ def eha_step(c, s, command, piston_velocity, piston_position, load_force):
     torque_friction = dry_friction(c["rotor_coulomb"], c["rotor_stribeck"], c["rotor_per_v_stribeck"],
                                    c["rotor_per_v_coulomb"], w0)
     exo = f_ext + friction if c["bench"] else velocity
-    drive_update(c, s, command, i0, w0, p0, position, velocity)
+    drive_update(c, s, command, i0, w0, p0, position, velocity, friction)
     u = s["voltage"]
     # The winding's resistance above its value at ambient, which the linear core (``ad``) holds: its
     # drop, at the step's start current, comes off the phase voltage the core sees.

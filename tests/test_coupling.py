@@ -61,6 +61,26 @@ def test_dry_friction_in_the_car_matches_the_monolithic_ode(name, friction):
     assert (ours.info["eha_energy_rotor_friction_loss_j"] > 100.0) == ("rotor_coulomb_friction_nm" in friction)
 
 
+def test_friction_feedforward_buys_back_comfort_at_a_price_in_power():
+    """A drive that feeds the seals' friction law forward (``seal_friction_feedforward``) gives back
+    what the friction took from the body: over 4 s with 300 N, +5.5 % body RMS without, +2.9 % at
+    half, +1.1 % at full. But it pays: a force that flips at each reversal, through a 30 Hz pressure
+    loop, chatters there (1717 → 2931 → 4656 W). The monolithic ODE, which runs the same drive on its
+    own plant, agrees within 0.1 % (measured −0.06 %)."""
+    cfg = _cfg()
+    law = {"seal_coulomb_friction_n": 300.0, "seal_breakaway_ratio": 1.5}
+    runs = [simulate(cfg, Variant("improved", "eha", preset("improved", seal_friction_feedforward=ff, **law)))
+            for ff in (0.0, 0.5, 1.0)]
+    body = [rms(r["body_accel"]) for r in runs]
+    power = [r.metrics["power_mean_w"] for r in runs]
+    smooth = rms(simulate(cfg, Variant("improved", "eha", preset("improved")))["body_accel"])
+    assert body[0] > body[1] > body[2] > smooth and body[2] < 1.02 * smooth < body[0]
+    assert power[0] < power[1] < power[2]
+    full = Variant("improved", "eha", preset("improved", seal_friction_feedforward=1.0, **law))
+    assert body[2] == pytest.approx(rms(monolithic_quarter_car(cfg, full, rtol=1e-8, atol=1e-10)["body_accel"]),
+                                    rel=1e-3)
+
+
 def test_continuous_peer_converges_and_agrees_with_the_discrete_drive():
     """The benchmark's solve_ivp peer (continuous drive, limits rounded over 2 %) is the same system:
     for the improved EHA, which seldom saturates, within 1.5 % of ours already at rtol 1e-2, and

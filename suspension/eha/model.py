@@ -269,7 +269,8 @@ class EHA:
             position_mode=int(mode == "position"), ratio_current=d.ratio_current, ratio_speed=d.ratio_speed,
             ratio_outer=d.ratio_outer, t_current=d.t_current, t_speed=d.t_speed, t_outer=d.t_outer, kp_i=d.kp_i,
             ki_i=d.ki_i, kp_w=d.kp_w, ki_w=d.ki_w, kx=d.kx, ki_x=d.ki_x, kv_ff=d.kv_ff, kp_p=d.kp_p, ki_p=d.ki_p,
-            ff_inertia=d.ff_inertia, ff_load=d.ff_load, k_pf=d.k_pf, brake_w2_per_m=d.brake_w2_per_m,
+            ff_inertia=d.ff_inertia, ff_load=d.ff_load,
+            ff_friction=params.drive.seal_friction_feedforward, k_pf=d.k_pf, brake_w2_per_m=d.brake_w2_per_m,
             current_max=d.i_max, power_max=d.p_max, speed_max=d.w_max, voltage_max=d.u_max,
             derating=int(th.derating), derating_start=th.derating_start_c, temperature_limit=th.limit_c,
             current_floor=min(params.continuous_current_a, d.i_max), bus_source_v=mot.bus_voltage_v,
@@ -404,8 +405,10 @@ class EHA:
                       velocity: float) -> float:
         """Run only the drive on measured values (a continuous plant outside, as in ``reference``);
         returns the phase voltage U (V)."""
-        s = self.record[0]
-        _functions().drive_update(self.coef[0], s, command, current, speed, pressure, position, velocity)
+        s, c, functions = self.record[0], self.coef[0], _functions()
+        friction = functions.dry_friction(c["seal_coulomb"], c["seal_stribeck"], c["seal_per_v_stribeck"],
+                                          c["seal_per_v_coulomb"], velocity)  # what the drive feeds forward of it
+        functions.drive_update(c, s, command, current, speed, pressure, position, velocity, friction)
         return float(s["voltage"])
 
 

@@ -275,6 +275,9 @@ class DriveParams:
     pressure_feedback_m3_per_s_pa: float = 8.0e-11  # position mode: damps the oil-column resonance
     inertia_feedforward: float = 1.0  # share of J·dω_ref/dt fed to the current reference
     load_torque_feedforward: float = 0.0  # share of D·p fed to the current reference
+    # force mode: share of the seals' friction (HydraulicParams' law at the measured piston velocity)
+    # added to the force demand, as K_vp·v is; 0 = the drive does not know the friction
+    seal_friction_feedforward: float = 0.0
     # The inverter between the bus and the motor: each device a threshold voltage and a slope
     # resistance (conduction), and hard switching of t_rise + t_fall once per PWM period. 0 = the
     # paper's model, whose electrical power is the motor's, at its terminals.
@@ -289,11 +292,12 @@ class DriveParams:
                           "pressure_bandwidth_hz", "pwm_hz")
         _require_non_negative(self, "inverter_threshold_v", "inverter_resistance_ohm", "inverter_switching_time_s")
         if self.inverter_switching_time_s * self.pwm_hz >= 1.0:
-            raise ParameterError(f"DriveParams.inverter_switching_time_s ({self.inverter_switching_time_s:g} s) must be "
-                                 f"shorter than a PWM period (1/pwm_hz = {1.0 / self.pwm_hz:g} s)")
+            raise ParameterError(f"DriveParams.inverter_switching_time_s ({self.inverter_switching_time_s:g} s) must "
+                                 f"be shorter than a PWM period (1/pwm_hz = {1.0 / self.pwm_hz:g} s)")
         _require_non_negative(self, "speed_integral_ratio", "position_integral_per_s",
                               "position_velocity_feedforward", "pressure_integral_per_s",
-                              "pressure_feedback_m3_per_s_pa", "braking_torque_fraction", "inertia_feedforward", "load_torque_feedforward")
+                              "pressure_feedback_m3_per_s_pa", "braking_torque_fraction", "inertia_feedforward", "load_torque_feedforward",
+                              "seal_friction_feedforward")
         if self.current_bandwidth_hz * 5 > self.current_loop_hz:
             raise ParameterError(
                 f"DriveParams.current_bandwidth_hz ({self.current_bandwidth_hz}) must be at most a fifth of "
