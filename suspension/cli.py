@@ -430,6 +430,43 @@ def _eha_variants(text: str | None, default: str = "baseline,improved") -> list[
     return names
 
 
+def _eha_params(names: list[str], sets: list[str] | None) -> dict[str, Any]:
+    """Each named preset with the ``--set KEY=VALUE`` EHA overrides (flat parameter names, numbers),
+    checked on the bench rig before anything runs."""
+    import math as _math
+
+    from .eha import EHA, preset
+    from .eha.bench import BENCH_DT_S, BENCH_LOAD_MASS_KG
+    from .eha.params import override_names
+
+    overrides: dict[str, float] = {}
+    for item in sets or []:
+        key, sep, text = item.partition("=")
+        key = key.strip().removeprefix("eha.")
+        if not sep or key not in override_names():
+            raise UsageError(f"--set {item!r}: give KEY=VALUE with KEY an EHA parameter; allowed: "
+                             f"{', '.join(override_names())}")
+        try:
+            value = float(text)
+        except ValueError:
+            value = _math.nan
+        if not _math.isfinite(value):
+            raise UsageError(f"--set {key}: {text.strip()!r} is not a finite number")
+        if key in overrides:
+            raise UsageError(f"--set {key}: set twice; set each parameter once")
+        overrides[key] = value
+    params = {n: preset(n, **overrides) for n in names}
+    for p in params.values():
+        try:
+            EHA(p, BENCH_DT_S, mode="position", load_mass_kg=BENCH_LOAD_MASS_KG)
+        except ValueError as exc:
+            raise UsageError(f"--set: {exc}") from None
+    if overrides:
+        print("with --set " + ", ".join(f"{k}={v:g}" for k, v in overrides.items())
+              + " on every variant (the paper's columns are of its presets)")
+    return params
+
+
 def cmd_eha_analyze(args: argparse.Namespace) -> int:
     from .eha import preset
     from .eha.analysis import PAPER_FIGURES, analyze
@@ -469,10 +506,10 @@ PAPER_SINE = {"baseline": (18.24, 3.1), "improved": (15.12, 2.6)}
 
 
 def cmd_eha_bench(args: argparse.Namespace) -> int:
-    from .eha import preset
     from .eha.bench import sine_test, step_test
 
     names = _eha_variants(args.variants)
+    params = _eha_params(names, args.set)
     if args.test == "step":
         amp = (args.amplitude_mm if args.amplitude_mm is not None else 20.0) / 1000
         if not 0 < amp <= 0.05:
@@ -488,11 +525,11 @@ def cmd_eha_bench(args: argparse.Namespace) -> int:
     traces = {}
     for n in names:
         if args.test == "step":
-            res, k = step_test(preset(n), amp)
+            res, k = step_test(params[n], amp)
             kpis = {"rise_time_s": k["rise_time_s"], "overshoot_pct": k["overshoot_pct"],
                     "settling_time_s": k["settling_time_s"], "disturbance_peak_mm": k["disturbance_peak_m"] * 1000}
         else:
-            res, k = sine_test(preset(n), amp, freq)
+            res, k = sine_test(params[n], amp, freq)
             payload["frequency_hz"] = freq
             kpis = {"phase_lag_deg": k["phase_lag_deg"], "max_tracking_error_mm": k["max_tracking_error_m"] * 1000,
                     "rms_tracking_error_mm": k["rms_tracking_error_m"] * 1000, "gain": k["gain"]}
@@ -517,7 +554,7 @@ def cmd_eha_bench(args: argparse.Namespace) -> int:
 
         _atomic_write(args.rrd, lambda p: write_bench_recording(
             p, title=f"{args.test}-{amp * 1000:g}mm", traces=traces,
-            peak_torques={n: preset(n).motor.peak_torque_nm for n in names}, scalar_hz=args.rrd_hz))
+            peak_torques={n: params[n].motor.peak_torque_nm for n in names}, scalar_hz=args.rrd_hz))
         print(f"wrote {args.rrd}")
         _spawn(args)
     return EXIT_OK
@@ -551,10 +588,10 @@ BODE_FREQUENCIES_HZ = [0.5, 1, 2, 3, 4, 5, 6, 8, 10, 12, 15, 20, 25, 30, 40, 50,
 def cmd_eha_bode(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from .eha import preset
     from .eha.bench import bandwidths, refined_response
 
     names = _eha_variants(args.variants)
+    params = _eha_params(names, args.set)
     amp = (args.amplitude_mm if args.amplitude_mm is not None else 0.75) / 1000
     if not 0 < amp <= 0.05:
         raise UsageError(f"--amplitude-mm must be in (0, 50], got {amp * 1000:g}")
@@ -568,8 +605,8 @@ def cmd_eha_bode(args: argparse.Namespace) -> int:
     bar = progress_bar(True, 2 * len(names) * (f.size + 8), "eha bode", unit="frequency")  # 8: the corners' points
     tick = bar.update if bar is not None else None
     for n in names:
-        small = refined_response(preset(n), 1e-6, f, on_frequency=tick)
-        large = refined_response(preset(n), amp, f, on_frequency=tick)
+        small = refined_response(params[n], 1e-6, f, on_frequency=tick)
+        large = refined_response(params[n], amp, f, on_frequency=tick)
         bs, bl = bandwidths(small), bandwidths(large)
         payload["variants"][n] = {"small_signal": {**bs, "frequency_hz": small["frequency_hz"],
                                                    "gain_db": 20 * np.log10(small["gain"]),
@@ -790,6 +827,8 @@ def build_parser() -> argparse.ArgumentParser:
     be.add_argument("--variants", help="comma-separated EHA presets (default baseline, improved)")
     be.add_argument("--json", metavar="PATH", help="write the KPIs, and the paper's beside them, as JSON")
     be.add_argument("--plot", metavar="DIR", help="write the response plots as PNGs")
+    be.add_argument("--set", action="append", metavar="KEY=VALUE",
+                    help="an EHA parameter on every variant, e.g. seal_coulomb_friction_n=200 (repeatable)")
     recording_args(be, default_hz=1000.0)
     be.set_defaults(func=cmd_eha_bench)
     bo = esub.add_parser("bode", help="closed-loop position frequency response")
@@ -797,6 +836,8 @@ def build_parser() -> argparse.ArgumentParser:
     bo.add_argument("--amplitude-mm", type=float, help="large-signal amplitude (default: the paper's 0.75 mm)")
     bo.add_argument("--json", metavar="PATH", help="write the curves and corner frequencies as JSON")
     bo.add_argument("--plot", metavar="DIR", help="write the Bode plots as PNGs")
+    bo.add_argument("--set", action="append", metavar="KEY=VALUE",
+                    help="an EHA parameter on every variant, e.g. rotor_coulomb_friction_nm=0.05 (repeatable)")
     bo.set_defaults(func=cmd_eha_bode)
     return p
 

@@ -147,3 +147,25 @@ def test_a_rotor_friction_too_steep_for_the_eha_step_is_refused_naming_the_field
     sc.load("iso8608_c_72kmh", ["eha.rotor_coulomb_friction_nm=0.2", "variants=[passive,baseline]", "expect=[]"])
     with pytest.raises(ValueError, match="rotor_breakaway_velocity_rad_s >= 3.62 rad/s"):
         EHA(preset("improved", rotor_coulomb_friction_nm=0.5), DT)
+
+
+def test_the_bench_command_sets_eha_parameters_and_refuses_bad_ones(tmp_path, capsys):
+    """``eha bench --set``: the paper's rig with the seals' friction, which damps its step (less
+    overshoot and a smaller dip under the 5 kN load); a bad key, value or friction is exit 2 before
+    any run, on one line, writing nothing."""
+    import json
+
+    plain, rubbing = tmp_path / "plain.json", tmp_path / "rubbing.json"
+    assert main(["eha", "bench", "--test", "step", "--variants", "baseline", "--json", str(plain)]) == 0
+    assert main(["eha", "bench", "--test", "step", "--variants", "baseline", "--set", "seal_coulomb_friction_n=300",
+                 "--json", str(rubbing)]) == 0
+    a, b = (json.loads(p.read_text())["variants"]["baseline"] for p in (plain, rubbing))
+    assert b["overshoot_pct"] < a["overshoot_pct"] and b["disturbance_peak_mm"] < a["disturbance_peak_mm"]
+    assert b["energy"]["seal_friction_loss_j"] > 0.0 == a["energy"]["seal_friction_loss_j"]
+    capsys.readouterr()
+    out = tmp_path / "bad.json"
+    for bad in (["--set", "seal_friction=3"], ["--set", "seal_coulomb_friction_n=inf"],
+                ["--set", "rotor_coulomb_friction_nm=1"], ["--set", "pwm_hz=1", "--set", "pwm_hz=2"]):
+        assert main(["eha", "bench", "--test", "step", *bad, "--json", str(out)]) == 2, bad
+        err = capsys.readouterr().err.strip()
+        assert err.count("\n") == 0 and "Traceback" not in err and not out.exists(), bad
