@@ -28,7 +28,7 @@ import numpy as np
 
 from .control import LQR, Controller, design_full_car_lqr, design_lqr
 from .eha import EHA, EHAParams
-from .eha.model import BusAccount, check_friction_step as check_law_step, check_rotor_friction
+from .eha.model import SEAL_FRICTION_FIELDS, BusAccount, check_friction_step as check_law_step, check_rotor_friction
 from .eha.drive import CascadeDrive
 from . import engine as step_engine
 from .engine import CarSetup, FleetRun
@@ -159,7 +159,7 @@ def check_friction_step(model: str, vehicle: VehicleParams, physics_dt: float, e
         m_s = c.static_load_n / GRAVITY
         reduced = m_s * m_u / (m_s + m_u)
         check_law_step(eha.hydraulic.seal_friction, physics_dt, reduced,
-                       f"the {c.name} strut's {reduced:.3g} kg (body and wheel, reduced)", "seal", "n m/s")
+                       f"the {c.name} strut's {reduced:.3g} kg (body and wheel, reduced)", SEAL_FRICTION_FIELDS)
 
 
 def check_tyre_step(model: str, vehicle: VehicleParams, physics_dt: float) -> None:

@@ -54,7 +54,8 @@ def test_a_coulomb_seal_dissipates_four_times_force_times_amplitude_per_cycle():
                      piston_position=amplitude * math.sin(omega * t))
     v_c = 0.01 / 10
     smoothing = math.pi ** 2 * v_c ** 2 / (24 * amplitude ** 2 * omega ** 2)
-    assert rubbing.energy.seal_friction_loss == pytest.approx(4 * force * amplitude * cycles * (1 - smoothing), rel=1e-7)
+    coulomb_loss = 4 * force * amplitude * cycles
+    assert rubbing.energy.seal_friction_loss == pytest.approx(coulomb_loss * (1 - smoothing), rel=1e-7)
     # its work leaves the rod exactly as it is booked: the balance's residual is the frictionless one
     assert rubbing.energy.residual == pytest.approx(plain.energy.residual, rel=1e-9)
 
@@ -140,8 +141,9 @@ def test_a_rotor_friction_too_steep_for_the_eha_step_is_refused_naming_the_field
     """On the 0.2 ms EHA step at the default 1 rad/s breakaway speed, the improved EHA's light rotor
     (5.52e-4 kg·m²) takes at most 0.138 N·m, the baseline's (1.2e-3) 0.3 N·m."""
     sc.load("iso8608_c_72kmh", ["eha.rotor_coulomb_friction_nm=0.13"])
-    with pytest.raises(sc.ScenarioError, match=r"eha\.rotor_breakaway_velocity_rad_s = 1 rad/s makes the rotor "
-                                               r"friction .* on the 0\.000552 kg·m² rotor: .* allowed: "
+    with pytest.raises(sc.ScenarioError, match=r"eha\.rotor_breakaway_velocity_rad_s = 1 rad/s makes the friction "
+                                               r"\(rotor_coulomb_friction_nm = 0\.2\) too steep .* on the "
+                                               r"0\.000552 kg·m² rotor: .* allowed: "
                                                r"rotor_breakaway_velocity_rad_s >= 1\.45 rad/s"):
         sc.load("iso8608_c_72kmh", ["eha.rotor_coulomb_friction_nm=0.2"])
     sc.load("iso8608_c_72kmh", ["eha.rotor_coulomb_friction_nm=0.2", "variants=[passive,baseline]", "expect=[]"])

@@ -66,28 +66,33 @@ def continuous_matrices(params: EHAParams, load_mass_kg: float | None = None) ->
     return a, b
 
 
-def check_friction_step(law: FrictionLaw, dt: float, inertia: float, what: str, prefix: str, units: str) -> None:
+# The parameters of each dry friction, as a refusal names them: (its Coulomb friction, its breakaway
+# velocity, the velocity's unit).
+SEAL_FRICTION_FIELDS = ("seal_coulomb_friction_n", "seal_breakaway_velocity_m_s", "m/s")
+ROTOR_FRICTION_FIELDS = ("rotor_coulomb_friction_nm", "rotor_breakaway_velocity_rad_s", "rad/s")
+
+
+def check_friction_step(law: FrictionLaw, dt: float, inertia: float, what: str,
+                        fields: tuple[str, str, str]) -> None:
     """Raise ValueError (one line, naming the field to change and its allowed range) when ``law`` is
     too steep at rest for a step of ``dt`` (s) on ``inertia`` (kg or kg·m², ``what`` it is):
-    ``FRICTION_STEP_LIMIT``. ``prefix``: the parameters' (``seal``, ``rotor``); ``units``: of the
-    Coulomb friction and the velocity (``"n m/s"``, ``"nm rad/s"``)."""
+    ``FRICTION_STEP_LIMIT``. ``fields``: ``SEAL_FRICTION_FIELDS`` or ``ROTOR_FRICTION_FIELDS``."""
     ratio = law.slope_at_rest * dt / inertia
     if ratio <= FRICTION_STEP_LIMIT:
         return
-    force_unit, velocity_unit = units.split()
-    velocity = f"{prefix}_breakaway_velocity_{velocity_unit.replace('/', '_')}"
+    coulomb, velocity, unit = fields
     v_min = law.breakaway_velocity * ratio / FRICTION_STEP_LIMIT
-    raise ValueError(f"eha.{velocity} = {law.breakaway_velocity:g} {velocity_unit} makes the {prefix} friction "
-                     f"({prefix}_coulomb_friction_{force_unit} = {law.coulomb:g}) too steep at rest for a {dt:g} s "
-                     f"step on {what}: slope·dt/inertia = {ratio:.3g} > {FRICTION_STEP_LIMIT:g}; allowed: {velocity} "
-                     f">= {v_min:.3g} {velocity_unit}, a smaller friction, or a smaller step")
+    raise ValueError(f"eha.{velocity} = {law.breakaway_velocity:g} {unit} makes the friction ({coulomb} = "
+                     f"{law.coulomb:g}) too steep at rest for a {dt:g} s step on {what}: slope·dt/inertia = "
+                     f"{ratio:.3g} > {FRICTION_STEP_LIMIT:g}; allowed: {velocity} >= {v_min:.3g} {unit}, a smaller "
+                     "friction, or a smaller step")
 
 
 def check_rotor_friction(params: EHAParams, dt: float) -> None:
     """The rotor's dry friction must fit the EHA step ``dt`` (s) on its inertia (``check_friction_step``)."""
     mot = params.motor
-    check_friction_step(mot.rotor_friction, dt, mot.inertia, f"the {mot.inertia:.3g} kg·m² rotor", "rotor",
-                        "nm rad/s")
+    check_friction_step(mot.rotor_friction, dt, mot.inertia, f"the {mot.inertia:.3g} kg·m² rotor",
+                        ROTOR_FRICTION_FIELDS)
 
 
 def zoh(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -224,7 +229,7 @@ class EHA:
             raise ValueError(f"load_mass_kg must be > 0 kg, got {load_mass_kg!r}")
         if load_mass_kg is not None:
             check_friction_step(params.hydraulic.seal_friction, dt, load_mass_kg, f"a {load_mass_kg:g} kg bench load",
-                                "seal", "n m/s")
+                                SEAL_FRICTION_FIELDS)
         check_rotor_friction(params, dt)
         self.params = params
         self.dt = dt
