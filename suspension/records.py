@@ -33,6 +33,7 @@ EHA_COEF = np.dtype([
     # the inverter (``DriveParams``): its two conducting devices' threshold drop (V) and resistance (Ω),
     # and its switching loss per bus volt and phase ampere, ½·(t_rise + t_fall)·f_PWM
     ("inverter", i8), ("inverter_drop", f8), ("inverter_resistance", f8), ("inverter_switching", f8),
+    ("voltage_delay", i8),  # 1: the current loop's voltage is applied a period after it is computed
     ("thermal_decay", f8), ("thermal_resistance", f8), ("ambient", f8),
     ("resistance_rise_per_k", f8),  # dR/dT of the winding, Ω/K (``ThermalParams.copper_coefficient_per_k``)
     ("speed_at_limit", f8),
@@ -61,6 +62,7 @@ EHA_STATE = np.dtype([
     ("i_ref", f8), ("i_limit", f8), ("pressure_ref", f8), ("command_prev", f8),
     ("sat_current", f8), ("sat_voltage", f8), ("sat_speed", f8), ("step_power", f8),
     ("voltage_limit", f8), ("derated", f8),  # the bus voltage the inverter has now; the thermal limit acts
+    ("voltage_next", f8),  # with ``voltage_delay``: the voltage computed at the last current-loop tick, V
     ("inverter_power", f8),  # the inverter's loss over the last step, W, drawn from the bus with the motor's power
     *((n, f8) for n in ENERGY_FIELDS), *((n, f8) for n in DUTY_FIELDS),
 ])

@@ -236,7 +236,11 @@ def drive_update(c, s, command, current, speed, pressure, position, velocity, fr
         s["sat_voltage"] = 1.0 if saturated else 0.0
         free = not (saturated and error * u_unsat > 0)
         s["int_i"] += c["ki_i"] * error * c["t_current"] * (1.0 if free else 0.0)
-        s["voltage"] = u
+        if c["voltage_delay"]:  # computed from this sample, applied from the next tick on
+            s["voltage"] = s["voltage_next"]
+            s["voltage_next"] = u
+        else:
+            s["voltage"] = u
     s["tick"] = tick + 1
 
 

@@ -157,3 +157,39 @@ def test_bad_drive_limit_input_is_one_line_naming_the_field(setting, field, caps
     assert main(["compare", "iso8608_c_72kmh", "--set", setting]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and field in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("delay", [0, 1])
+def test_the_current_loop_with_and_without_its_computation_delay_is_the_discrete_pi_loop(delay):
+    """A rotor held still (its inertia 1e5×) under a force demand: the current loop alone acts on the
+    winding, L·di/dt = U − R·i. Its response to the speed loop's current references is the discrete
+    loop's, written here apart: the winding's exact ZOH over each 0.2 ms tick, the PI (K_p = L·ω_c,
+    K_i = R·ω_c) and, with the drive's computation delay, the voltage of tick k applied at tick
+    k + 1. The delay costs phase: to the same 50 A reference the loop overshoots 2.7 % with it and
+    0.4 % without (its forward-Euler integral does not cancel the winding's pole exactly)."""
+    from suspension.eha import EHA, preset
+
+    dt = 2e-4
+    params = preset("baseline", inertia_scale=1e5, copper_coefficient_per_k=0.0, current_loop_delay_periods=delay)
+    eha = EHA(params, dt, mode="force")
+    ours, references = [], []
+    for _ in range(30):
+        eha.step(5000.0, piston_velocity=0.0)
+        ours.append(eha.current)
+        references.append(float(eha.record[0]["i_ref"]))
+    m, d = params.motor, eha.drive
+    a = math.exp(-m.resistance_ohm * dt / m.inductance_h)
+    b = (1.0 - a) / m.resistance_ohm
+    i, integral, pending, loop = 0.0, 0.0, 0.0, []
+    for i_ref in references:
+        error = i_ref - i
+        u = d.kp_i * error + integral
+        integral += d.ki_i * error * dt
+        applied, pending = (pending, u) if delay else (u, u)
+        i = a * i + b * applied
+        loop.append(i)
+    assert np.allclose(ours, loop, rtol=1e-6, atol=1e-6)
+    assert references[:15] == [d.i_max] * 15  # held at the peak current while the rise lasts
+    overshoot = max(ours[:15]) / d.i_max - 1
+    assert (0.02 < overshoot < 0.035) if delay else (0.0 < overshoot < 0.006)
+    assert (ours[0] == 0.0) == bool(delay)

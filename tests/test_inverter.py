@@ -67,7 +67,8 @@ def test_the_phase_voltage_stops_the_inverters_drop_short_of_the_bus():
 
 @pytest.mark.parametrize("key, value, needle", [
     ("inverter_threshold_v", -0.1, ">= 0"), ("inverter_resistance_ohm", math.nan, "finite"),
-    ("inverter_switching_time_s", 6e-5, "shorter than a PWM period"), ("pwm_hz", 0.0, "> 0")])
+    ("inverter_switching_time_s", 6e-5, "shorter than a PWM period"), ("pwm_hz", 0.0, "> 0"),
+    ("current_loop_delay_periods", 0.5, "0 or 1"), ("current_loop_delay_periods", 2, "0 or 1")])
 def test_bad_inverter_parameters_are_refused_naming_the_field(key, value, needle):
     with pytest.raises(ParameterError, match=needle):
         preset("improved", **{key: value})

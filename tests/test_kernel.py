@@ -20,7 +20,7 @@ SCENARIOS = [("iso8608_c_72kmh", []), ("iso8608_c_72kmh_lqr", []),
              ("full_car_iso8608_c_72kmh", ["physics_dt_s=1e-3", "variants=[improved]", "expect=[]"]),
              ("half_car_iso8608_c_72kmh", ["eha.seal_coulomb_friction_n=250", "eha.seal_breakaway_ratio=1.4",
                                            "eha.rotor_coulomb_friction_nm=0.1", "eha.inverter_threshold_v=1.2",
-                                           "eha.seal_friction_feedforward=0.5",
+                                           "eha.seal_friction_feedforward=0.5", "eha.current_loop_delay_periods=1",
                                            "eha.inverter_resistance_ohm=0.015", "eha.inverter_switching_time_s=3e-7",
                                            "variants=[baseline,improved]", "expect=[]"])]
 

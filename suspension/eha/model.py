@@ -260,6 +260,7 @@ class EHA:
             # a BLDC's current flows through two of the bridge's devices at a time; one of them switches
             inverter=int(params.drive.inverter_threshold_v > 0 or params.drive.inverter_resistance_ohm > 0
                          or params.drive.inverter_switching_time_s > 0),
+            voltage_delay=int(params.drive.current_loop_delay_periods),
             inverter_drop=2.0 * params.drive.inverter_threshold_v,
             inverter_resistance=2.0 * params.drive.inverter_resistance_ohm,
             inverter_switching=0.5 * params.drive.inverter_switching_time_s * params.drive.pwm_hz,

@@ -278,6 +278,9 @@ class DriveParams:
     # force mode: share of the seals' friction (HydraulicParams' law at the measured piston velocity)
     # added to the force demand, as K_vp·v is; 0 = the drive does not know the friction
     seal_friction_feedforward: float = 0.0
+    # A digital current loop applies the voltage it computes from a sample one period later (its
+    # computation time): 1 = that delay, 0 = the paper's drive, which applies it at once.
+    current_loop_delay_periods: int = 0
     # The inverter between the bus and the motor: each device a threshold voltage and a slope
     # resistance (conduction), and hard switching of t_rise + t_fall once per PWM period. 0 = the
     # paper's model, whose electrical power is the motor's, at its terminals.
@@ -291,6 +294,9 @@ class DriveParams:
                           "speed_bandwidth_hz", "tuned_inertia_kg_m2", "position_bandwidth_hz",
                           "pressure_bandwidth_hz", "pwm_hz")
         _require_non_negative(self, "inverter_threshold_v", "inverter_resistance_ohm", "inverter_switching_time_s")
+        if self.current_loop_delay_periods not in (0, 1):
+            raise ParameterError(f"DriveParams.current_loop_delay_periods must be 0 or 1, got "
+                                 f"{self.current_loop_delay_periods!r}")
         if self.inverter_switching_time_s * self.pwm_hz >= 1.0:
             raise ParameterError(f"DriveParams.inverter_switching_time_s ({self.inverter_switching_time_s:g} s) must "
                                  f"be shorter than a PWM period (1/pwm_hz = {1.0 / self.pwm_hz:g} s)")
