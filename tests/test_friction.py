@@ -171,3 +171,38 @@ def test_the_bench_command_sets_eha_parameters_and_refuses_bad_ones(tmp_path, ca
         assert main(["eha", "bench", "--test", "step", *bad, "--json", str(out)]) == 2, bad
         err = capsys.readouterr().err.strip()
         assert err.count("\n") == 0 and "Traceback" not in err and not out.exists(), bad
+
+
+def test_the_law_is_odd_bounded_by_breakaway_and_the_same_compiled_and_interpreted():
+    """Over any velocity (Hypothesis): F(−v) = −F(v); |F| never passes the breakaway force (its peak,
+    at v_brk); from 3·v_brk on it lies between the Coulomb force and that plus the Stribeck term's
+    value there, √e·3·e^(−4.5) = 5.5 % of F_brk − F_C (it falls beyond its peak); and the compiled
+    law is the interpreted one to the bit (the same libm exp and tanh)."""
+    pytest.importorskip("hypothesis")
+    from hypothesis import example, given, settings
+    from hypothesis import strategies as st
+
+    from suspension import engine
+    from suspension.eha.params import FrictionLaw
+
+    fast, slow = engine.compiled(), engine.interpreted()
+    if fast is None:
+        pytest.skip("numba or libmujoco is not loadable here")
+
+    @settings(max_examples=300, deadline=None)
+    @example(coulomb=100.0, ratio=3.0, v_brk=0.1, v=0.3)  # where the Stribeck term's tail is largest
+    @given(coulomb=st.floats(0.1, 5e3), ratio=st.floats(1.0, 3.0), v_brk=st.floats(1e-4, 1.0),
+           v=st.floats(-10.0, 10.0))
+    def check(coulomb, ratio, v_brk, v):
+        law = FrictionLaw(coulomb, ratio, v_brk)
+        args = (law.coulomb, law.stribeck_gain, 1.0 / law.stribeck_velocity, 1.0 / law.coulomb_velocity)
+        f = fast.dry_friction(*args, v)
+        assert f == slow.dry_friction(*args, v)
+        assert fast.dry_friction(*args, -v) == -f
+        assert abs(f) <= ratio * coulomb * (1 + 1e-9)
+        if abs(v) >= 3 * v_brk:
+            tail = math.sqrt(math.e) * 3 * math.exp(-4.5) * (ratio - 1.0) * coulomb
+            assert coulomb * (1 - 1e-9) <= abs(f) <= coulomb + tail * (1 + 1e-9)
+        assert (f > 0) == (v > 0) or f == 0.0
+
+    check()
