@@ -244,10 +244,11 @@ class EHA:
         n = ad.shape[0]
         c["ad"][:n, :n], c["bd_voltage"][:n], c["bd_external"][:n] = ad, bd[:, 0], bd[:, 1]
         # The rotor's friction torque, held over the step, is a third input (its own ZOH, so the
-        # others' coefficients are those of the core without it, to the bit).
-        torque_input = np.zeros((n, 1))
-        torque_input[1, 0] = -1.0 / params.motor.inertia
-        c["bd_torque"][:n] = zoh(a, torque_input, dt)[1][:, 0]
+        # others' coefficients are those of the core without it, to the bit; none without friction).
+        if params.motor.rotor_coulomb_friction_nm > 0:
+            torque_input = np.zeros((n, 1))
+            torque_input[1, 0] = -1.0 / params.motor.inertia
+            c["bd_torque"][:n] = zoh(a, torque_input, dt)[1][:, 0]
         values = dict(
             n_states=n, bench=int(self.bench), load_mass=load_mass_kg or 0.0, stroke=hyd.stroke_half_m, dt=dt,
             resistance=mot.resistance_ohm, inductance=mot.inductance_h, inertia=mot.inertia,
