@@ -431,30 +431,18 @@ def _eha_variants(text: str | None, default: str = "baseline,improved") -> list[
 
 
 def _eha_params(names: list[str], sets: list[str] | None) -> dict[str, Any]:
-    """Each named preset with the ``--set KEY=VALUE`` EHA overrides (flat parameter names, numbers),
-    checked on the bench rig before anything runs."""
-    import math as _math
-
+    """Each named preset with the ``--set KEY=VALUE`` EHA overrides (flat parameter names), parsed as
+    a scenario's ``--set`` is and checked, names and numbers, as its ``eha:`` is (``with_overrides``),
+    then on the bench rig, before anything runs."""
+    from . import scenario as sc
     from .eha import EHA, preset
     from .eha.bench import BENCH_DT_S, BENCH_LOAD_MASS_KG
-    from .eha.params import override_names
 
-    overrides: dict[str, float] = {}
-    for item in sets or []:
-        key, sep, text = item.partition("=")
-        key = key.strip().removeprefix("eha.")
-        if not sep or key not in override_names():
-            raise UsageError(f"--set {item!r}: give KEY=VALUE with KEY an EHA parameter; allowed: "
-                             f"{', '.join(override_names())}")
-        try:
-            value = float(text)
-        except ValueError:
-            value = _math.nan
-        if not _math.isfinite(value):
-            raise UsageError(f"--set {key}: {text.strip()!r} is not a finite number")
-        if key in overrides:
-            raise UsageError(f"--set {key}: set twice; set each parameter once")
-        overrides[key] = value
+    items = [s.strip().removeprefix("eha.") for s in sets or []]
+    if (twice := sc.listed_twice([item.partition("=")[0].strip() for item in items])) is not None:
+        raise UsageError(f"--set {twice}: set twice; set each parameter once")
+    # "eha." only where there is a "=": a lone KEY gets the scenario's own "--set needs KEY=VALUE"
+    overrides = sc.apply_sets({}, [f"eha.{item}" if "=" in item else item for item in items]).get("eha", {})
     params = {n: preset(n, **overrides) for n in names}
     for p in params.values():
         try:
