@@ -39,7 +39,8 @@ EHA_COEF = np.dtype([
     ("speed_at_limit", f8),
     ("position_mode", i8), ("ratio_current", i8), ("ratio_speed", i8), ("ratio_outer", i8),
     ("t_current", f8), ("t_speed", f8), ("t_outer", f8), ("kp_i", f8), ("ki_i", f8), ("kp_w", f8), ("ki_w", f8),
-    ("kx", f8), ("ki_x", f8), ("kv_ff", f8), ("kp_p", f8), ("ki_p", f8), ("ff_inertia", f8), ("ff_load", f8), ("ff_friction", f8),
+    ("kx", f8), ("ki_x", f8), ("kv_ff", f8), ("kp_p", f8), ("ki_p", f8), ("ff_inertia", f8), ("ff_load", f8),
+    ("ff_friction", f8),
     ("k_pf", f8), ("brake_w2_per_m", f8), ("current_max", f8), ("power_max", f8), ("speed_max", f8),
     ("voltage_max", f8),
     # thermal derating (and the saturation-aware force loop that comes with it) and the DC bus

@@ -26,7 +26,7 @@ from .road import (ISO8608, Bump, Measured, Pothole, RightTrack, RoadError, Road
 from .sim import DRIVER_SEAT_M, SimConfig, Variant
 from .sim import check_rates as sim_rates
 from .sim import log_samples
-from .sim import check_friction_step, check_tyre_step
+from .sim import check_strut_friction_step, check_tyre_step
 from .vehicle import VehicleError, VehicleParams, body_inertia
 
 KMH = 1 / 3.6
@@ -635,7 +635,7 @@ def check_rates(spec: ScenarioSpec, source: str = "scenario") -> None:
         vehicle = build_vehicle(spec)
         check_tyre_step(spec.model, vehicle, spec.physics_dt_s)
         for eha in ehas:
-            check_friction_step(spec.model, vehicle, spec.physics_dt_s, eha)
+            check_strut_friction_step(spec.model, vehicle, spec.physics_dt_s, eha)
         if spec.model != "quarter_car":
             body_inertia(spec.model, vehicle)
     except ValueError as exc:

@@ -28,7 +28,7 @@ import numpy as np
 
 from .control import LQR, Controller, design_full_car_lqr, design_lqr
 from .eha import EHA, EHAParams
-from .eha.model import SEAL_FRICTION_FIELDS, BusAccount, check_friction_step as check_law_step, check_rotor_friction
+from .eha.model import SEAL_FRICTION_FIELDS, BusAccount, check_friction_step, check_rotor_friction
 from .eha.drive import CascadeDrive
 from . import engine as step_engine
 from .engine import CarSetup, FleetRun
@@ -150,7 +150,7 @@ def check_rates(physics_dt: float, controller_hz: float, log_hz: float, eha: EHA
 TYRE_STEP_LIMIT = 0.5
 
 
-def check_friction_step(model: str, vehicle: VehicleParams, physics_dt: float, eha: EHAParams) -> None:
+def check_strut_friction_step(model: str, vehicle: VehicleParams, physics_dt: float, eha: EHAParams) -> None:
     """Raise ValueError (one line) when the EHA's seal friction is too steep at rest for the physics
     step (s): the strut's force is held over a step, so the friction acts between the body and the
     wheel as an explicit damping of its slope, on their reduced mass (``FRICTION_STEP_LIMIT``)."""
@@ -158,8 +158,8 @@ def check_friction_step(model: str, vehicle: VehicleParams, physics_dt: float, e
     for c in corners(model, vehicle):
         m_s = c.static_load_n / GRAVITY
         reduced = m_s * m_u / (m_s + m_u)
-        check_law_step(eha.hydraulic.seal_friction, physics_dt, reduced,
-                       f"the {c.name} strut's {reduced:.3g} kg (body and wheel, reduced)", SEAL_FRICTION_FIELDS)
+        check_friction_step(eha.hydraulic.seal_friction, physics_dt, reduced,
+                            f"the {c.name} strut's {reduced:.3g} kg (body and wheel, reduced)", SEAL_FRICTION_FIELDS)
 
 
 def check_tyre_step(model: str, vehicle: VehicleParams, physics_dt: float) -> None:

@@ -170,9 +170,9 @@ def test_a_cars_own_data_from_mj_make_data_steps_as_a_wrapped_mjdata_does(model)
         a["qfrc_applied"][-1] = 1.0e4
     step1, step2, _ = c_calls()
     for _ in range(3):
-        for car in (0, 1):
-            step1(int(m._address), int(own.pointers[car]))
-            step2(int(m._address), int(own.pointers[car]))
+        for pointer in own.pointers[:2]:  # the wrapped data's, then the C data's
+            step1(int(m._address), int(pointer))
+            step2(int(m._address), int(pointer))
     assert own.wrapped[0].nefc > 0  # the end stop's constraint was in the step
     for name in MOVED_ARRAYS:
         assert np.array_equal(wrapped[name], raw[name]), name
