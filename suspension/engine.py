@@ -242,8 +242,6 @@ class FleetRun:
         dt = fleet.timestep
         self.cars = np.zeros(n, records.CAR)
         self.state = np.zeros(n, records.CAR_STATE)
-        self.coef = np.zeros((n, nc), records.EHA_COEF)
-        self.eha = np.zeros((n, nc), records.EHA_STATE)
         self.state["diverged_at"] = -1
         self.state["power_peak"] = -np.inf
         for k, (setup, p) in enumerate(zip(setups, fleet.params)):
@@ -259,7 +257,6 @@ class FleetRun:
             car["lateral"][:nc] = [c.y_m for c in struts]
             car["tyre_k"][:nc] = [c.tyre_n_per_m for c in struts]
             car["tyre_c"][:nc] = [c.tyre_damping_n_s_per_m for c in struts]
-            car["c_bypass"][:nc] = setup.c_bypass
             car["road"][:nc] = road_rows[k]
             car["tyre_static"][:nc] = tyre_static
             car["deflection0"][:nc] = [f / c.tyre_n_per_m for f, c in zip(tyre_static, struts)]
@@ -279,10 +276,9 @@ class FleetRun:
                                                            else (records.CUSTOM_CONTROLLER, [0.0] * 4))
             if car["controller"] == records.FULL_CAR_LQR:
                 car["gain_matrix"][:nc] = setup.laws[0].gain_matrix
-            for corner, e in enumerate(setup.ehas):
-                self.coef[k, corner] = e.coef[0]
-                self.eha[k, corner] = e.record[0]
-        self.bus = records.fresh_buses(self.coef)  # each car's DC bus, shared by its motors
+        self._pack_ehas(nc)
+        # each car's DC bus, shared by its motors (their first one's parameters)
+        self.bus = records.fresh_buses([s.ehas[0].coef[0]["bus_source_v"][0] if s.ehas else 0.0 for s in setups])
         rows = len(BODY_SIGNALS) + (len(CORNER_SIGNALS) * nc if full_log else 0)
         self.log = np.zeros((n, rows, chunk_samples))
         d = fleet.data
@@ -293,6 +289,42 @@ class FleetRun:
         self.own_data_ptr = self.own_data.pointers
         self.own_warning = np.zeros((n, 2 * d.warning.number.shape[0]), np.int32)
 
+    def _pack_ehas(self, n_corners: int) -> None:
+        """The cars' EHAs into blocks of lanes (``records``): blocks of ``records.LANES`` for a fleet of
+        at least as many EHAs, else of one. A car's EHAs sit side by side in one block (its corners, 1,
+        2 or 4, divide the lanes) or, with one lane, in consecutive blocks; ``groups`` bounds the runs of
+        blocks of whole cars with one ``n_sub``, the cars ordered by it. A block's idle lanes copy its
+        first lane, with car -1."""
+        eha_cars = sorted((k for k, s in enumerate(self.setups) if s.ehas), key=lambda k: self.setups[k].n_sub)
+        lanes = records.LANES if len(eha_cars) * n_corners >= records.LANES else 1
+        blocks: list[list[tuple[int, int]]] = []
+        groups = [0]
+        for k in eha_cars:
+            corners = [(k, corner) for corner in range(n_corners)]
+            if lanes == 1:  # a group of the car's blocks
+                blocks += [[c] for c in corners]
+                groups.append(len(blocks))
+            elif (blocks and len(blocks[-1]) + n_corners <= lanes
+                  and self.setups[blocks[-1][0][0]].n_sub == self.setups[k].n_sub):
+                blocks[-1] += corners
+            else:
+                blocks.append(corners)
+        if lanes > 1:  # each block a group of its own
+            groups = list(range(len(blocks) + 1))
+        self.ehas = np.zeros(len(blocks), records.eha_block(lanes))
+        self.groups = np.array(groups, np.int64)
+        for b, entries in enumerate(blocks):
+            c, s = self.ehas[b]["coef"], self.ehas[b]["state"]
+            for lane in range(lanes):
+                k, corner = entries[lane] if lane < len(entries) else entries[0]
+                setup = self.setups[k]
+                records.copy_lane(c, lane, setup.ehas[corner].coef[0], 0)
+                records.copy_lane(s, lane, setup.ehas[corner].record[0], 0)
+                c["car"][lane] = k if lane < len(entries) else -1
+                c["corner"][lane], c["n_sub"][lane], c["c_bypass"][lane] = corner, setup.n_sub, setup.c_bypass[corner]
+                if lane < len(entries):
+                    self.cars[k]["eha_block"][corner], self.cars[k]["eha_lane"][corner] = b, lane
+
     def run(self, road_z: np.ndarray, road_v: np.ndarray, step0: int, n_block: int) -> int:
         """``n_block`` steps from step ``step0``; ``road_z``/``road_v``: road × step (rows as in
         ``road_rows``). Returns -1 or the step at which a car diverged (``diverged_car``)."""
@@ -300,7 +332,7 @@ class FleetRun:
         step1, step2, move = c_calls()
         return int(self.functions.run_fleet(
             step1, step2, move, m._address, d._address, d.qpos, d.qvel, d.qacc, d.qfrc_applied,
-            d.warning.number, d.warning.lastinfo, self.fleet_addr, self.cars, self.state, self.coef, self.eha,
+            d.warning.number, d.warning.lastinfo, self.fleet_addr, self.cars, self.state, self.ehas, self.groups,
             self.bus, self.own_ptr, self.own_data_ptr, self.own_addr, self.own_warning, road_z, road_v, step0,
             n_block, self.n_log, self.log, self.full_log))
 
@@ -334,4 +366,5 @@ class FleetRun:
         """Each car's EHA records back into its ``eha.EHA`` objects (their energy and duty accounts)."""
         for k, setup in enumerate(self.setups):
             for corner, e in enumerate(setup.ehas):
-                e.record[0] = self.eha[k, corner]
+                car = self.cars[k]
+                records.copy_lane(e.record[0], 0, self.ehas[car["eha_block"][corner]]["state"], car["eha_lane"][corner])

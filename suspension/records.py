@@ -3,6 +3,11 @@ dtypes, one field per quantity, so the compiled and the interpreted runs of that
 the Python objects around them, agree on names rather than on slot numbers.
 
 ``MAX_CORNERS`` sizes the per-corner fields of a car; a car uses the first ``n_corners``.
+
+The EHAs' records are blocks of ``lanes``: every field has a last axis of one entry per EHA (one
+lane per EHA), so the compiled step advances the EHAs of a block in one loop over its lanes, which
+the compiler turns into vector instructions (a fleet's EHAs in blocks of ``LANES``; one actuator,
+the bench rig and a small fleet in blocks of one lane).
 """
 
 from __future__ import annotations
@@ -13,12 +18,13 @@ from .eha.model import DutyAccount, EnergyAccount
 
 MAX_CORNERS = 4
 EHA_STATES = 5  # i, ω, p, and on the bench the load's x, v
+LANES = 8  # EHAs per block of a fleet of at least as many: two AVX2 vectors of four doubles
 
 f8, i8 = np.float64, np.int64
 
 # One EHA's constants: its linear core (exact ZOH over ``dt``), physical constants, and its drive's
 # gains, limits and loop ratios (``CascadeDrive``). SI units.
-EHA_COEF = np.dtype([
+_EHA_COEF = np.dtype([
     ("ad", f8, (EHA_STATES, EHA_STATES)), ("bd_voltage", f8, (EHA_STATES,)), ("bd_external", f8, (EHA_STATES,)),
     ("n_states", i8), ("bench", i8), ("load_mass", f8), ("stroke", f8), ("dt", f8),
     ("resistance", f8), ("inductance", f8), ("inertia", f8), ("viscous", f8), ("torque_constant", f8),
@@ -51,12 +57,15 @@ EHA_COEF = np.dtype([
     # divider several times as long; 2 % of a fleet's step, ten divisions per car-step)
     ("per_dt", f8), ("per_t_outer", f8), ("per_displacement", f8), ("per_piston_area", f8),
     ("per_torque_constant", f8),
+    # where the lane's EHA sits in its fleet: its car (-1 for an idle lane, a block's padding) and
+    # corner, its steps per physics step, and its strut's bypass damping c_b (N·s/m)
+    ("car", i8), ("corner", i8), ("n_sub", i8), ("c_bypass", f8),
 ])
 
 ENERGY_FIELDS = tuple(f for f in EnergyAccount.__dataclass_fields__)
 DUTY_FIELDS = tuple("duty_" + f for f in DutyAccount.__dataclass_fields__)
 # One EHA's state, its drive's, and its energy and duty accounts (``EnergyAccount``, ``DutyAccount``).
-EHA_STATE = np.dtype([
+_EHA_STATE = np.dtype([
     ("x", f8, (EHA_STATES,)), ("voltage", f8), ("temperature", f8), ("relief_flow", f8), ("time", f8), ("tick", i8),
     ("next_outer", i8), ("next_speed", i8), ("next_current", i8),  # the ticks at which each loop runs next
     ("int_i", f8), ("int_w", f8), ("int_outer", f8), ("w_ref", f8), ("w_ref_prev", f8), ("w_ref_rate", f8),
@@ -66,7 +75,32 @@ EHA_STATE = np.dtype([
     ("voltage_next", f8),  # with ``voltage_delay``: the voltage computed at the last current-loop tick, V
     ("inverter_power", f8),  # the inverter's loss over the last step, W, drawn from the bus with the motor's power
     *((n, f8) for n in ENERGY_FIELDS), *((n, f8) for n in DUTY_FIELDS),
+    # a strut's motion at the physics step's start (m, m/s, m/s²) and its force demand (N), written
+    # before the EHAs step; the sum of its rod forces over the physics step's EHA steps (N); the seals'
+    # friction (N) and the rotor's (N·m) of the present EHA step
+    ("in_travel", f8), ("in_velocity", f8), ("in_accel", f8), ("in_demand", f8), ("force_sum", f8),
+    ("friction", f8), ("torque_friction", f8),
 ])
+
+
+def in_lanes(dtype: np.dtype, lanes: int) -> np.dtype:
+    """``dtype`` with a last axis of ``lanes`` added to every field."""
+    return np.dtype([(name, dtype[name].base, dtype[name].shape + (lanes,)) for name in dtype.names])
+
+
+EHA_COEF, EHA_STATE = in_lanes(_EHA_COEF, 1), in_lanes(_EHA_STATE, 1)  # one actuator
+
+
+def eha_block(lanes: int) -> np.dtype:
+    """A block of a fleet's EHAs: their constants and their state, of ``lanes`` lanes, as the two
+    halves of one record (``step.block_step`` says why one)."""
+    return np.dtype([("coef", in_lanes(_EHA_COEF, lanes)), ("state", in_lanes(_EHA_STATE, lanes))])
+
+
+def copy_lane(to: np.ndarray, to_lane: int, source: np.ndarray, source_lane: int) -> None:
+    """Every field of lane ``source_lane`` of record ``source`` into lane ``to_lane`` of ``to``."""
+    for name in source.dtype.names:
+        to[name][..., to_lane] = source[name][..., source_lane]
 
 # A DC bus (one per car, shared by its drives; one per bench rig): its voltage now, V, its energy
 # accounts since the start, J, and its EHA steps, all and past the source's maximum power
@@ -76,11 +110,11 @@ BUS_FIELDS = ("energy_load", "energy_source", "loss_source", "loss_battery", "en
 BUS = np.dtype([("voltage", f8), ("voltage_min", f8), *((n, f8) for n in BUS_FIELDS)])
 
 
-def fresh_buses(coef: np.ndarray) -> np.ndarray:
-    """One bus at rest per row of ``EHA_COEF`` records (a car's EHAs; its first one's bus
-    parameters): at its source voltage (V; 0 for a car without EHAs), its accounts at zero."""
-    buses = np.zeros(coef.shape[0], BUS)
-    buses["voltage"] = buses["voltage_min"] = coef[:, 0]["bus_source_v"]
+def fresh_buses(source_voltages) -> np.ndarray:
+    """One bus at rest per car, at its source voltage (V; 0 for a car without EHAs), its accounts
+    at zero."""
+    buses = np.zeros(len(source_voltages), BUS)
+    buses["voltage"] = buses["voltage_min"] = source_voltages
     return buses
 
 
@@ -101,8 +135,9 @@ CAR = np.dtype([
     ("n_corners", i8), ("q0", i8), ("v0", i8), ("nq", i8), ("nv", i8),
     ("q_heave", i8), ("v_heave", i8), ("q_pitch", i8), ("v_pitch", i8), ("q_roll", i8), ("v_roll", i8),
     ("q_strut", i8, C4), ("v_strut", i8, C4), ("road", i8, C4),
+    ("eha_block", i8, C4), ("eha_lane", i8, C4),  # where each corner's EHA is in the fleet's EHA blocks
     ("arm", f8, C4), ("lateral", f8, C4), ("deflection0", f8, C4), ("tyre_static", f8, C4),
-    ("tyre_k", f8, C4), ("tyre_c", f8, C4), ("c_bypass", f8, C4),
+    ("tyre_k", f8, C4), ("tyre_c", f8, C4),
     ("wheel_drop", f8), ("stroke", f8), ("reach", f8), ("at_stop", f8),
     ("travel_bound", f8), ("dt", f8), ("per_dt", f8), ("interval", f8),  # per_dt = 1/dt, as in EHA_COEF
     ("seat_x", f8), ("seat_y", f8),
@@ -120,7 +155,7 @@ CAR_STATE = np.dtype([
     ("demand", f8, C4), ("forces", f8, C4), ("tyre_load", f8, C4),
     ("heave_v_logged", f8), ("pitch_v_logged", f8), ("roll_v_logged", f8), ("seat_v_logged", f8),
     ("mount_v_logged", f8, C4), ("near", i8), ("heave_v0", f8), ("pitch_v0", f8), ("roll_v0", f8),
-    ("next_control", i8),
+    ("next_control", i8), ("eha_power", f8),  # its EHAs' summed electrical power in the present EHA step, W
     *((n, f8, C4) for n in STRUT_TOTALS), *((n, f8) for n in CAR_TOTALS), ("diverged_at", i8),
 ])
 

@@ -162,117 +162,138 @@ def comfort_block(sos, state, a, aw, tail, window, stats):
 
 # -- the drive (eha.drive.CascadeDrive derives the gains) -----------------------------------------
 @jit
-def drive_update(c, s, command, current, speed, pressure, position, velocity, friction):
-    """Advance the loops due at this tick (outer ⊃ speed ⊃ current, PI with clamping anti-windup)
-    and set ``s["voltage"]``, the phase voltage U (V). ``command``: force demand (N, force mode)
-    or piston position (m, position mode); ``friction``: the seals' friction at ``velocity`` (N),
-    of which force mode feeds ``ff_friction`` forward."""
-    # A loop runs at every ratio-th tick; counters rather than tick % ratio, a division per loop.
-    tick = s["tick"]
-    if tick == s["next_outer"]:
-        s["next_outer"] = tick + c["ratio_outer"]
-        if c["position_mode"]:
+def drive_update(c, s, l, command, current, speed, pressure, position, velocity, friction):
+    """Advance the loops of lane ``l``'s drive due at this tick (outer ⊃ speed ⊃ current, PI with
+    clamping anti-windup) and set its ``voltage``, the phase voltage U (V). ``command``: force
+    demand (N, force mode) or piston position (m, position mode); ``friction``: the seals' friction
+    at ``velocity`` (N), of which force mode feeds ``ff_friction`` forward."""
+    outer_loop(c, s, l, command, pressure, position, velocity, friction)
+    speed_loop(c, s, l, speed, pressure)
+    current_loop(c, s, l, current, speed)
+    s["tick"][l] += 1
+
+
+# A loop runs at every ratio-th tick; counters rather than tick % ratio, a division per loop.
+@jit
+def outer_loop(c, s, l, command, pressure, position, velocity, friction):
+    """The position or force loop of lane ``l``'s drive, where due: its speed reference (rad/s)."""
+    tick = s["tick"][l]
+    if tick == s["next_outer"][l]:
+        s["next_outer"][l] = tick + c["ratio_outer"][l]
+        if c["position_mode"][l]:
             error = command - position
-            command_rate = (command - s["command_prev"]) * c["per_t_outer"] if tick else 0.0
-            s["command_prev"] = command
-            flow = (c["piston_area"] * (c["kx"] * error + s["int_outer"] + c["kv_ff"] * command_rate)
-                    + (c["leak_total"] - c["k_pf"]) * pressure)
-            gain_i = c["ki_x"]
+            command_rate = (command - s["command_prev"][l]) * c["per_t_outer"][l] if tick else 0.0
+            s["command_prev"][l] = command
+            flow = (c["piston_area"][l] * (c["kx"][l] * error + s["int_outer"][l] + c["kv_ff"][l] * command_rate)
+                    + (c["leak_total"][l] - c["k_pf"][l]) * pressure)
+            gain_i = c["ki_x"][l]
         else:  # force mode: a load-pressure reference with flow feed-forward
-            demand = command + c["piston_damping"] * velocity + c["ff_friction"] * friction
-            p_ref = clamp(demand * c["per_piston_area"], c["relief_pressure"])
-            if c["derating"]:  # saturation-aware: no more pressure than the present current limit holds
-                p_ref = clamp(p_ref, c["torque_constant"] * s["i_limit"] * c["per_displacement"])
-            s["pressure_ref"] = p_ref
+            demand = command + c["piston_damping"][l] * velocity + c["ff_friction"][l] * friction
+            p_ref = clamp(demand * c["per_piston_area"][l], c["relief_pressure"][l])
+            if c["derating"][l]:  # saturation-aware: no more pressure than the present current limit holds
+                p_ref = clamp(p_ref, c["torque_constant"][l] * s["i_limit"][l] * c["per_displacement"][l])
+            s["pressure_ref"][l] = p_ref
             error = p_ref - pressure
-            flow = c["piston_area"] * velocity + c["leak_total"] * p_ref + c["kp_p"] * error + s["int_outer"]
-            gain_i = c["ki_p"]
-        w_unsat = flow * c["per_displacement"]
-        w_limit = c["speed_max"]
-        if c["position_mode"]:  # the rotor must be able to brake within the remaining travel
-            braking = (math.sqrt(c["brake_w2_per_m"] * abs(error))
-                       + c["kx"] * 1e-3 * c["piston_area"] * c["per_displacement"])
+            flow = c["piston_area"][l] * velocity + c["leak_total"][l] * p_ref + c["kp_p"][l] * error + s["int_outer"][l]
+            gain_i = c["ki_p"][l]
+        w_unsat = flow * c["per_displacement"][l]
+        w_limit = c["speed_max"][l]
+        if c["position_mode"][l]:  # the rotor must be able to brake within the remaining travel
+            braking = (math.sqrt(c["brake_w2_per_m"][l] * abs(error))
+                       + c["kx"][l] * 1e-3 * c["piston_area"][l] * c["per_displacement"][l])
             w_limit = braking if braking < w_limit else w_limit
         w_ref = clamp(w_unsat, w_limit)
         saturated = w_ref != w_unsat
-        s["sat_speed"] = 1.0 if saturated else 0.0
+        s["sat_speed"][l] = 1.0 if saturated else 0.0
         free = not (saturated and error * w_unsat > 0)
-        if c["derating"] and not c["position_mode"] and s["sat_current"] > 0 and error * s["i_ref"] > 0:
+        if c["derating"][l] and not c["position_mode"][l] and s["sat_current"][l] > 0 and error * s["i_ref"][l] > 0:
             free = False  # the torque is at its limit: the force loop's integral must not wind up either
-        s["int_outer"] += gain_i * error * c["t_outer"] * (1.0 if free else 0.0)
-        s["w_ref_prev"] = s["w_ref"]
-        s["w_ref"] = w_ref
-        s["w_ref_rate"] = (s["w_ref"] - s["w_ref_prev"]) * c["per_t_outer"]
-    if tick == s["next_speed"]:
-        s["next_speed"] = tick + c["ratio_speed"]
-        error = s["w_ref"] - speed
-        torque_ff = (c["ff_inertia"] * c["inertia"] * s["w_ref_rate"] + c["ff_load"] * c["displacement"] * pressure
-                     + c["viscous"] * speed)
-        i_unsat = c["kp_w"] * error + s["int_w"] + torque_ff * c["per_torque_constant"]
+        s["int_outer"][l] += gain_i * error * c["t_outer"][l] * (1.0 if free else 0.0)
+        s["w_ref_prev"][l] = s["w_ref"][l]
+        s["w_ref"][l] = w_ref
+        s["w_ref_rate"][l] = (s["w_ref"][l] - s["w_ref_prev"][l]) * c["per_t_outer"][l]
+
+
+@jit
+def speed_loop(c, s, l, speed, pressure):
+    """The speed loop of lane ``l``'s drive, where due: its current reference (A) within the limits."""
+    tick = s["tick"][l]
+    if tick == s["next_speed"][l]:
+        s["next_speed"][l] = tick + c["ratio_speed"][l]
+        error = s["w_ref"][l] - speed
+        torque_ff = (c["ff_inertia"][l] * c["inertia"][l] * s["w_ref_rate"][l] + c["ff_load"][l] * c["displacement"][l] * pressure
+                     + c["viscous"][l] * speed)
+        i_unsat = c["kp_w"][l] * error + s["int_w"][l] + torque_ff * c["per_torque_constant"][l]
         speed_abs = abs(speed)
         # the drive's power limit caps the torque at speed (divided out only where it binds)
-        limit = c["current_max"]
-        torque_speed = c["torque_constant"] * (1e-9 if 1e-9 > speed_abs else speed_abs)
-        if c["power_max"] < limit * torque_speed:
-            limit = c["power_max"] / torque_speed
-        if c["derating"]:
-            thermal = derated_current(c, s["temperature"])
-            s["derated"] = 1.0 if thermal < limit else 0.0
+        limit = c["current_max"][l]
+        torque_speed = c["torque_constant"][l] * (1e-9 if 1e-9 > speed_abs else speed_abs)
+        if c["power_max"][l] < limit * torque_speed:
+            limit = c["power_max"][l] / torque_speed
+        if c["derating"][l]:
+            thermal = derated_current(c, l, s["temperature"][l])
+            s["derated"][l] = 1.0 if thermal < limit else 0.0
             limit = thermal if thermal < limit else limit
-        s["i_limit"] = limit
+        s["i_limit"][l] = limit
         i_ref = clamp(i_unsat, limit)
         saturated = i_ref != i_unsat
-        s["sat_current"] = 1.0 if saturated else 0.0
+        s["sat_current"][l] = 1.0 if saturated else 0.0
         free = not (saturated and error * i_unsat > 0)
-        s["int_w"] += c["ki_w"] * error * c["t_speed"] * (1.0 if free else 0.0)
-        s["i_ref"] = i_ref
-    if tick == s["next_current"]:
-        s["next_current"] = tick + c["ratio_current"]
-        error = s["i_ref"] - current
-        u_unsat = c["kp_i"] * error + s["int_i"] + c["back_emf"] * speed
-        # the bus voltage now (``bus_step``), less the inverter's drop at this current
-        u = clamp(u_unsat, s["voltage_limit"] - c["inverter_drop"] - c["inverter_resistance"] * abs(current))
-        saturated = u != u_unsat
-        s["sat_voltage"] = 1.0 if saturated else 0.0
-        free = not (saturated and error * u_unsat > 0)
-        s["int_i"] += c["ki_i"] * error * c["t_current"] * (1.0 if free else 0.0)
-        if c["voltage_delay"]:  # computed from this sample, applied from the next tick on
-            s["voltage"] = s["voltage_next"]
-            s["voltage_next"] = u
-        else:
-            s["voltage"] = u
-    s["tick"] = tick + 1
+        s["int_w"][l] += c["ki_w"][l] * error * c["t_speed"][l] * (1.0 if free else 0.0)
+        s["i_ref"][l] = i_ref
 
 
 @jit
-def derated_current(c, temperature):
+def current_loop(c, s, l, current, speed):
+    """The current loop of lane ``l``'s drive, where due: its phase voltage (V) within the bus's."""
+    tick = s["tick"][l]
+    if tick == s["next_current"][l]:
+        s["next_current"][l] = tick + c["ratio_current"][l]
+        error = s["i_ref"][l] - current
+        u_unsat = c["kp_i"][l] * error + s["int_i"][l] + c["back_emf"][l] * speed
+        # the bus voltage now (``bus_step``), less the inverter's drop at this current
+        u = clamp(u_unsat, s["voltage_limit"][l] - c["inverter_drop"][l] - c["inverter_resistance"][l] * abs(current))
+        saturated = u != u_unsat
+        s["sat_voltage"][l] = 1.0 if saturated else 0.0
+        free = not (saturated and error * u_unsat > 0)
+        s["int_i"][l] += c["ki_i"][l] * error * c["t_current"][l] * (1.0 if free else 0.0)
+        if c["voltage_delay"][l]:  # computed from this sample, applied from the next tick on
+            s["voltage"][l] = s["voltage_next"][l]
+            s["voltage_next"][l] = u
+        else:
+            s["voltage"][l] = u
+
+
+@jit
+def derated_current(c, l, temperature):
     """The thermal current limit at the winding's ``temperature`` (°C), A: the peak current up to the
     band's start, falling linearly to the continuous current at the class limit, and that floor above."""
-    if temperature <= c["derating_start"]:
-        return c["current_max"]
-    if temperature >= c["temperature_limit"]:
-        return c["current_floor"]
-    share = (temperature - c["derating_start"]) / (c["temperature_limit"] - c["derating_start"])
-    return c["current_max"] - (c["current_max"] - c["current_floor"]) * share
+    if temperature <= c["derating_start"][l]:
+        return c["current_max"][l]
+    if temperature >= c["temperature_limit"][l]:
+        return c["current_floor"][l]
+    share = (temperature - c["derating_start"][l]) / (c["temperature_limit"][l] - c["derating_start"][l])
+    return c["current_max"][l] - (c["current_max"][l] - c["current_floor"][l]) * share
 
 
 @jit
-def bus_step(c, bus, power):
+def bus_step(c, l, bus, power):
     """One EHA step of a DC bus carrying ``power`` (W, the drives' summed electrical power over the
-    step, + = drawn): its energy accounts, and its voltage for the next step. A source of
+    step, + = drawn): its energy accounts, and its voltage for the next step; its parameters are
+    those of lane ``l`` of ``c``, one of its EHAs. A source of
     ``bus_source_v`` behind ``bus_resistance``: V = V_s − R·I with I = P/V, the root
     V = (V_s + √(V_s² − 4·R·P))/2 (V_s/2, counted as an overload, past the source's maximum power
     V_s²/(4R)). Net regeneration goes back into the source, which keeps ``battery_efficiency`` of
     what reaches it, or (``regen_battery`` 0) is burnt by the braking chopper, which holds the bus at
     ``chopper_v``."""
-    dt = c["dt"]
+    dt = c["dt"][l]
     bus["energy_load"] += power * dt
     bus["steps"] += 1.0
-    if power < 0.0 and not c["regen_battery"]:
+    if power < 0.0 and not c["regen_battery"][l]:
         bus["energy_braking"] -= power * dt
-        v = c["chopper_v"]
+        v = c["chopper_v"][l]
     else:
-        v_s, r = c["bus_source_v"], c["bus_resistance"]
+        v_s, r = c["bus_source_v"][l], c["bus_resistance"][l]
         disc = v_s * v_s - 4.0 * r * power
         if disc > 0.0:
             v = 0.5 * (v_s + math.sqrt(disc))
@@ -286,8 +307,8 @@ def bus_step(c, bus, power):
             bus["energy_source"] += power * dt + loss
         else:
             arriving = -power * dt - loss
-            bus["energy_source"] -= c["battery_efficiency"] * arriving
-            bus["loss_battery"] += (1.0 - c["battery_efficiency"]) * arriving
+            bus["energy_source"] -= c["battery_efficiency"][l] * arriving
+            bus["loss_battery"] += (1.0 - c["battery_efficiency"][l]) * arriving
     bus["voltage"] = v
     if v < bus["voltage_min"]:
         bus["voltage_min"] = v
@@ -307,124 +328,147 @@ def dry_friction(coulomb, stribeck, per_v_stribeck, per_v_coulomb, v):
 
 
 @jit
-def stored_energy(c, s):
-    """Energy in the inductance, the rotor, the oil (and on the bench the load mass), J."""
+def stored_energy(c, s, l):
+    """Energy in lane ``l``'s inductance, rotor, oil (and on the bench load mass), J."""
     x = s["x"]
-    e = 0.5 * c["inductance"] * x[0] * x[0] + 0.5 * c["inertia"] * x[1] * x[1] + 0.5 * c["capacitance"] * x[2] * x[2]
-    if c["bench"]:
-        e += 0.5 * c["load_mass"] * x[4] * x[4]
+    e = (0.5 * c["inductance"][l] * x[0, l] * x[0, l] + 0.5 * c["inertia"][l] * x[1, l] * x[1, l]
+         + 0.5 * c["capacitance"][l] * x[2, l] * x[2, l])
+    if c["bench"][l]:
+        e += 0.5 * c["load_mass"][l] * x[4, l] * x[4, l]
     return e
 
 
 @jit
-def eha_step(c, s, command, piston_velocity, piston_position, load_force):
-    """One EHA step of ``c["dt"]``: the drive, the exact ZOH of the linear core (Eq. 2, 3, 7-9) with
-    the phase voltage and the piston velocity (strut) or external force (bench) held, the relief
-    valve, then the energy (trapezoidal) and duty accounts. Returns the rod force
-    A·p − K_vp·v − F_f (N), F_f the seal friction at the step's start velocity, held over the step.
+def frictions(c, s, l, piston_velocity):
+    """Lane ``l``'s dry frictions at the step's start, held over it, into its ``friction`` (the
+    seals', N, at the piston's velocity: the strut's ``piston_velocity``, m/s, or on the bench the
+    load's) and ``torque_friction`` (the rotor's, N·m). Apart from ``eha_step``, as their ``exp``
+    and ``tanh`` are calls, which would keep the lanes' loop of ``eha_step`` from being vectorised."""
+    velocity = s["x"][4, l] if c["bench"][l] else piston_velocity
+    s["friction"][l] = dry_friction(c["seal_coulomb"][l], c["seal_stribeck"][l], c["seal_per_v_stribeck"][l],
+                                    c["seal_per_v_coulomb"][l], velocity)
+    s["torque_friction"][l] = dry_friction(c["rotor_coulomb"][l], c["rotor_stribeck"][l], c["rotor_per_v_stribeck"][l],
+                                           c["rotor_per_v_coulomb"][l], s["x"][1, l])
+
+
+@jit
+def eha_step(c, s, l, command, piston_velocity, piston_position, load_force):
+    """One step of ``dt`` of lane ``l``'s EHA: the drive (``drive_update``), then its plant
+    (``plant_step``). Returns the rod force A·p − K_vp·v − F_f (N), F_f the seals' friction at the
+    step's start velocity (``frictions``, called before), held over the step.
 
     Strut: the piston's motion is given at the step start. Bench: the load mass is a state, pushed
     back by ``load_force`` (N, opposing extension when positive), by the end stops and by the seal
     friction."""
     x = s["x"]
-    i0, w0, p0 = x[0], x[1], x[2]
-    if c["bench"]:
-        position, velocity = x[3], x[4]
-        over = abs(position) - c["stroke"]
+    if c["bench"][l]:
+        position, velocity = x[3, l], x[4, l]
+        over = abs(position) - c["stroke"][l]
         f_ext = load_force
         if over > 0:
             f_ext += math.copysign(END_STOP_STIFFNESS_N_PER_M * over, position) + END_STOP_DAMPING_N_S_PER_M * velocity
     else:
         position, velocity, f_ext = piston_position, piston_velocity, 0.0
-    # the seals' friction on the piston and the rotor's, at the step's start, held over it
-    friction = dry_friction(c["seal_coulomb"], c["seal_stribeck"], c["seal_per_v_stribeck"], c["seal_per_v_coulomb"],
-                            velocity)
-    torque_friction = dry_friction(c["rotor_coulomb"], c["rotor_stribeck"], c["rotor_per_v_stribeck"],
-                                   c["rotor_per_v_coulomb"], w0)
-    exo = f_ext + friction if c["bench"] else velocity
-    drive_update(c, s, command, i0, w0, p0, position, velocity, friction)
-    u = s["voltage"]
+    drive_update(c, s, l, command, x[0, l], x[1, l], x[2, l], position, velocity, s["friction"][l])
+    return plant_step(c, s, l, position, velocity, f_ext)
+
+
+@jit
+def plant_step(c, s, l, position, velocity, f_ext):
+    """One step of lane ``l``'s plant under the phase voltage its drive has set: the exact ZOH of the
+    linear core (Eq. 2, 3, 7-9) with the voltage and the piston velocity (strut) or the external
+    force ``f_ext`` (bench, N) held, the relief valve, then the energy (trapezoidal) and duty
+    accounts. The piston at ``position`` (m) and ``velocity`` (m/s) at the step's start. Returns the
+    rod force (N), as ``eha_step``."""
+    x = s["x"]
+    i0, w0, p0 = x[0, l], x[1, l], x[2, l]
+    friction, torque_friction = s["friction"][l], s["torque_friction"][l]
+    exo = f_ext + friction if c["bench"][l] else velocity
+    u = s["voltage"][l]
     # The winding's resistance above its value at ambient, which the linear core (``ad``) holds: its
     # drop, at the step's start current, comes off the phase voltage the core sees.
-    d_r = c["resistance_rise_per_k"] * (s["temperature"] - c["ambient"])
+    d_r = c["resistance_rise_per_k"][l] * (s["temperature"][l] - c["ambient"][l])
     u_core = u - d_r * i0
     ad, bu, be = c["ad"], c["bd_voltage"], c["bd_external"]
-    n = c["n_states"]
-    new0 = ad[0, 0] * i0 + ad[0, 1] * w0 + ad[0, 2] * p0
-    new1 = ad[1, 0] * i0 + ad[1, 1] * w0 + ad[1, 2] * p0
-    new2 = ad[2, 0] * i0 + ad[2, 1] * w0 + ad[2, 2] * p0
+    n = c["n_states"][l]
+    new0 = ad[0, 0, l] * i0 + ad[0, 1, l] * w0 + ad[0, 2, l] * p0
+    new1 = ad[1, 0, l] * i0 + ad[1, 1, l] * w0 + ad[1, 2, l] * p0
+    new2 = ad[2, 0, l] * i0 + ad[2, 1, l] * w0 + ad[2, 2, l] * p0
     new3 = new4 = 0.0
     if n == 5:
-        new0 += ad[0, 3] * x[3] + ad[0, 4] * x[4]
-        new1 += ad[1, 3] * x[3] + ad[1, 4] * x[4]
-        new2 += ad[2, 3] * x[3] + ad[2, 4] * x[4]
-        new3 = ad[3, 0] * i0 + ad[3, 1] * w0 + ad[3, 2] * p0 + ad[3, 3] * x[3] + ad[3, 4] * x[4] + bu[3] * u_core + be[3] * exo
-        new4 = ad[4, 0] * i0 + ad[4, 1] * w0 + ad[4, 2] * p0 + ad[4, 3] * x[3] + ad[4, 4] * x[4] + bu[4] * u_core + be[4] * exo
-    i1 = new0 + bu[0] * u_core + be[0] * exo
-    w1 = new1 + bu[1] * u_core + be[1] * exo
-    p1 = new2 + bu[2] * u_core + be[2] * exo
+        new0 += ad[0, 3, l] * x[3, l] + ad[0, 4, l] * x[4, l]
+        new1 += ad[1, 3, l] * x[3, l] + ad[1, 4, l] * x[4, l]
+        new2 += ad[2, 3, l] * x[3, l] + ad[2, 4, l] * x[4, l]
+        new3 = (ad[3, 0, l] * i0 + ad[3, 1, l] * w0 + ad[3, 2, l] * p0 + ad[3, 3, l] * x[3, l] + ad[3, 4, l] * x[4, l]
+                + bu[3, l] * u_core + be[3, l] * exo)
+        new4 = (ad[4, 0, l] * i0 + ad[4, 1, l] * w0 + ad[4, 2, l] * p0 + ad[4, 3, l] * x[3, l] + ad[4, 4, l] * x[4, l]
+                + bu[4, l] * u_core + be[4, l] * exo)
+    i1 = new0 + bu[0, l] * u_core + be[0, l] * exo
+    w1 = new1 + bu[1, l] * u_core + be[1, l] * exo
+    p1 = new2 + bu[2, l] * u_core + be[2, l] * exo
     if torque_friction != 0.0:  # (skipped where the rotor has none: the core's numbers stay its own)
         bt = c["bd_torque"]
-        i1 += bt[0] * torque_friction
-        w1 += bt[1] * torque_friction
-        p1 += bt[2] * torque_friction
-        new3 += bt[3] * torque_friction
-        new4 += bt[4] * torque_friction
+        i1 += bt[0, l] * torque_friction
+        w1 += bt[1, l] * torque_friction
+        p1 += bt[2, l] * torque_friction
+        new3 += bt[3, l] * torque_friction
+        new4 += bt[4, l] * torque_friction
     # Cross-port relief: the oil above the setting is vented, its compression energy lost.
-    p_cap = clamp(p1, c["relief_pressure"])
-    relief_loss = 0.5 * c["capacitance"] * (p1 * p1 - p_cap * p_cap)
-    s["relief_flow"] = c["capacitance"] * (abs(p1) - abs(p_cap)) * c["per_dt"]
+    p_cap = clamp(p1, c["relief_pressure"][l])
+    relief_loss = 0.5 * c["capacitance"][l] * (p1 * p1 - p_cap * p_cap)
+    s["relief_flow"][l] = c["capacitance"][l] * (abs(p1) - abs(p_cap)) * c["per_dt"][l]
     p1 = p_cap
-    v1 = new4 if c["bench"] else velocity
+    v1 = new4 if c["bench"][l] else velocity
     # Trapezoidal integrals of each power over the step (inputs held, states at both ends).
-    h = 0.5 * c["dt"]
+    h = 0.5 * c["dt"][l]
     pp = p0 * p0 + p1 * p1
     step_energy = h * u * (i0 + i1)
-    s["electrical_in"] += step_energy
-    copper = h * (c["resistance"] + d_r) * (i0 * i0 + i1 * i1)
-    s["copper_loss"] += copper
-    s["motor_viscous_loss"] += h * c["viscous"] * (w0 * w0 + w1 * w1)
-    s["rotor_friction_loss"] += h * torque_friction * (w0 + w1)
-    s["pump_leakage_loss"] += h * c["pump_leakage"] * pp
-    s["cylinder_leakage_loss"] += h * c["cylinder_leakage"] * pp
-    s["bypass_loss"] += h * c["bypass"] * pp
-    s["piston_damping_loss"] += h * c["piston_damping"] * (velocity * velocity + v1 * v1)
-    if c["bench"]:  # forces held on the load over the step: their work is exact on its travel
+    s["electrical_in"][l] += step_energy
+    copper = h * (c["resistance"][l] + d_r) * (i0 * i0 + i1 * i1)
+    s["copper_loss"][l] += copper
+    s["motor_viscous_loss"][l] += h * c["viscous"][l] * (w0 * w0 + w1 * w1)
+    s["rotor_friction_loss"][l] += h * torque_friction * (w0 + w1)
+    s["pump_leakage_loss"][l] += h * c["pump_leakage"][l] * pp
+    s["cylinder_leakage_loss"][l] += h * c["cylinder_leakage"][l] * pp
+    s["bypass_loss"][l] += h * c["bypass"][l] * pp
+    s["piston_damping_loss"][l] += h * c["piston_damping"][l] * (velocity * velocity + v1 * v1)
+    if c["bench"][l]:  # forces held on the load over the step: their work is exact on its travel
         travel = new3 - position
-        s["seal_friction_loss"] += friction * travel
-        s["mechanical_work_out"] += f_ext * travel
+        s["seal_friction_loss"][l] += friction * travel
+        s["mechanical_work_out"][l] += f_ext * travel
     else:
-        s["seal_friction_loss"] += 2.0 * h * friction * velocity
-        area, kvp = c["piston_area"], c["piston_damping"]
-        s["mechanical_work_out"] += h * ((area * p0 - kvp * velocity - friction) * velocity
-                                         + (area * p1 - kvp * velocity - friction) * velocity)
-    s["relief_loss"] += relief_loss
-    x[0], x[1], x[2] = i1, w1, p1
+        s["seal_friction_loss"][l] += 2.0 * h * friction * velocity
+        area, kvp = c["piston_area"][l], c["piston_damping"][l]
+        s["mechanical_work_out"][l] += h * ((area * p0 - kvp * velocity - friction) * velocity
+                                            + (area * p1 - kvp * velocity - friction) * velocity)
+    s["relief_loss"][l] += relief_loss
+    x[0, l], x[1, l], x[2, l] = i1, w1, p1
     if n == 5:
-        x[3], x[4] = new3, new4
-    s["stored_final"] = stored_energy(c, s)
-    steady = c["ambient"] + (copper * c["per_dt"]) * c["thermal_resistance"]
-    s["temperature"] = steady + (s["temperature"] - steady) * c["thermal_decay"]
-    s["step_power"] = step_energy * c["per_dt"]
-    if c["inverter"]:  # its two conducting devices' drop and resistance, and one device's switching
+        x[3, l], x[4, l] = new3, new4
+    s["stored_final"][l] = stored_energy(c, s, l)
+    steady = c["ambient"][l] + (copper * c["per_dt"][l]) * c["thermal_resistance"][l]
+    s["temperature"][l] = steady + (s["temperature"][l] - steady) * c["thermal_decay"][l]
+    s["step_power"][l] = step_energy * c["per_dt"][l]
+    if c["inverter"][l]:  # its two conducting devices' drop and resistance, and one device's switching
         i_mean = 0.5 * (abs(i0) + abs(i1))
-        s["inverter_power"] = (c["inverter_drop"] * i_mean + c["inverter_resistance"] * 0.5 * (i0 * i0 + i1 * i1)
-                               + c["inverter_switching"] * s["voltage_limit"] * i_mean)
-        s["duty_inverter_loss"] += s["inverter_power"] * c["dt"]
-    s["duty_steps"] += 1.0
-    s["duty_current_sq"] += i1 * i1
-    s["duty_current_peak"] = max(s["duty_current_peak"], abs(i1))
-    s["duty_pressure_peak"] = max(s["duty_pressure_peak"], abs(p1))
-    s["duty_power_peak"] = max(s["duty_power_peak"], s["step_power"])
-    s["duty_regenerated"] -= min(step_energy, 0.0)
-    s["duty_current_limit_steps"] += s["sat_current"]
-    s["duty_speed_limit_steps"] += 1.0 if abs(w1) >= c["speed_at_limit"] else 0.0
-    s["duty_speed_reference_clamped_steps"] += s["sat_speed"]
-    s["duty_relief_steps"] += 1.0 if s["relief_flow"] > 0.0 else 0.0
-    s["duty_temperature_peak"] = max(s["duty_temperature_peak"], s["temperature"])
-    s["duty_derated_steps"] += s["derated"]
-    s["time"] += c["dt"]
-    return c["piston_area"] * p1 - c["piston_damping"] * v1 - friction
+        s["inverter_power"][l] = (c["inverter_drop"][l] * i_mean
+                                  + c["inverter_resistance"][l] * 0.5 * (i0 * i0 + i1 * i1)
+                                  + c["inverter_switching"][l] * s["voltage_limit"][l] * i_mean)
+        s["duty_inverter_loss"][l] += s["inverter_power"][l] * c["dt"][l]
+    s["duty_steps"][l] += 1.0
+    s["duty_current_sq"][l] += i1 * i1
+    s["duty_current_peak"][l] = max(s["duty_current_peak"][l], abs(i1))
+    s["duty_pressure_peak"][l] = max(s["duty_pressure_peak"][l], abs(p1))
+    s["duty_power_peak"][l] = max(s["duty_power_peak"][l], s["step_power"][l])
+    s["duty_regenerated"][l] -= min(step_energy, 0.0)
+    s["duty_current_limit_steps"][l] += s["sat_current"][l]
+    s["duty_speed_limit_steps"][l] += 1.0 if abs(w1) >= c["speed_at_limit"][l] else 0.0
+    s["duty_speed_reference_clamped_steps"][l] += s["sat_speed"][l]
+    s["duty_relief_steps"][l] += 1.0 if s["relief_flow"][l] > 0.0 else 0.0
+    s["duty_temperature_peak"][l] = max(s["duty_temperature_peak"][l], s["temperature"][l])
+    s["duty_derated_steps"][l] += s["derated"][l]
+    s["time"][l] += c["dt"][l]
+    return c["piston_area"][l] * p1 - c["piston_damping"][l] * v1 - friction
 
 
 BENCH_ROWS = ("position", "current", "speed", "pressure", "voltage", "winding_temperature_c", "at_current_limit",
@@ -435,25 +479,26 @@ END_STOP_DAMPING_N_S_PER_M = 2.0e5
 
 @jit
 def bench_run(coef, state, bus, command, load_force, out):
-    """The bench rig: one EHA (``coef[0]``, ``state[0]``) on its own DC bus (``bus[0]``) with
-    ``command[k]`` (m) and ``load_force[k]`` (N) held over step k; ``out`` rows (BENCH_ROWS) get the
-    state at the end of every step."""
-    c, s = coef[0], state[0]
+    """The bench rig: one EHA (lane 0 of ``coef[0]``, ``state[0]``) on its own DC bus (``bus[0]``)
+    with ``command[k]`` (m) and ``load_force[k]`` (N) held over step k; ``out`` rows (BENCH_ROWS) get
+    the state at the end of every step."""
+    c, s, l = coef[0], state[0], 0
     for k in range(command.shape[0]):
-        s["voltage_limit"] = bus[0]["voltage"]
-        eha_step(c, s, command[k], 0.0, 0.0, load_force[k])
-        bus_step(c, bus[0], s["step_power"] + s["inverter_power"])
+        s["voltage_limit"][l] = bus[0]["voltage"]
+        frictions(c, s, l, 0.0)
+        eha_step(c, s, l, command[k], 0.0, 0.0, load_force[k])
+        bus_step(c, l, bus[0], s["step_power"][l] + s["inverter_power"][l])
         x = s["x"]
-        out[0, k] = x[3]
-        out[1, k] = x[0]
-        out[2, k] = x[1]
-        out[3, k] = x[2]
-        out[4, k] = s["voltage"]
-        out[5, k] = s["temperature"]
-        out[6, k] = s["sat_current"]
-        out[7, k] = 1.0 if s["relief_flow"] > 0.0 else 0.0
+        out[0, k] = x[3, l]
+        out[1, k] = x[0, l]
+        out[2, k] = x[1, l]
+        out[3, k] = x[2, l]
+        out[4, k] = s["voltage"][l]
+        out[5, k] = s["temperature"][l]
+        out[6, k] = s["sat_current"][l]
+        out[7, k] = 1.0 if s["relief_flow"][l] > 0.0 else 0.0
         out[8, k] = bus[0]["voltage"]
-        out[9, k] = s["step_power"]
+        out[9, k] = s["step_power"][l]
 
 
 # -- the car: readouts of one corner (vehicle.Fleet's conventions) ---------------------------------
@@ -610,37 +655,106 @@ def custom_force(car_index, corner, travel, travel_velocity, body_velocity, whee
 
 
 @jit
-def actuate(qpos, qvel, qacc, car, cs, coef, eha, bus):
-    """Each strut's force (N): none (passive: the MJCF damper acts), the demand exactly (ideal), or
-    the EHA stepped ``n_sub`` times in the physics step with the strut motion extrapolated from
-    MuJoCo's last strut acceleration, its rod force averaged. The drive tracks the demand plus the
-    damper's law; the bypass orifice supplies −c_b·v itself."""
-    kind, n = car["kind"], car["n_corners"]
-    forces, demand = cs["forces"], cs["demand"]
-    if kind == KIND_IDEAL:
-        for k in range(n):
-            forces[k] = demand[k]
-    elif kind == KIND_EHA:
-        for k in range(n):
-            forces[k] = 0.0
-        for sub in range(car["n_sub"]):
-            power = 0.0
-            for k in range(n):
-                eha[k]["voltage_limit"] = bus["voltage"]
-                velocity = qvel[car["v0"] + car["v_strut"][k]]
-                travel = qpos[car["q0"] + car["q_strut"][k]]
-                accel = qacc[car["v0"] + car["v_strut"][k]]
-                ts = sub * coef[k]["dt"]
-                vs = velocity + accel * ts
-                forces[k] += eha_step(coef[k], eha[k], demand[k] - car["c_bypass"][k] * vs, vs,
-                                      travel + (velocity + 0.5 * accel * ts) * ts, 0.0)
-                power += eha[k]["step_power"] + eha[k]["inverter_power"]
-            if power > cs["power_peak"]:  # the motors share one bus: the car's peak is of their sum
-                cs["power_peak"] = power
-            bus_step(coef[0], bus, power)
-        if car["n_sub"] > 1:  # the mean of n_sub (x / 1 is x: skipped)
-            for k in range(n):
-                forces[k] = forces[k] / car["n_sub"]
+def strut_inputs(qpos, qvel, qacc, car, cs, ehas):
+    """Before the EHAs step: an ideal actuator's force is its demand exactly; an EHA's strut gets its
+    motion at the step's start and its demand into its lane (``in_*``), its force sum zeroed. (A
+    passive strut has no force here: the MJCF damper acts.)"""
+    if car["kind"] == KIND_IDEAL:
+        for k in range(car["n_corners"]):
+            cs["forces"][k] = cs["demand"][k]
+    elif car["kind"] == KIND_EHA:
+        for k in range(car["n_corners"]):
+            s, l = ehas[car["eha_block"][k]]["state"], car["eha_lane"][k]
+            s["in_travel"][l] = qpos[car["q0"] + car["q_strut"][k]]
+            s["in_velocity"][l] = qvel[car["v0"] + car["v_strut"][k]]
+            s["in_accel"][l] = qacc[car["v0"] + car["v_strut"][k]]
+            s["in_demand"][l] = cs["demand"][k]
+            s["force_sum"][l] = 0.0
+
+
+@jit
+def strut_motion(c, s, l, sub):
+    """Lane ``l``'s strut velocity (m/s) and travel (m) at its EHA step ``sub`` of the physics step,
+    extrapolated from MuJoCo's last strut acceleration."""
+    ts = sub * c["dt"][l]
+    velocity, accel = s["in_velocity"][l], s["in_accel"][l]
+    return velocity + accel * ts, s["in_travel"][l] + (velocity + 0.5 * accel * ts) * ts
+
+
+@jit
+def block_step(c, s, sub):
+    """EHA step ``sub`` of the physics step for every lane of a block of struts (never a bench), ``c``
+    and ``s`` its constants and state (an idle lane too: nothing reads it): ``eha_step``'s arithmetic
+    in the same order, lane by lane. The drive tracks the demand plus the damper's law; the bypass
+    orifice supplies −c_b·v itself.
+
+    The loops over the lanes are what the compiler turns into vector instructions, four lanes at a
+    time: they have no calls, and ``c`` and ``s`` are the two halves of one record
+    (``records.eha_block``), so the compiler sees that the lanes' stores cannot overlap its loads
+    (with two arrays it would need a run-time overlap check, which it does not make for a loop of 8).
+    A vector computes both sides of every branch, so the outer and speed loops, due at every 5th and
+    2nd step at the paper's rates, run only where some lane is due."""
+    lanes = s["tick"].shape[0]
+    outer_due = speed_due = False
+    for l in range(lanes):
+        if c["seal_coulomb"][l] != 0.0 or c["rotor_coulomb"][l] != 0.0:  # else they stay 0
+            frictions(c, s, l, strut_motion(c, s, l, sub)[0])
+        outer_due = outer_due or s["tick"][l] == s["next_outer"][l]
+        speed_due = speed_due or s["tick"][l] == s["next_speed"][l]
+    if outer_due:
+        for l in range(lanes):
+            velocity, travel = strut_motion(c, s, l, sub)
+            outer_loop(c, s, l, s["in_demand"][l] - c["c_bypass"][l] * velocity, s["x"][2, l], travel, velocity,
+                       s["friction"][l])
+    if speed_due:
+        for l in range(lanes):
+            speed_loop(c, s, l, s["x"][1, l], s["x"][2, l])
+    for l in range(lanes):
+        velocity, travel = strut_motion(c, s, l, sub)
+        current_loop(c, s, l, s["x"][0, l], s["x"][1, l])
+        s["tick"][l] += 1
+        s["force_sum"][l] += plant_step(c, s, l, travel, velocity, 0.0)
+
+
+@jit
+def step_ehas(car_state, ehas, bus, groups):
+    """Every EHA of the fleet through one physics step: each group of blocks (``groups[g]`` to
+    ``groups[g + 1]``: whole cars, one ``n_sub``) in ``n_sub`` EHA steps, each car's motors on its
+    one bus: its voltage before each step, their summed power into it after."""
+    for g in range(groups.shape[0] - 1):
+        first, end = groups[g], groups[g + 1]
+        for sub in range(ehas[first]["coef"]["n_sub"][0]):
+            for b in range(first, end):
+                c, s = ehas[b]["coef"], ehas[b]["state"]
+                for l in range(s["tick"].shape[0]):
+                    if c["car"][l] >= 0:
+                        s["voltage_limit"][l] = bus[c["car"][l]]["voltage"]
+                block_step(c, s, sub)
+            for b in range(first, end):  # the car's power, summed over its corners in order
+                c, s = ehas[b]["coef"], ehas[b]["state"]
+                for l in range(s["tick"].shape[0]):
+                    if c["car"][l] >= 0:
+                        cs = car_state[c["car"][l]]
+                        if c["corner"][l] == 0:
+                            cs["eha_power"] = 0.0
+                        cs["eha_power"] += s["step_power"][l] + s["inverter_power"][l]
+            for b in range(first, end):
+                c = ehas[b]["coef"]
+                for l in range(c["car"].shape[0]):
+                    if c["car"][l] >= 0 and c["corner"][l] == 0:
+                        cs = car_state[c["car"][l]]
+                        if cs["eha_power"] > cs["power_peak"]:  # one bus: the car's peak is of the sum
+                            cs["power_peak"] = cs["eha_power"]
+                        bus_step(c, l, bus[c["car"][l]], cs["eha_power"])
+
+
+@jit
+def strut_forces(car, cs, ehas):
+    """An EHA car's strut forces (N) after ``step_ehas``: each rod force's mean over the physics step."""
+    if car["kind"] == KIND_EHA:
+        for k in range(car["n_corners"]):
+            total = ehas[car["eha_block"][k]]["state"]["force_sum"][car["eha_lane"][k]]
+            cs["forces"][k] = total / car["n_sub"] if car["n_sub"] > 1 else total  # (x / 1 is x: skipped)
 
 
 @jit
@@ -727,7 +841,7 @@ def count_step(qpos, qvel, car, cs):
 
 
 @jit
-def log_sample(qpos, qvel, car, cs, coef, eha, road_z, j, log, i, full_log):
+def log_sample(qpos, qvel, car, cs, ehas, road_z, j, log, i, full_log):
     """Log column i: accelerations as the mean over the log interval (velocity change over it), the
     rest sampled now; with ``full_log`` every corner's traces, else the car's rows only."""
     interval = car["interval"]
@@ -764,23 +878,24 @@ def log_sample(qpos, qvel, car, cs, coef, eha, road_z, j, log, i, full_log):
         log[r + ROW_DEMAND, i] = cs["demand"][k]
         log[r + ROW_DELIVERED, i] = cs["forces"][k]
         if car["kind"] == KIND_EHA:
-            c, s = coef[k], eha[k]
+            block, l = ehas[car["eha_block"][k]], car["eha_lane"][k]
+            c, s = block["coef"], block["state"]
             x = s["x"]
-            log[r + ROW_CURRENT, i] = x[0]
-            log[r + ROW_VOLTAGE, i] = s["voltage"]
-            log[r + ROW_SPEED, i] = x[1]
-            log[r + ROW_TORQUE, i] = c["torque_constant"] * x[0]
-            log[r + ROW_TORQUE_LIMIT, i] = c["torque_constant"] * s["i_limit"]
-            log[r + ROW_PRESSURE, i] = x[2]
-            log[r + ROW_PUMP_FLOW, i] = c["displacement"] * x[1]
-            log[r + ROW_POWER, i] = s["voltage"] * x[0]
-            log[r + ROW_TEMPERATURE, i] = s["temperature"]
-            log[r + ROW_RELIEF, i] = s["relief_flow"]
-            log[r + ROW_AT_CURRENT, i] = s["sat_current"]
-            log[r + ROW_AT_SPEED, i] = 1.0 if abs(x[1]) >= c["speed_at_limit"] else 0.0
-            log[r + ROW_SPEED_CLAMPED, i] = s["sat_speed"]
-            log[r + ROW_DERATED, i] = s["derated"]
-            log[r + ROW_BUS_VOLTAGE, i] = s["voltage_limit"]  # the bus voltage the drive had in its last step
+            log[r + ROW_CURRENT, i] = x[0, l]
+            log[r + ROW_VOLTAGE, i] = s["voltage"][l]
+            log[r + ROW_SPEED, i] = x[1, l]
+            log[r + ROW_TORQUE, i] = c["torque_constant"][l] * x[0, l]
+            log[r + ROW_TORQUE_LIMIT, i] = c["torque_constant"][l] * s["i_limit"][l]
+            log[r + ROW_PRESSURE, i] = x[2, l]
+            log[r + ROW_PUMP_FLOW, i] = c["displacement"][l] * x[1, l]
+            log[r + ROW_POWER, i] = s["voltage"][l] * x[0, l]
+            log[r + ROW_TEMPERATURE, i] = s["temperature"][l]
+            log[r + ROW_RELIEF, i] = s["relief_flow"][l]
+            log[r + ROW_AT_CURRENT, i] = s["sat_current"][l]
+            log[r + ROW_AT_SPEED, i] = 1.0 if abs(x[1, l]) >= c["speed_at_limit"][l] else 0.0
+            log[r + ROW_SPEED_CLAMPED, i] = s["sat_speed"][l]
+            log[r + ROW_DERATED, i] = s["derated"][l]
+            log[r + ROW_BUS_VOLTAGE, i] = s["voltage_limit"][l]  # the bus voltage the drive had in its last step
 
 
 @jit
@@ -816,14 +931,16 @@ def diverged(qacc, car, cs, warnings, warning_index, own_warning):
 
 @jit
 def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, qfrc, warnings, warning_index,
-              fleet_addr, cars, car_state, coef, eha, bus, own_model, own_data, own_addr, own_warning, road_z, road_v,
-              step0, n_block, n_log, log, full_log):
+              fleet_addr, cars, car_state, ehas, groups, bus, own_model, own_data, own_addr, own_warning, road_z,
+              road_v, step0, n_block, n_log, log, full_log):
     """Advance every car of the fleet ``n_block`` physics steps in lockstep; return -1, or the step
     j at which a car diverged (its ``car_state["diverged_at"]`` says which).
 
     Each step: the fleet's kinematics (mj_step1); per car its tyres on its roads (``road_z``,
     ``road_v``: road × step, wheel k of car n on row ``cars[n]["road"][k]``), its controller at its
-    rate, its actuators; the fleet's integration (mj_step2). The fleet model has no end stops: a car
+    rate and its struts' inputs; every EHA of the fleet, a block of lanes at a time (``step_ehas``;
+    ``groups``: the blocks' groups); per car its strut forces; the fleet's integration (mj_step2).
+    The fleet model has no end stops: a car
     that starts a step near one is integrated on its own model instead (``impact_steps``), so a
     car's numbers do not depend on the fleet it is in. Then each car's totals (counted in the next
     step's pass where no log falls), and every ``n_log`` steps its log column and checks."""
@@ -831,7 +948,7 @@ def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, qfrc, 
     # The caller holds every array until this returns: the loop need not count references to them.
     qpos, qvel, qacc, qfrc = borrowed(qpos), borrowed(qvel), borrowed(qacc), borrowed(qfrc)
     warnings, warning_index, fleet_addr = borrowed(warnings), borrowed(warning_index), borrowed(fleet_addr)
-    cars, car_state, coef, eha, bus = borrowed(cars), borrowed(car_state), borrowed(coef), borrowed(eha), borrowed(bus)
+    cars, car_state, ehas, groups, bus = borrowed(cars), borrowed(car_state), borrowed(ehas), borrowed(groups), borrowed(bus)
     own_model, own_data, own_addr = borrowed(own_model), borrowed(own_data), borrowed(own_addr)
     own_warning, road_z, road_v, log = borrowed(own_warning), borrowed(road_z), borrowed(road_v), borrowed(log)
     counted = True  # the step before this block, if any, ended one and was counted there
@@ -863,8 +980,12 @@ def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, qfrc, 
                         cs["demand"][k] = custom_force(n, k, travel, travel_v, body_v, wheel_v, deflection)
                     else:
                         cs["demand"][k] = shipped_force(car, k, travel, travel_v, body_v, wheel_v, deflection)
-            actuate(qpos, qvel, qacc, car, cs, coef[n], eha[n], bus[n])
-            load_forces(qpos, qfrc, car, cs, att)
+            strut_inputs(qpos, qvel, qacc, car, cs, ehas)
+        step_ehas(car_state, ehas, bus, groups)
+        for n in range(n_cars):
+            car, cs = cars[n], car_state[n]
+            strut_forces(car, cs, ehas)
+            load_forces(qpos, qfrc, car, cs, attitude(qpos, car))
             if cs["near"]:
                 move_state(memcpy, own_addr[n], fleet_addr, True, car, (A_QPOS, A_QVEL, A_WARMSTART, A_QFRC))
         mj_step2(m_ptr, d_ptr)
@@ -881,8 +1002,7 @@ def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, qfrc, 
                 car, cs = cars[n], car_state[n]
                 count_step(qpos, qvel, car, cs)
                 if log_now:
-                    log_sample(qpos, qvel, car, cs, coef[n], eha[n], road_z, j, log[n], (j + 1) // n_log - 1,
-                               full_log)
+                    log_sample(qpos, qvel, car, cs, ehas, road_z, j, log[n], (j + 1) // n_log - 1, full_log)
                     if diverged(qacc, car, cs, warnings, warning_index, own_warning[n]):
                         cs["diverged_at"] = j
                         return j

@@ -87,3 +87,44 @@ def test_a_fleet_refuses_cars_that_cannot_share_a_model_step():
         simulate_fleet([cfg, replace(cfg, physics_dt=1e-4)], [Variant("ideal", "ideal")] * 2)
     with pytest.raises(ValueError, match="one variant per car"):
         simulate_fleet([cfg, cfg], [Variant("ideal", "ideal")])
+
+
+def test_cars_whose_ehas_share_blocks_of_lanes_get_their_own_runs():
+    """From eight EHAs on, a fleet steps its EHAs in blocks of ``records.LANES`` lanes (vector
+    instructions), a block per run of cars with one number of EHA steps per physics step, its idle
+    lanes padded: eleven quarter cars (nine EHAs, five and ten EHA steps per 1 ms step, one with both
+    frictions and an inverter, a passive and an ideal car among them) each get exactly their own run,
+    and the fleet's compiled run equals its interpreted one."""
+    from suspension import engine, records
+
+    spec, _ = sc.load("iso8608_c_72kmh", ["duration_s=0.3", "physics_dt_s=1e-3"])
+    cfg = sc.build_config(spec)
+    variants = [Variant(f"b{k}", "eha", preset("baseline", inertia_scale=1.0 - 0.05 * k)) for k in range(5)]
+    variants += [Variant("fast_loop", "eha", preset("improved", current_loop_hz=1e4)), Variant("ideal", "ideal"),
+                 Variant("rough", "eha", preset("baseline", seal_coulomb_friction_n=200.0, rotor_coulomb_friction_nm=0.05,
+                                                inverter_threshold_v=1.2)),
+                 Variant("passive", "passive"), Variant("i0", "eha", preset("improved")),
+                 Variant("fast_loop_2", "eha", preset("baseline", current_loop_hz=1e4))]
+    cfgs = [replace(cfg, controller=Skyhook(5e3 + 1e3 * k)) for k in range(len(variants))]
+    runs = []
+    original = engine.FleetRun._pack_ehas
+
+    def spy(self, n_corners):
+        original(self, n_corners)
+        runs.append(self)
+    engine.FleetRun._pack_ehas = spy
+    try:
+        fleet = simulate_fleet(cfgs, variants)
+        slow = simulate_fleet(cfgs, variants, engine="python")
+    finally:
+        engine.FleetRun._pack_ehas = original
+    lanes = runs[0].ehas["coef"]
+    assert lanes["car"].shape[1] == records.LANES
+    assert {int(lanes["n_sub"][b, 0]) for b in range(lanes.shape[0])} == {5, 10}
+    for b in range(lanes.shape[0]):  # one n_sub per block
+        assert len(set(lanes["n_sub"][b][lanes["car"][b] >= 0].tolist())) == 1
+    assert (lanes["car"] < 0).any()  # idle lanes
+    for cfg_k, v, got, interpreted in zip(cfgs, variants, fleet, slow):
+        alone = simulate(cfg_k, v, keep_traces=False)
+        assert _floats(got.metrics) == _floats(alone.metrics), v.name
+        assert got.metrics == interpreted.metrics, v.name

@@ -92,11 +92,11 @@ def test_a_draw_past_the_sources_maximum_power_is_counted_and_said():
 
     p = dataclasses.replace(preset("baseline"), bus=BusParams(source_resistance_ohm=5.0))
     coef = EHA(p, 2e-4).coef
-    bus = records.fresh_buses(coef[None, :])  # one car of one EHA
+    bus = records.fresh_buses([coef[0]["bus_source_v"][0]])  # one car of one EHA
     p_max = 300.0 ** 2 / (4 * 5.0)
-    step.bus_step(coef[0], bus[0], 0.9 * p_max)
+    step.bus_step(coef[0], 0, bus[0], 0.9 * p_max)
     assert bus[0]["voltage"] == pytest.approx(150.0 * (1 + math.sqrt(0.1)), rel=1e-12) and bus[0]["overload_steps"] == 0
-    step.bus_step(coef[0], bus[0], 1.1 * p_max)
+    step.bus_step(coef[0], 0, bus[0], 1.1 * p_max)
     assert bus[0]["voltage"] == 150.0 and bus[0]["overload_steps"] == 1 and bus[0]["steps"] == 2
     for resistance, overloaded in ((5.0, True), (0.0, False)):
         spec, _ = sc.load("iso8608_c_72kmh", ["duration_s=3", "variants=[baseline]", "expect=[]",
@@ -176,7 +176,7 @@ def test_the_current_loop_with_and_without_its_computation_delay_is_the_discrete
     for _ in range(30):
         eha.step(5000.0, piston_velocity=0.0)
         ours.append(eha.current)
-        references.append(float(eha.record[0]["i_ref"]))
+        references.append(float(eha.record[0]["i_ref"][0]))
     m, d = params.motor, eha.drive
     a = math.exp(-m.resistance_ohm * dt / m.inductance_h)
     b = (1.0 - a) / m.resistance_ohm

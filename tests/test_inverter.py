@@ -30,9 +30,9 @@ def test_the_loss_is_two_devices_conducting_and_one_switching():
     assert i1 == pytest.approx(i0, rel=1e-6) and abs(i1) > 3.0
     i_mean, i_sq = 0.5 * (abs(i0) + abs(i1)), 0.5 * (i0 * i0 + i1 * i1)
     expected = 2 * 1.2 * i_mean + 2 * 0.015 * i_sq + 0.5 * 3e-7 * 20e3 * 300.0 * i_mean
-    assert inverted.record[0]["inverter_power"] == pytest.approx(expected, rel=1e-12)
+    assert inverted.record[0]["inverter_power"][0] == pytest.approx(expected, rel=1e-12)
     assert inverted.current == pytest.approx(plain.current, rel=1e-6)  # far from its voltage limit
-    assert plain.record[0]["inverter_power"] == 0.0 and plain.duty.inverter_loss == 0.0
+    assert plain.record[0]["inverter_power"][0] == 0.0 and plain.duty.inverter_loss == 0.0
 
 
 def test_the_bus_pays_the_motor_and_the_inverter_and_regeneration_returns_less():

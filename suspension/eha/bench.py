@@ -56,7 +56,7 @@ def run_bench(params: EHAParams, command: Callable[[float], float], duration_s: 
     commands = np.array([command(ts) for ts in starts], float)
     loads = np.array([load_force(ts) for ts in starts], float) if load_force else np.zeros(n)
     out = np.zeros((len(step.BENCH_ROWS), n))
-    bus = records.fresh_buses(eha.coef[None, :])
+    bus = records.fresh_buses([eha.coef[0]["bus_source_v"][0]])
     engine.fastest().bench_run(eha.coef, eha.record, bus, commands, loads, out)
     rows = dict(zip(step.BENCH_ROWS, out))
     cols = {k: rows[k] for k in ("position", "current", "speed", "pressure", "voltage", "winding_temperature_c",

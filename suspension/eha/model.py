@@ -215,8 +215,9 @@ class EHA:
     (command = piston position, m). ``load_mass_kg``: None for a strut (piston motion given from
     outside each step), or the bench's load mass (the piston and mass are states here).
 
-    The object holds the actuator's constants and state as named records (``records.EHA_COEF``,
-    ``EHA_STATE``); ``step`` runs ``step.eha_step`` on them, the arithmetic the vehicle runs too.
+    The object holds the actuator's constants and state as named records of one lane
+    (``records.EHA_COEF``, ``EHA_STATE``); ``step`` runs ``step.eha_step`` on them, the arithmetic
+    the vehicle runs too.
     """
 
     def __init__(self, params: EHAParams, dt: float, *, mode: str = "force",
@@ -242,13 +243,13 @@ class EHA:
         self.coef = np.zeros(1, records.EHA_COEF)  # one record, kept as an array: numba reads it in place
         c = self.coef[0]
         n = ad.shape[0]
-        c["ad"][:n, :n], c["bd_voltage"][:n], c["bd_external"][:n] = ad, bd[:, 0], bd[:, 1]
+        c["ad"][:n, :n, 0], c["bd_voltage"][:n, 0], c["bd_external"][:n, 0] = ad, bd[:, 0], bd[:, 1]
         # The rotor's friction torque, held over the step, is a third input (its own ZOH, so the
         # others' coefficients are those of the core without it, to the bit; none without friction).
         if params.motor.rotor_coulomb_friction_nm > 0:
             torque_input = np.zeros((n, 1))
             torque_input[1, 0] = -1.0 / params.motor.inertia
-            c["bd_torque"][:n] = zoh(a, torque_input, dt)[1][:, 0]
+            c["bd_torque"][:n, 0] = zoh(a, torque_input, dt)[1][:, 0]
         values = dict(
             n_states=n, bench=int(self.bench), load_mass=load_mass_kg or 0.0, stroke=hyd.stroke_half_m, dt=dt,
             resistance=mot.resistance_ohm, inductance=mot.inductance_h, inertia=mot.inertia,
@@ -296,20 +297,20 @@ class EHA:
         self.record = np.zeros(1, records.EHA_STATE)
         s = self.record[0]
         if self.bench:
-            s["x"][3] = position
+            s["x"][3, 0] = position
         s["i_limit"] = self.drive.i_max
         s["voltage_limit"] = self.drive.u_max
         s["temperature"] = self.params.thermal.ambient_c
         s["duty_temperature_peak"] = s["temperature"]
-        s["stored_initial"] = s["stored_final"] = _functions().stored_energy(self.coef[0], s)
+        s["stored_initial"] = s["stored_final"] = _functions().stored_energy(self.coef[0], s, 0)
 
     @property
     def state(self) -> list[float]:
         """[i (A), ω (rad/s), p (Pa)] and on the bench [x (m), v (m/s)]."""
-        return self.record[0]["x"][:5 if self.bench else 3].tolist()
+        return self.record[0]["x"][:5 if self.bench else 3, 0].tolist()
 
     def _get(self, name: str) -> float:
-        return float(self.record[0][name])
+        return float(self.record[0][name][0])
 
     @property
     def time(self) -> float:
@@ -347,12 +348,12 @@ class EHA:
     @property
     def energy(self) -> EnergyAccount:
         s = self.record[0]
-        return EnergyAccount(**{f: float(s[f]) for f in EnergyAccount.__dataclass_fields__})
+        return EnergyAccount(**{f: float(s[f][0]) for f in EnergyAccount.__dataclass_fields__})
 
     @property
     def duty(self) -> DutyAccount:
         s = self.record[0]
-        return DutyAccount(**{f: float(s["duty_" + f]) for f in DutyAccount.__dataclass_fields__})
+        return DutyAccount(**{f: float(s["duty_" + f][0]) for f in DutyAccount.__dataclass_fields__})
 
     @property
     def current(self) -> float:
@@ -379,7 +380,7 @@ class EHA:
     @property
     def at_speed_limit(self) -> bool:
         """|ω| ≥ SPEED_LIMIT_FRACTION · ω_max (the rotor's own state, not its reference)."""
-        return abs(self.speed) >= float(self.coef[0]["speed_at_limit"])
+        return abs(self.speed) >= float(self.coef[0]["speed_at_limit"][0])
 
     @property
     def pump_flow(self) -> float:
@@ -405,18 +406,18 @@ class EHA:
         Strut: give ``piston_velocity``/``piston_position`` (m/s, m) measured at the step start.
         Bench: give the external ``load_force`` (N, opposing extension when positive).
         """
-        return float(_functions().eha_step(self.coef[0], self.record[0], command, piston_velocity, piston_position,
-                                           load_force))
+        functions, c, s = _functions(), self.coef[0], self.record[0]
+        functions.frictions(c, s, 0, piston_velocity)
+        return float(functions.eha_step(c, s, 0, command, piston_velocity, piston_position, load_force))
 
     def drive_voltage(self, command: float, current: float, speed: float, pressure: float, position: float,
                       velocity: float) -> float:
         """Run only the drive on measured values (a continuous plant outside, as in ``reference``);
         returns the phase voltage U (V)."""
         s, c, functions = self.record[0], self.coef[0], _functions()
-        friction = functions.dry_friction(c["seal_coulomb"], c["seal_stribeck"], c["seal_per_v_stribeck"],
-                                          c["seal_per_v_coulomb"], velocity)  # what the drive feeds forward of it
-        functions.drive_update(c, s, command, current, speed, pressure, position, velocity, friction)
-        return float(s["voltage"])
+        functions.frictions(c, s, 0, velocity)  # the seals' friction: what the drive feeds forward of it
+        functions.drive_update(c, s, 0, command, current, speed, pressure, position, velocity, s["friction"][0])
+        return float(s["voltage"][0])
 
 
 def _functions():
