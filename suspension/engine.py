@@ -277,8 +277,6 @@ class FleetRun:
             if car["controller"] == records.FULL_CAR_LQR:
                 car["gain_matrix"][:nc] = setup.laws[0].gain_matrix
         self._pack_ehas(nc)
-        # each car's DC bus, shared by its motors (their first one's parameters)
-        self.bus = records.fresh_buses([s.ehas[0].coef[0]["bus_source_v"][0] if s.ehas else 0.0 for s in setups])
         rows = len(BODY_SIGNALS) + (len(CORNER_SIGNALS) * nc if full_log else 0)
         self.log = np.zeros((n, rows, chunk_samples))
         d = fleet.data
@@ -290,29 +288,21 @@ class FleetRun:
         self.own_warning = np.zeros((n, 2 * d.warning.number.shape[0]), np.int32)
 
     def _pack_ehas(self, n_corners: int) -> None:
-        """The cars' EHAs into blocks of lanes (``records``): blocks of ``records.LANES`` for a fleet of
-        at least as many EHAs, else of one. A car's EHAs sit side by side in one block (its corners, 1,
-        2 or 4, divide the lanes) or, with one lane, in consecutive blocks; ``groups`` bounds the runs of
-        blocks of whole cars with one ``n_sub``, the cars ordered by it. A block's idle lanes copy its
-        first lane, with car -1."""
+        """The cars' EHAs into blocks of lanes (``records``), whole cars to a block, one ``n_sub`` to a
+        block (the cars ordered by it): blocks of ``records.LANES`` (the corners of a car, 1, 2 or 4,
+        divide them), except one lane each for fewer quarter cars' EHAs than that. A block's idle
+        lanes copy its first lane, with car -1."""
         eha_cars = sorted((k for k, s in enumerate(self.setups) if s.ehas), key=lambda k: self.setups[k].n_sub)
-        lanes = records.LANES if len(eha_cars) * n_corners >= records.LANES else 1
+        lanes = 1 if n_corners == 1 and len(eha_cars) < records.LANES else records.LANES
         blocks: list[list[tuple[int, int]]] = []
-        groups = [0]
         for k in eha_cars:
             corners = [(k, corner) for corner in range(n_corners)]
-            if lanes == 1:  # a group of the car's blocks
-                blocks += [[c] for c in corners]
-                groups.append(len(blocks))
-            elif (blocks and len(blocks[-1]) + n_corners <= lanes
-                  and self.setups[blocks[-1][0][0]].n_sub == self.setups[k].n_sub):
+            if (blocks and len(blocks[-1]) + n_corners <= lanes
+                    and self.setups[blocks[-1][0][0]].n_sub == self.setups[k].n_sub):
                 blocks[-1] += corners
             else:
                 blocks.append(corners)
-        if lanes > 1:  # each block a group of its own
-            groups = list(range(len(blocks) + 1))
         self.ehas = np.zeros(len(blocks), records.eha_block(lanes))
-        self.groups = np.array(groups, np.int64)
         for b, entries in enumerate(blocks):
             c, s = self.ehas[b]["coef"], self.ehas[b]["state"]
             for lane in range(lanes):
@@ -332,8 +322,8 @@ class FleetRun:
         step1, step2, move = c_calls()
         return int(self.functions.run_fleet(
             step1, step2, move, m._address, d._address, d.qpos, d.qvel, d.qacc, d.qfrc_applied,
-            d.warning.number, d.warning.lastinfo, self.fleet_addr, self.cars, self.state, self.ehas, self.groups,
-            self.bus, self.own_ptr, self.own_data_ptr, self.own_addr, self.own_warning, road_z, road_v, step0,
+            d.warning.number, d.warning.lastinfo, self.fleet_addr, self.cars, self.state, self.ehas,
+            self.own_ptr, self.own_data_ptr, self.own_addr, self.own_warning, road_z, road_v, step0,
             n_block, self.n_log, self.log, self.full_log))
 
     def own_warning_counts(self, k: int) -> np.ndarray:
@@ -363,8 +353,11 @@ class FleetRun:
         return out
 
     def write_back(self) -> None:
-        """Each car's EHA records back into its ``eha.EHA`` objects (their energy and duty accounts)."""
+        """Each car's EHA records back into its ``eha.EHA`` objects (their energy and duty accounts;
+        the first one's holds the car's bus), and its bus's peak power into its totals."""
         for k, setup in enumerate(self.setups):
             for corner, e in enumerate(setup.ehas):
                 car = self.cars[k]
                 records.copy_lane(e.record[0], 0, self.ehas[car["eha_block"][corner]]["state"], car["eha_lane"][corner])
+            if setup.ehas:
+                self.state[k]["power_peak"] = setup.ehas[0].record[0]["bus_power_peak"][0]

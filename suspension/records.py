@@ -62,6 +62,8 @@ _EHA_COEF = np.dtype([
     ("car", i8), ("corner", i8), ("n_sub", i8), ("c_bypass", f8),
 ])
 
+BUS_FIELDS = ("voltage", "voltage_min", "energy_load", "energy_source", "loss_source", "loss_battery", "energy_braking",
+              "steps", "overload_steps", "power", "power_peak")
 ENERGY_FIELDS = tuple(f for f in EnergyAccount.__dataclass_fields__)
 DUTY_FIELDS = tuple("duty_" + f for f in DutyAccount.__dataclass_fields__)
 # One EHA's state, its drive's, and its energy and duty accounts (``EnergyAccount``, ``DutyAccount``).
@@ -80,6 +82,11 @@ _EHA_STATE = np.dtype([
     # friction (N) and the rotor's (N·m) of the present EHA step
     ("in_travel", f8), ("in_velocity", f8), ("in_accel", f8), ("in_demand", f8), ("force_sum", f8),
     ("friction", f8), ("torque_friction", f8),
+    # The DC bus of the lane's car (``step.bus_step``; one per car, shared by its drives; one per bench
+    # rig), kept in the lane of its first corner (the other corners' copies are not stepped): its
+    # voltage now and lowest, V, its energy accounts since the start, J, its EHA steps, all and past
+    # the source's maximum power, and what its drives drew in the present step and at most, W.
+    *(("bus_" + n, f8) for n in BUS_FIELDS),
 ])
 
 
@@ -101,22 +108,6 @@ def copy_lane(to: np.ndarray, to_lane: int, source: np.ndarray, source_lane: int
     """Every field of lane ``source_lane`` of record ``source`` into lane ``to_lane`` of ``to``."""
     for name in source.dtype.names:
         to[name][..., to_lane] = source[name][..., source_lane]
-
-# A DC bus (one per car, shared by its drives; one per bench rig): its voltage now, V, its energy
-# accounts since the start, J, and its EHA steps, all and past the source's maximum power
-# (``step.bus_step``).
-BUS_FIELDS = ("energy_load", "energy_source", "loss_source", "loss_battery", "energy_braking", "steps",
-              "overload_steps")
-BUS = np.dtype([("voltage", f8), ("voltage_min", f8), *((n, f8) for n in BUS_FIELDS)])
-
-
-def fresh_buses(source_voltages) -> np.ndarray:
-    """One bus at rest per car, at its source voltage (V; 0 for a car without EHAs), its accounts
-    at zero."""
-    buses = np.zeros(len(source_voltages), BUS)
-    buses["voltage"] = buses["voltage_min"] = source_voltages
-    return buses
-
 
 VARIANT_KINDS = {"passive": 0, "ideal": 1, "eha": 2}
 CONTROLLER_KINDS = {"Skyhook": 0, "Groundhook": 1, "Hybrid": 2, "LQR": 3}
@@ -155,7 +146,7 @@ CAR_STATE = np.dtype([
     ("demand", f8, C4), ("forces", f8, C4), ("tyre_load", f8, C4),
     ("heave_v_logged", f8), ("pitch_v_logged", f8), ("roll_v_logged", f8), ("seat_v_logged", f8),
     ("mount_v_logged", f8, C4), ("near", i8), ("heave_v0", f8), ("pitch_v0", f8), ("roll_v0", f8),
-    ("next_control", i8), ("eha_power", f8),  # its EHAs' summed electrical power in the present EHA step, W
+    ("next_control", i8),
     *((n, f8, C4) for n in STRUT_TOTALS), *((n, f8) for n in CAR_TOTALS), ("diverged_at", i8),
 ])
 

@@ -369,7 +369,7 @@ def simulate_fleet(cfgs: list[SimConfig], variants: list[Variant], *, keep_trace
         struts = [StrutTotals(*(float(cs[f][corner]) for f in STRUT_TOTALS)) for corner in range(nc)]
         car = CarTotals(*(float(cs[f]) for f in CAR_TOTALS))
         motors = [Motor(e.duty, e.energy, e.params.motor.torque_constant_nm_per_a) for e in ehas]
-        bus = BusAccount.of(run.bus[k]) if ehas else None
+        bus = BusAccount.of(ehas[0].record[0]) if ehas else None  # the car's bus, in its first EHA's record
         if bus is not None:
             info["bus_energy_residual_fraction"] = bus.residual_fraction
         metrics = accumulators[k].finish(struts, tyre_static, car, duration, motors, suffixes, bus)

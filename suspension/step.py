@@ -277,20 +277,21 @@ def derated_current(c, l, temperature):
 
 
 @jit
-def bus_step(c, l, bus, power):
-    """One EHA step of a DC bus carrying ``power`` (W, the drives' summed electrical power over the
-    step, + = drawn): its energy accounts, and its voltage for the next step; its parameters are
-    those of lane ``l`` of ``c``, one of its EHAs. A source of
-    ``bus_source_v`` behind ``bus_resistance``: V = V_s − R·I with I = P/V, the root
-    V = (V_s + √(V_s² − 4·R·P))/2 (V_s/2, counted as an overload, past the source's maximum power
-    V_s²/(4R)). Net regeneration goes back into the source, which keeps ``battery_efficiency`` of
-    what reaches it, or (``regen_battery`` 0) is burnt by the braking chopper, which holds the bus at
-    ``chopper_v``."""
+def bus_step(c, s, l, power):
+    """One EHA step of the DC bus in lane ``l`` (its car's first corner's, ``records``) carrying
+    ``power`` (W, the drives' summed electrical power over the step, + = drawn): its energy
+    accounts, its peak power, and its voltage for the next step. A source of ``bus_source_v``
+    behind ``bus_resistance``: V = V_s − R·I with I = P/V, the root V = (V_s + √(V_s² − 4·R·P))/2
+    (V_s/2, counted as an overload, past the source's maximum power V_s²/(4R)). Net regeneration
+    goes back into the source, which keeps ``battery_efficiency`` of what reaches it, or
+    (``regen_battery`` 0) is burnt by the braking chopper, which holds the bus at ``chopper_v``."""
     dt = c["dt"][l]
-    bus["energy_load"] += power * dt
-    bus["steps"] += 1.0
+    if power > s["bus_power_peak"][l]:  # one bus: the car's peak is of its motors' sum
+        s["bus_power_peak"][l] = power
+    s["bus_energy_load"][l] += power * dt
+    s["bus_steps"][l] += 1.0
     if power < 0.0 and not c["regen_battery"][l]:
-        bus["energy_braking"] -= power * dt
+        s["bus_energy_braking"][l] -= power * dt
         v = c["chopper_v"][l]
     else:
         v_s, r = c["bus_source_v"][l], c["bus_resistance"][l]
@@ -299,22 +300,21 @@ def bus_step(c, l, bus, power):
             v = 0.5 * (v_s + math.sqrt(disc))
         else:  # past the source's maximum power: counted, as the figures then are not a real source's
             v = 0.5 * v_s
-            bus["overload_steps"] += 1.0
+            s["bus_overload_steps"][l] += 1.0
         current = power / v
         loss = r * current * current * dt
-        bus["loss_source"] += loss
+        s["bus_loss_source"][l] += loss
         if power >= 0.0:
-            bus["energy_source"] += power * dt + loss
+            s["bus_energy_source"][l] += power * dt + loss
         else:
             arriving = -power * dt - loss
-            bus["energy_source"] -= c["battery_efficiency"][l] * arriving
-            bus["loss_battery"] += (1.0 - c["battery_efficiency"][l]) * arriving
-    bus["voltage"] = v
-    if v < bus["voltage_min"]:
-        bus["voltage_min"] = v
+            s["bus_energy_source"][l] -= c["battery_efficiency"][l] * arriving
+            s["bus_loss_battery"][l] += (1.0 - c["battery_efficiency"][l]) * arriving
+    s["bus_voltage"][l] = v
+    if v < s["bus_voltage_min"][l]:
+        s["bus_voltage_min"][l] = v
 
 
-# -- the EHA (eha.model.EHA derives the coefficients) ---------------------------------------------
 @jit
 def dry_friction(coulomb, stribeck, per_v_stribeck, per_v_coulomb, v):
     """A dry friction at velocity ``v``, + for v > 0 (it opposes the motion), after Simscape's
@@ -478,16 +478,16 @@ END_STOP_DAMPING_N_S_PER_M = 2.0e5
 
 
 @jit
-def bench_run(coef, state, bus, command, load_force, out):
-    """The bench rig: one EHA (lane 0 of ``coef[0]``, ``state[0]``) on its own DC bus (``bus[0]``)
+def bench_run(coef, state, command, load_force, out):
+    """The bench rig: one EHA (lane 0 of ``coef[0]``, ``state[0]``) on its own DC bus (the lane's)
     with ``command[k]`` (m) and ``load_force[k]`` (N) held over step k; ``out`` rows (BENCH_ROWS) get
     the state at the end of every step."""
     c, s, l = coef[0], state[0], 0
     for k in range(command.shape[0]):
-        s["voltage_limit"][l] = bus[0]["voltage"]
+        s["voltage_limit"][l] = s["bus_voltage"][l]
         frictions(c, s, l, 0.0)
         eha_step(c, s, l, command[k], 0.0, 0.0, load_force[k])
-        bus_step(c, l, bus[0], s["step_power"][l] + s["inverter_power"][l])
+        bus_step(c, s, l, s["step_power"][l] + s["inverter_power"][l])
         x = s["x"]
         out[0, k] = x[3, l]
         out[1, k] = x[0, l]
@@ -497,7 +497,7 @@ def bench_run(coef, state, bus, command, load_force, out):
         out[5, k] = s["temperature"][l]
         out[6, k] = s["sat_current"][l]
         out[7, k] = 1.0 if s["relief_flow"][l] > 0.0 else 0.0
-        out[8, k] = bus[0]["voltage"]
+        out[8, k] = s["bus_voltage"][l]
         out[9, k] = s["step_power"][l]
 
 
@@ -696,6 +696,8 @@ def block_step(c, s, sub):
     2nd step at the paper's rates, run only where some lane is due."""
     lanes = s["tick"].shape[0]
     outer_due = speed_due = False
+    for l in range(lanes):  # each drive sees its car's bus voltage now
+        s["voltage_limit"][l] = s["bus_voltage"][l - c["corner"][l]]
     for l in range(lanes):
         if c["seal_coulomb"][l] != 0.0 or c["rotor_coulomb"][l] != 0.0:  # else they stay 0
             frictions(c, s, l, strut_motion(c, s, l, sub)[0])
@@ -714,38 +716,25 @@ def block_step(c, s, sub):
         current_loop(c, s, l, s["x"][0, l], s["x"][1, l])
         s["tick"][l] += 1
         s["force_sum"][l] += plant_step(c, s, l, travel, velocity, 0.0)
+    for l in range(lanes):  # each car's motors' power, summed in its first lane in the corners' order
+        power = s["step_power"][l] + s["inverter_power"][l]
+        if c["corner"][l] == 0:
+            s["bus_power"][l] = 0.0 + power
+        else:
+            s["bus_power"][l - c["corner"][l]] += power
+    for l in range(lanes):
+        if c["corner"][l] == 0 and c["car"][l] >= 0:
+            bus_step(c, s, l, s["bus_power"][l])
 
 
 @jit
-def step_ehas(car_state, ehas, bus, groups):
-    """Every EHA of the fleet through one physics step: each group of blocks (``groups[g]`` to
-    ``groups[g + 1]``: whole cars, one ``n_sub``) in ``n_sub`` EHA steps, each car's motors on its
-    one bus: its voltage before each step, their summed power into it after."""
-    for g in range(groups.shape[0] - 1):
-        first, end = groups[g], groups[g + 1]
-        for sub in range(ehas[first]["coef"]["n_sub"][0]):
-            for b in range(first, end):
-                c, s = ehas[b]["coef"], ehas[b]["state"]
-                for l in range(s["tick"].shape[0]):
-                    if c["car"][l] >= 0:
-                        s["voltage_limit"][l] = bus[c["car"][l]]["voltage"]
-                block_step(c, s, sub)
-            for b in range(first, end):  # the car's power, summed over its corners in order
-                c, s = ehas[b]["coef"], ehas[b]["state"]
-                for l in range(s["tick"].shape[0]):
-                    if c["car"][l] >= 0:
-                        cs = car_state[c["car"][l]]
-                        if c["corner"][l] == 0:
-                            cs["eha_power"] = 0.0
-                        cs["eha_power"] += s["step_power"][l] + s["inverter_power"][l]
-            for b in range(first, end):
-                c = ehas[b]["coef"]
-                for l in range(c["car"].shape[0]):
-                    if c["car"][l] >= 0 and c["corner"][l] == 0:
-                        cs = car_state[c["car"][l]]
-                        if cs["eha_power"] > cs["power_peak"]:  # one bus: the car's peak is of the sum
-                            cs["power_peak"] = cs["eha_power"]
-                        bus_step(c, l, bus[c["car"][l]], cs["eha_power"])
+def step_ehas(ehas):
+    """Every EHA of the fleet through one physics step: each block (whole cars, one ``n_sub``) in
+    ``n_sub`` EHA steps (``block_step``), each car's motors on its one bus."""
+    for b in range(ehas.shape[0]):
+        c, s = ehas[b]["coef"], ehas[b]["state"]
+        for sub in range(c["n_sub"][0]):
+            block_step(c, s, sub)
 
 
 @jit
@@ -931,15 +920,15 @@ def diverged(qacc, car, cs, warnings, warning_index, own_warning):
 
 @jit
 def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, qfrc, warnings, warning_index,
-              fleet_addr, cars, car_state, ehas, groups, bus, own_model, own_data, own_addr, own_warning, road_z,
-              road_v, step0, n_block, n_log, log, full_log):
+              fleet_addr, cars, car_state, ehas, own_model, own_data, own_addr, own_warning, road_z, road_v, step0,
+              n_block, n_log, log, full_log):
     """Advance every car of the fleet ``n_block`` physics steps in lockstep; return -1, or the step
     j at which a car diverged (its ``car_state["diverged_at"]`` says which).
 
     Each step: the fleet's kinematics (mj_step1); per car its tyres on its roads (``road_z``,
     ``road_v``: road × step, wheel k of car n on row ``cars[n]["road"][k]``), its controller at its
-    rate and its struts' inputs; every EHA of the fleet, a block of lanes at a time (``step_ehas``;
-    ``groups``: the blocks' groups); per car its strut forces; the fleet's integration (mj_step2).
+    rate and its struts' inputs; every EHA of the fleet, a block of lanes at a time (``step_ehas``);
+    per car its strut forces; the fleet's integration (mj_step2).
     The fleet model has no end stops: a car
     that starts a step near one is integrated on its own model instead (``impact_steps``), so a
     car's numbers do not depend on the fleet it is in. Then each car's totals (counted in the next
@@ -948,7 +937,7 @@ def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, qfrc, 
     # The caller holds every array until this returns: the loop need not count references to them.
     qpos, qvel, qacc, qfrc = borrowed(qpos), borrowed(qvel), borrowed(qacc), borrowed(qfrc)
     warnings, warning_index, fleet_addr = borrowed(warnings), borrowed(warning_index), borrowed(fleet_addr)
-    cars, car_state, ehas, groups, bus = borrowed(cars), borrowed(car_state), borrowed(ehas), borrowed(groups), borrowed(bus)
+    cars, car_state, ehas = borrowed(cars), borrowed(car_state), borrowed(ehas)
     own_model, own_data, own_addr = borrowed(own_model), borrowed(own_data), borrowed(own_addr)
     own_warning, road_z, road_v, log = borrowed(own_warning), borrowed(road_z), borrowed(road_v), borrowed(log)
     counted = True  # the step before this block, if any, ended one and was counted there
@@ -981,7 +970,7 @@ def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, qfrc, 
                     else:
                         cs["demand"][k] = shipped_force(car, k, travel, travel_v, body_v, wheel_v, deflection)
             strut_inputs(qpos, qvel, qacc, car, cs, ehas)
-        step_ehas(car_state, ehas, bus, groups)
+        step_ehas(ehas)
         for n in range(n_cars):
             car, cs = cars[n], car_state[n]
             strut_forces(car, cs, ehas)

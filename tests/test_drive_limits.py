@@ -87,17 +87,18 @@ def test_a_draw_past_the_sources_maximum_power_is_counted_and_said():
     load's power, and the model's V_s/2 books energy no such source gives. Each such step is
     counted (``bus_overload_fraction``), and a run with any gets a note: on 5 Ω (4.5 kW) the
     baseline's drive overloads it, on the ideal bus never."""
-    from suspension import records, step
+    from suspension import step
     from suspension.eha import EHA
 
     p = dataclasses.replace(preset("baseline"), bus=BusParams(source_resistance_ohm=5.0))
-    coef = EHA(p, 2e-4).coef
-    bus = records.fresh_buses([coef[0]["bus_source_v"][0]])  # one car of one EHA
+    eha = EHA(p, 2e-4)  # its record holds its bus (one car of one EHA)
+    c, s = eha.coef[0], eha.record[0]
     p_max = 300.0 ** 2 / (4 * 5.0)
-    step.bus_step(coef[0], 0, bus[0], 0.9 * p_max)
-    assert bus[0]["voltage"] == pytest.approx(150.0 * (1 + math.sqrt(0.1)), rel=1e-12) and bus[0]["overload_steps"] == 0
-    step.bus_step(coef[0], 0, bus[0], 1.1 * p_max)
-    assert bus[0]["voltage"] == 150.0 and bus[0]["overload_steps"] == 1 and bus[0]["steps"] == 2
+    step.bus_step(c, s, 0, 0.9 * p_max)
+    assert s["bus_voltage"][0] == pytest.approx(150.0 * (1 + math.sqrt(0.1)), rel=1e-12)
+    assert s["bus_overload_steps"][0] == 0
+    step.bus_step(c, s, 0, 1.1 * p_max)
+    assert s["bus_voltage"][0] == 150.0 and s["bus_overload_steps"][0] == 1 and s["bus_steps"][0] == 2
     for resistance, overloaded in ((5.0, True), (0.0, False)):
         spec, _ = sc.load("iso8608_c_72kmh", ["duration_s=3", "variants=[baseline]", "expect=[]",
                                               f"bus.source_resistance_ohm={resistance}"])

@@ -47,7 +47,7 @@ class BenchResult:
 def run_bench(params: EHAParams, command: Callable[[float], float], duration_s: float, *,
               dt: float = BENCH_DT_S, load_force: Callable[[float], float] | None = None) -> BenchResult:
     """Simulate the rig in position mode; ``command(t)`` in m, ``load_force(t)`` in N."""
-    from .. import engine, records, step
+    from .. import engine, step
 
     eha = EHA(params, dt, mode="position", load_mass_kg=BENCH_LOAD_MASS_KG)
     n = int(round(duration_s / dt))
@@ -56,14 +56,13 @@ def run_bench(params: EHAParams, command: Callable[[float], float], duration_s: 
     commands = np.array([command(ts) for ts in starts], float)
     loads = np.array([load_force(ts) for ts in starts], float) if load_force else np.zeros(n)
     out = np.zeros((len(step.BENCH_ROWS), n))
-    bus = records.fresh_buses([eha.coef[0]["bus_source_v"][0]])
-    engine.fastest().bench_run(eha.coef, eha.record, bus, commands, loads, out)
+    engine.fastest().bench_run(eha.coef, eha.record, commands, loads, out)
     rows = dict(zip(step.BENCH_ROWS, out))
     cols = {k: rows[k] for k in ("position", "current", "speed", "pressure", "voltage", "winding_temperature_c",
                                  "bus_voltage", "electrical_power")}
     return BenchResult(time=t, command=commands, torque=eha.drive.kt * rows["current"], energy=eha.energy.as_dict(),
                        time_at_current_limit_fraction=float(np.mean(rows["at_current_limit"])),
-                       relief_active_fraction=float(np.mean(rows["relief_active"])), bus=BusAccount.of(bus[0]),
+                       relief_active_fraction=float(np.mean(rows["relief_active"])), bus=BusAccount.of(eha.record[0]),
                        **cols)
 
 

@@ -183,9 +183,9 @@ class BusAccount:
         return abs(self.energy_source - right) / scale
 
     @classmethod
-    def of(cls, record) -> "BusAccount":
-        """The account of a ``records.BUS`` record."""
-        return cls(**{f: float(record[f]) for f in cls.__dataclass_fields__})
+    def of(cls, state, lane: int = 0) -> "BusAccount":
+        """The account of the bus in lane ``lane`` of a ``records.EHA_STATE`` record (its ``bus_*``)."""
+        return cls(**{f: float(state["bus_" + f][lane]) for f in cls.__dataclass_fields__})
 
 
 @dataclass
@@ -302,6 +302,8 @@ class EHA:
         s["voltage_limit"] = self.drive.u_max
         s["temperature"] = self.params.thermal.ambient_c
         s["duty_temperature_peak"] = s["temperature"]
+        s["bus_voltage"] = s["bus_voltage_min"] = self.params.motor.bus_voltage_v  # its bus at rest
+        s["bus_power_peak"] = -math.inf
         s["stored_initial"] = s["stored_final"] = _functions().stored_energy(self.coef[0], s, 0)
 
     @property
