@@ -20,18 +20,21 @@ import numpy as np
 
 SOURCE = Path(__file__).resolve().parent.parent / "suspension" / "step.py"
 MUJOCO = [("        mj_step1(m_ptr, d_ptr)\n", ""), ("        mj_step2(m_ptr, d_ptr)\n", "")]
-EHA = [("            actuate(qpos, qvel, qacc, car, cs, coef[n], eha[n], bus[n])\n", "")]
+EHA = [("        step_ehas(ehas)\n", "")]
+# the struts' inputs written into the EHAs' lanes and their forces read back (the lanes' phases)
+LANE_IO = [("            strut_inputs(qpos, qvel, qacc, car, cs, ehas)\n", ""), ("            strut_forces(car, cs, ehas)\n", "")]
 TOTALS = [("                count_step(qpos, qvel, car, cs)\n", "                pass\n")]  # both places
-LOG = [("                    log_sample(qpos, qvel, car, cs, coef[n], eha[n], road_z, j, log[n], (j + 1) // n_log - 1,"
-        "\n                               full_log)\n", "                    pass\n")]
+LOG = [("                    log_sample(qpos, qvel, car, cs, ehas, road_z, j, log[n], (j + 1) // n_log - 1, full_log)\n",
+        "                    pass\n")]
 CONTROLLER = [("                        cs[\"demand\"][k] = shipped_force(car, k, travel, travel_v, body_v, wheel_v, "
                "deflection)\n", "                        cs[\"demand\"][k] = 0.0\n")]
 # What remains with MuJoCo's calls taken out, then each further part.
 STAGES = [("the whole step", []), ("without MuJoCo's two calls", MUJOCO),
-          ("  … and without the EHA and drive", MUJOCO + EHA),
-          ("  … and without the controller", MUJOCO + EHA + CONTROLLER),
-          ("  … and without the per-step totals (metrics)", MUJOCO + EHA + CONTROLLER + TOTALS),
-          ("  … and without the log", MUJOCO + EHA + CONTROLLER + TOTALS + LOG)]
+          ("  … and without the EHA, drive and bus", MUJOCO + EHA),
+          ("  … and without the struts' lane inputs and forces", MUJOCO + EHA + LANE_IO),
+          ("  … and without the controller", MUJOCO + EHA + LANE_IO + CONTROLLER),
+          ("  … and without the per-step totals (metrics)", MUJOCO + EHA + LANE_IO + CONTROLLER + TOTALS),
+          ("  … and without the log", MUJOCO + EHA + LANE_IO + CONTROLLER + TOTALS + LOG)]
 
 
 def variant(name: str, replacements: list[tuple[str, str]]) -> types.ModuleType:
