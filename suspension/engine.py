@@ -307,17 +307,25 @@ class FleetRun:
             else:
                 blocks.append(corners)
         self.ehas = np.zeros(len(blocks), records.eha_block(lanes))
-        for b, entries in enumerate(blocks):
-            c, s = self.ehas[b]["coef"], self.ehas[b]["state"]
-            for lane in range(lanes):
-                k, corner = entries[lane] if lane < len(entries) else entries[0]
-                setup = self.setups[k]
-                records.copy_lane(c, lane, setup.ehas[corner].coef[0], 0)
-                records.copy_lane(s, lane, setup.ehas[corner].record[0], 0)
-                c["car"][lane] = k if lane < len(entries) else -1
-                c["corner"][lane], c["n_sub"][lane], c["c_bypass"][lane] = corner, setup.n_sub, setup.c_bypass[corner]
-                if lane < len(entries):
-                    self.cars[k]["eha_block"][corner], self.cars[k]["eha_lane"][corner] = b, lane
+        if not blocks:
+            return
+        # every lane's EHA (an idle lane its block's first), then each field into all lanes at once
+        entries = [(b, lane, *(cars[lane] if lane < len(cars) else cars[0]), int(lane < len(cars)))
+                   for b, cars in enumerate(blocks) for lane in range(lanes)]
+        block, lane, car, corner, used = (np.array(column, np.int64) for column in zip(*entries))
+        ehas = [self.setups[k].ehas[c] for k, c in zip(car, corner)]
+        coefs, states = np.zeros(len(ehas), records.EHA_COEF), np.zeros(len(ehas), records.EHA_STATE)
+        for i, e in enumerate(ehas):  # (row by row: np.concatenate would promote the dtype per array)
+            coefs[i], states[i] = e.coef[0], e.record[0]
+        records.copy_lanes(self.ehas["coef"], block, lane, coefs, 0)
+        records.copy_lanes(self.ehas["state"], block, lane, states, 0)
+        coef = self.ehas["coef"]
+        coef["car"][block, lane] = np.where(used, car, -1)
+        coef["corner"][block, lane] = corner
+        coef["n_sub"][block, lane] = [self.setups[k].n_sub for k in car]
+        coef["c_bypass"][block, lane] = [self.setups[k].c_bypass[c] for k, c in zip(car, corner)]
+        for b, l, k, c in zip(block[used == 1], lane[used == 1], car[used == 1], corner[used == 1]):
+            self.cars[k]["eha_block"][c], self.cars[k]["eha_lane"][c] = b, l
 
     def run(self, road_z: np.ndarray, road_v: np.ndarray, step0: int, n_block: int) -> int:
         """``n_block`` steps from step ``step0``; ``road_z``/``road_v``: road × step (rows as in
@@ -359,9 +367,14 @@ class FleetRun:
     def write_back(self) -> None:
         """Each car's EHA records back into its ``eha.EHA`` objects (their energy and duty accounts;
         the first one's holds the car's bus), and its bus's peak power into its totals."""
-        for k, setup in enumerate(self.setups):
-            for corner, e in enumerate(setup.ehas):
-                car = self.cars[k]
-                records.copy_lane(e.record[0], 0, self.ehas[car["eha_block"][corner]]["state"], car["eha_lane"][corner])
-            if setup.ehas:
-                self.state[k]["power_peak"] = setup.ehas[0].record[0]["bus_power_peak"][0]
+        ehas = [(k, corner, e) for k, setup in enumerate(self.setups) for corner, e in enumerate(setup.ehas)]
+        if not ehas:
+            return
+        block = np.array([self.cars[k]["eha_block"][c] for k, c, _ in ehas], np.int64)
+        lane = np.array([self.cars[k]["eha_lane"][c] for k, c, _ in ehas], np.int64)
+        states = np.zeros(len(ehas), records.EHA_STATE)
+        records.copy_lanes(states, np.arange(len(ehas)), np.zeros(len(ehas), np.int64), self.ehas["state"][block], lane)
+        for (k, corner, e), state in zip(ehas, states):
+            e.record[0] = state
+            if corner == 0:
+                self.state[k]["power_peak"] = state["bus_power_peak"][0]

@@ -104,10 +104,13 @@ def eha_block(lanes: int) -> np.dtype:
     return np.dtype([("coef", in_lanes(_EHA_COEF, lanes)), ("state", in_lanes(_EHA_STATE, lanes))])
 
 
-def copy_lane(to: np.ndarray, to_lane: int, source: np.ndarray, source_lane: int) -> None:
-    """Every field of lane ``source_lane`` of record ``source`` into lane ``to_lane`` of ``to``."""
+def copy_lanes(to: np.ndarray, rows, lanes, source: np.ndarray, source_lanes) -> None:
+    """Every field of ``source[i]``'s lane ``source_lanes`` (one lane, or one per record) into lane
+    ``lanes[i]`` of record ``to[rows[i]]``, for every record i of the array ``source``."""
     for name in source.dtype.names:
-        to[name][..., to_lane] = source[name][..., source_lane]
+        field = source[name]
+        picked = field[..., source_lanes] if np.ndim(source_lanes) == 0 else field[np.arange(len(field)), ..., source_lanes]
+        to[name][rows, ..., lanes] = picked
 
 VARIANT_KINDS = {"passive": 0, "ideal": 1, "eha": 2}
 CONTROLLER_KINDS = {"Skyhook": 0, "Groundhook": 1, "Hybrid": 2, "LQR": 3}
