@@ -289,15 +289,14 @@ class FleetRun:
 
     def _pack_ehas(self, n_corners: int) -> None:
         """The cars' EHAs into blocks of lanes (``records``), whole cars to a block, one ``n_sub`` to a
-        block (the cars ordered by it). Compiled: blocks of ``records.LANES`` (the corners of a car, 1,
-        2 or 4, divide them; a vector instruction steps four lanes as cheaply as one), except one lane
-        each for fewer quarter cars' EHAs than that. Interpreted, where each lane costs its own
-        Python: one car to a block. A block's idle lanes copy its first lane, with car -1."""
+        block (the cars ordered by it): compiled, blocks of ``records.LANES`` for a fleet of at least as
+        many EHAs (the corners of a car, 1, 2 or 4, divide them; a vector instruction steps four lanes
+        as cheaply as one); else, and always interpreted, where each lane costs its own Python, one
+        car to a block (a single run's idle lanes would cost it 3-30 %). A block's idle lanes copy
+        its first lane, with car -1."""
         eha_cars = sorted((k for k, s in enumerate(self.setups) if s.ehas), key=lambda k: self.setups[k].n_sub)
-        if self.functions.INTERPRETED or (n_corners == 1 and len(eha_cars) < records.LANES):
-            lanes = n_corners
-        else:
-            lanes = records.LANES
+        many = len(eha_cars) * n_corners >= records.LANES
+        lanes = records.LANES if many and not self.functions.INTERPRETED else n_corners
         blocks: list[list[tuple[int, int]]] = []
         for k in eha_cars:
             corners = [(k, corner) for corner in range(n_corners)]
