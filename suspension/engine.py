@@ -288,15 +288,13 @@ class FleetRun:
         self.own_warning = np.zeros((n, 2 * d.warning.number.shape[0]), np.int32)
 
     def _pack_ehas(self, n_corners: int) -> None:
-        """The cars' EHAs into blocks of lanes (``records``), whole cars to a block, one ``n_sub`` to a
-        block (the cars ordered by it): compiled, blocks of ``records.LANES`` for a fleet of at least as
-        many EHAs (the corners of a car, 1, 2 or 4, divide them; a vector instruction steps four lanes
-        as cheaply as one); else, and always interpreted, where each lane costs its own Python, one
-        car to a block (a single run's idle lanes would cost it 3-30 %). A block's idle lanes copy
-        its first lane, with car -1."""
+        """The cars' EHAs into blocks of ``records.LANES`` lanes, whole cars to a block (the corners of
+        a car, 1, 2 or 4, divide them), one ``n_sub`` to a block (the cars ordered by it). A block's
+        loops run over its ``block_lanes``; its idle lanes copy its first lane, with car -1. (One
+        record type for every fleet: numba compiles the step once, and a single run's loops stop at
+        its own EHAs.)"""
         eha_cars = sorted((k for k, s in enumerate(self.setups) if s.ehas), key=lambda k: self.setups[k].n_sub)
-        many = len(eha_cars) * n_corners >= records.LANES
-        lanes = records.LANES if many and not self.functions.INTERPRETED else n_corners
+        lanes = records.LANES
         blocks: list[list[tuple[int, int]]] = []
         for k in eha_cars:
             corners = [(k, corner) for corner in range(n_corners)]
@@ -323,6 +321,7 @@ class FleetRun:
         coef["corner"][block, lane] = corner
         coef["n_sub"][block, lane] = [self.setups[k].n_sub for k in car]
         coef["c_bypass"][block, lane] = [self.setups[k].c_bypass[c] for k, c in zip(car, corner)]
+        coef["block_lanes"][block, lane] = [len(blocks[b]) for b in block]
         for b, l, k, c in zip(block[used == 1], lane[used == 1], car[used == 1], corner[used == 1]):
             self.cars[k]["eha_block"][c], self.cars[k]["eha_lane"][c] = b, l
 

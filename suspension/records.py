@@ -6,8 +6,8 @@ the Python objects around them, agree on names rather than on slot numbers.
 
 The EHAs' records are blocks of ``lanes``: every field has a last axis of one entry per EHA (one
 lane per EHA), so the compiled step advances the EHAs of a block in one loop over its lanes, which
-the compiler turns into vector instructions (a fleet's EHAs in blocks of ``LANES``; one actuator,
-the bench rig and a small fleet in blocks of one lane).
+the compiler turns into vector instructions (a fleet's EHAs in blocks of ``LANES``, of which a block
+uses its first ``block_lanes``; one actuator and the bench rig in records of one lane).
 """
 
 from __future__ import annotations
@@ -60,6 +60,7 @@ _EHA_COEF = np.dtype([
     # where the lane's EHA sits in its fleet: its car (-1 for an idle lane, a block's padding) and
     # corner, its steps per physics step, and its strut's bypass damping c_b (N·s/m)
     ("car", i8), ("corner", i8), ("n_sub", i8), ("c_bypass", f8),
+    ("block_lanes", i8),  # the lanes of its block that hold EHAs, the first ones (the same in each lane)
 ])
 
 BUS_FIELDS = ("voltage", "voltage_min", "energy_load", "energy_source", "loss_source", "loss_battery", "energy_braking",

@@ -683,9 +683,8 @@ def strut_motion(c, s, l, sub):
 
 @jit
 def block_step(c, s, sub):
-    """EHA step ``sub`` of the physics step for every lane of a block of struts (never a bench), ``c``
-    and ``s`` its constants and state (an idle lane too: nothing reads it): ``eha_step``'s arithmetic
-    in the same order, lane by lane. The drive tracks the demand plus the damper's law; the bypass
+    """EHA step ``sub`` of the physics step for every EHA of a block of struts (never a bench), ``c``
+    and ``s`` its constants and state: ``eha_step``'s arithmetic in the same order, lane by lane. The drive tracks the demand plus the damper's law; the bypass
     orifice supplies −c_b·v itself.
 
     The loops over the lanes are what the compiler turns into vector instructions, four lanes at a
@@ -694,7 +693,7 @@ def block_step(c, s, sub):
     (with two arrays it would need a run-time overlap check, which it does not make for a loop of 8).
     A vector computes both sides of every branch, so the outer and speed loops, due at every 5th and
     2nd step at the paper's rates, run only where some lane is due."""
-    lanes = s["tick"].shape[0]
+    lanes = c["block_lanes"][0]  # (a small fleet's block is not full: its loops stop at its last EHA)
     outer_due = speed_due = False
     for l in range(lanes):  # each drive sees its car's bus voltage now
         s["voltage_limit"][l] = s["bus_voltage"][l - c["corner"][l]]
