@@ -22,7 +22,8 @@ SOURCE = Path(__file__).resolve().parent.parent / "suspension" / "step.py"
 MUJOCO = [("        mj_step1(m_ptr, d_ptr)\n", ""), ("        mj_step2(m_ptr, d_ptr)\n", "")]
 EHA = [("        step_ehas(ehas)\n", "")]
 # the struts' inputs written into the EHAs' lanes and their forces read back (the lanes' phases)
-LANE_IO = [("            strut_inputs(qpos, qvel, qacc, car, cs, ehas)\n", ""), ("            strut_forces(car, cs, ehas)\n", "")]
+LANE_IO = [("            strut_inputs(qpos, qvel, qacc, car, cs, ehas)\n", ""),
+           ("            strut_forces(car, cs, ehas)\n", "")]
 TOTALS = [("                count_step(qpos, qvel, car, cs)\n", "                pass\n")]  # both places
 LOG = [("                    log_sample(qpos, qvel, car, cs, ehas, road_z, j, log[n], (j + 1) // n_log - 1, full_log)\n",
         "                    pass\n")]

@@ -110,7 +110,8 @@ def copy_lanes(to: np.ndarray, rows, lanes, source: np.ndarray, source_lanes) ->
     ``lanes[i]`` of record ``to[rows[i]]``, for every record i of the array ``source``."""
     for name in source.dtype.names:
         field = source[name]
-        picked = field[..., source_lanes] if np.ndim(source_lanes) == 0 else field[np.arange(len(field)), ..., source_lanes]
+        picked = (field[..., source_lanes] if np.ndim(source_lanes) == 0
+                  else field[np.arange(len(field)), ..., source_lanes])
         to[name][rows, ..., lanes] = picked
 
 VARIANT_KINDS = {"passive": 0, "ideal": 1, "eha": 2}

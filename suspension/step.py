@@ -173,6 +173,14 @@ def drive_update(c, s, l, command, current, speed, pressure, position, velocity,
     s["tick"][l] += 1
 
 
+@jit
+def anti_windup(clamped, unclamped, error):
+    """A PI loop's clamping anti-windup: whether its output is clamped (1.0 or 0.0), and the gate on
+    its integral, 0.0 while it is clamped and its error would drive it further, else 1.0."""
+    saturated = clamped != unclamped
+    return (1.0 if saturated else 0.0), (0.0 if saturated and error * unclamped > 0 else 1.0)
+
+
 # A loop runs at every ratio-th tick; counters rather than tick % ratio, a division per loop.
 @jit
 def outer_loop(c, s, l, command, pressure, position, velocity, friction):
@@ -194,7 +202,8 @@ def outer_loop(c, s, l, command, pressure, position, velocity, friction):
                 p_ref = clamp(p_ref, c["torque_constant"][l] * s["i_limit"][l] * c["per_displacement"][l])
             s["pressure_ref"][l] = p_ref
             error = p_ref - pressure
-            flow = c["piston_area"][l] * velocity + c["leak_total"][l] * p_ref + c["kp_p"][l] * error + s["int_outer"][l]
+            flow = (c["piston_area"][l] * velocity + c["leak_total"][l] * p_ref + c["kp_p"][l] * error
+                    + s["int_outer"][l])
             gain_i = c["ki_p"][l]
         w_unsat = flow * c["per_displacement"][l]
         w_limit = c["speed_max"][l]
@@ -203,12 +212,10 @@ def outer_loop(c, s, l, command, pressure, position, velocity, friction):
                        + c["kx"][l] * 1e-3 * c["piston_area"][l] * c["per_displacement"][l])
             w_limit = braking if braking < w_limit else w_limit
         w_ref = clamp(w_unsat, w_limit)
-        saturated = w_ref != w_unsat
-        s["sat_speed"][l] = 1.0 if saturated else 0.0
-        free = not (saturated and error * w_unsat > 0)
+        s["sat_speed"][l], gate = anti_windup(w_ref, w_unsat, error)
         if c["derating"][l] and not c["position_mode"][l] and s["sat_current"][l] > 0 and error * s["i_ref"][l] > 0:
-            free = False  # the torque is at its limit: the force loop's integral must not wind up either
-        s["int_outer"][l] += gain_i * error * c["t_outer"][l] * (1.0 if free else 0.0)
+            gate = 0.0  # the torque is at its limit: the force loop's integral must not wind up either
+        s["int_outer"][l] += gain_i * error * c["t_outer"][l] * gate
         s["w_ref_prev"][l] = s["w_ref"][l]
         s["w_ref"][l] = w_ref
         s["w_ref_rate"][l] = (s["w_ref"][l] - s["w_ref_prev"][l]) * c["per_t_outer"][l]
@@ -221,8 +228,8 @@ def speed_loop(c, s, l, speed, pressure):
     if tick == s["next_speed"][l]:
         s["next_speed"][l] = tick + c["ratio_speed"][l]
         error = s["w_ref"][l] - speed
-        torque_ff = (c["ff_inertia"][l] * c["inertia"][l] * s["w_ref_rate"][l] + c["ff_load"][l] * c["displacement"][l] * pressure
-                     + c["viscous"][l] * speed)
+        torque_ff = (c["ff_inertia"][l] * c["inertia"][l] * s["w_ref_rate"][l]
+                     + c["ff_load"][l] * c["displacement"][l] * pressure + c["viscous"][l] * speed)
         i_unsat = c["kp_w"][l] * error + s["int_w"][l] + torque_ff * c["per_torque_constant"][l]
         speed_abs = abs(speed)
         # the drive's power limit caps the torque at speed (divided out only where it binds)
@@ -236,10 +243,8 @@ def speed_loop(c, s, l, speed, pressure):
             limit = thermal if thermal < limit else limit
         s["i_limit"][l] = limit
         i_ref = clamp(i_unsat, limit)
-        saturated = i_ref != i_unsat
-        s["sat_current"][l] = 1.0 if saturated else 0.0
-        free = not (saturated and error * i_unsat > 0)
-        s["int_w"][l] += c["ki_w"][l] * error * c["t_speed"][l] * (1.0 if free else 0.0)
+        s["sat_current"][l], gate = anti_windup(i_ref, i_unsat, error)
+        s["int_w"][l] += c["ki_w"][l] * error * c["t_speed"][l] * gate
         s["i_ref"][l] = i_ref
 
 
@@ -253,10 +258,8 @@ def current_loop(c, s, l, current, speed):
         u_unsat = c["kp_i"][l] * error + s["int_i"][l] + c["back_emf"][l] * speed
         # the bus voltage now (``bus_step``), less the inverter's drop at this current
         u = clamp(u_unsat, s["voltage_limit"][l] - c["inverter_drop"][l] - c["inverter_resistance"][l] * abs(current))
-        saturated = u != u_unsat
-        s["sat_voltage"][l] = 1.0 if saturated else 0.0
-        free = not (saturated and error * u_unsat > 0)
-        s["int_i"][l] += c["ki_i"][l] * error * c["t_current"][l] * (1.0 if free else 0.0)
+        s["sat_voltage"][l], gate = anti_windup(u, u_unsat, error)
+        s["int_i"][l] += c["ki_i"][l] * error * c["t_current"][l] * gate
         if c["voltage_delay"][l]:  # computed from this sample, applied from the next tick on
             s["voltage"][l] = s["voltage_next"][l]
             s["voltage_next"][l] = u
@@ -684,8 +687,8 @@ def strut_motion(c, s, l, sub):
 @jit
 def block_step(c, s, sub):
     """EHA step ``sub`` of the physics step for every EHA of a block of struts (never a bench), ``c``
-    and ``s`` its constants and state: ``eha_step``'s arithmetic in the same order, lane by lane. The drive tracks the demand plus the damper's law; the bypass
-    orifice supplies −c_b·v itself.
+    and ``s`` its constants and state: ``eha_step``'s arithmetic in the same order, lane by lane.
+    The drive tracks the demand plus the damper's law; the bypass orifice supplies −c_b·v itself.
 
     The loops over the lanes are what the compiler turns into vector instructions, four lanes at a
     time: they have no calls, and ``c`` and ``s`` are the two halves of one record

@@ -101,8 +101,8 @@ def test_cars_whose_ehas_share_blocks_of_lanes_get_their_own_runs():
     cfg = sc.build_config(spec)
     variants = [Variant(f"b{k}", "eha", preset("baseline", inertia_scale=1.0 - 0.05 * k)) for k in range(5)]
     variants += [Variant("fast_loop", "eha", preset("improved", current_loop_hz=1e4)), Variant("ideal", "ideal"),
-                 Variant("rough", "eha", preset("baseline", seal_coulomb_friction_n=200.0, rotor_coulomb_friction_nm=0.05,
-                                                inverter_threshold_v=1.2)),
+                 Variant("rough", "eha", preset("baseline", seal_coulomb_friction_n=200.0,
+                                                rotor_coulomb_friction_nm=0.05, inverter_threshold_v=1.2)),
                  Variant("passive", "passive"), Variant("i0", "eha", preset("improved")),
                  Variant("fast_loop_2", "eha", preset("baseline", current_loop_hz=1e4))]
     cfgs = [replace(cfg, controller=Skyhook(5e3 + 1e3 * k)) for k in range(len(variants))]
