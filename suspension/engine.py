@@ -290,9 +290,9 @@ class FleetRun:
     def _pack_ehas(self, n_corners: int) -> None:
         """The cars' EHAs into blocks of ``records.LANES`` lanes, whole cars to a block (the corners of
         a car, 1, 2 or 4, divide them), one ``n_sub`` to a block (the cars ordered by it). A block's
-        loops run over its ``block_lanes``; its idle lanes copy its first lane, with car -1. (One
-        record type for every fleet: numba compiles the step once, and a single run's loops stop at
-        its own EHAs.)"""
+        loops run over its ``block_lanes``, the first; the idle ones after them stay zero, with car -1.
+        (One record type for every fleet: numba compiles the step once, and a single run's loops stop
+        at its own EHAs.)"""
         eha_cars = sorted((k for k, s in enumerate(self.setups) if s.ehas), key=lambda k: self.setups[k].n_sub)
         lanes = records.LANES
         blocks: list[list[tuple[int, int]]] = []
@@ -303,13 +303,13 @@ class FleetRun:
                 blocks[-1] += corners
             else:
                 blocks.append(corners)
-        self.ehas = np.zeros(len(blocks), records.eha_block(lanes))
+        self.ehas = np.zeros(len(blocks), records.EHA_BLOCK)
+        self.ehas["coef"]["car"] = -1
         if not blocks:
             return
-        # every lane's EHA (an idle lane its block's first), then each field into all lanes at once
-        entries = [(b, lane, *(cars[lane] if lane < len(cars) else cars[0]), int(lane < len(cars)))
-                   for b, cars in enumerate(blocks) for lane in range(lanes)]
-        block, lane, car, corner, used = (np.array(column, np.int64) for column in zip(*entries))
+        # every used lane's EHA, then each field into all of them at once
+        entries = [(b, lane, k, c) for b, cars in enumerate(blocks) for lane, (k, c) in enumerate(cars)]
+        block, lane, car, corner = (np.array(column, np.int64) for column in zip(*entries))
         ehas = [self.setups[k].ehas[c] for k, c in zip(car, corner)]
         coefs, states = np.zeros(len(ehas), records.EHA_COEF), np.zeros(len(ehas), records.EHA_STATE)
         for i, e in enumerate(ehas):  # (row by row: np.concatenate would promote the dtype per array)
@@ -317,12 +317,12 @@ class FleetRun:
         records.copy_lanes(self.ehas["coef"], block, lane, coefs, 0)
         records.copy_lanes(self.ehas["state"], block, lane, states, 0)
         coef = self.ehas["coef"]
-        coef["car"][block, lane] = np.where(used, car, -1)
+        coef["car"][block, lane] = car
         coef["corner"][block, lane] = corner
         coef["n_sub"][block, lane] = [self.setups[k].n_sub for k in car]
         coef["c_bypass"][block, lane] = [self.setups[k].c_bypass[c] for k, c in zip(car, corner)]
         coef["block_lanes"][block, lane] = [len(blocks[b]) for b in block]
-        for b, l, k, c in zip(block[used == 1], lane[used == 1], car[used == 1], corner[used == 1]):
+        for b, l, k, c in entries:
             self.cars[k]["eha_block"][c], self.cars[k]["eha_lane"][c] = b, l
 
     def run(self, road_z: np.ndarray, road_v: np.ndarray, step0: int, n_block: int) -> int:

@@ -18,7 +18,7 @@ from .eha.model import DutyAccount, EnergyAccount
 
 MAX_CORNERS = 4
 EHA_STATES = 5  # i, ω, p, and on the bench the load's x, v
-LANES = 8  # EHAs per block of a fleet of at least as many: two AVX2 vectors of four doubles
+LANES = 8  # EHAs per block of a fleet: two AVX2 vectors of four doubles
 
 f8, i8 = np.float64, np.int64
 
@@ -99,10 +99,9 @@ def in_lanes(dtype: np.dtype, lanes: int) -> np.dtype:
 EHA_COEF, EHA_STATE = in_lanes(_EHA_COEF, 1), in_lanes(_EHA_STATE, 1)  # one actuator
 
 
-def eha_block(lanes: int) -> np.dtype:
-    """A block of a fleet's EHAs: their constants and their state, of ``lanes`` lanes, as the two
-    halves of one record (``step.block_step`` says why one)."""
-    return np.dtype([("coef", in_lanes(_EHA_COEF, lanes)), ("state", in_lanes(_EHA_STATE, lanes))])
+# A block of a fleet's EHAs: their constants and their state, of LANES lanes, as the two halves of
+# one record (``step.block_step`` says why one).
+EHA_BLOCK = np.dtype([("coef", in_lanes(_EHA_COEF, LANES)), ("state", in_lanes(_EHA_STATE, LANES))])
 
 
 def copy_lanes(to: np.ndarray, rows, lanes, source: np.ndarray, source_lanes) -> None:

@@ -692,7 +692,7 @@ def block_step(c, s, sub):
 
     The loops over the lanes are what the compiler turns into vector instructions, four lanes at a
     time: they have no calls, and ``c`` and ``s`` are the two halves of one record
-    (``records.eha_block``), so the compiler sees that the lanes' stores cannot overlap its loads
+    (``records.EHA_BLOCK``), so the compiler sees that the lanes' stores cannot overlap its loads
     (with two arrays it would need a run-time overlap check, which it does not make for a loop of 8).
     A vector computes both sides of every branch, so the outer and speed loops, due at every 5th and
     2nd step at the paper's rates, run only where some lane is due."""
@@ -725,7 +725,7 @@ def block_step(c, s, sub):
         else:
             s["bus_power"][l - c["corner"][l]] += power
     for l in range(lanes):
-        if c["corner"][l] == 0 and c["car"][l] >= 0:
+        if c["corner"][l] == 0:
             bus_step(c, s, l, s["bus_power"][l])
 
 

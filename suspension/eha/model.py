@@ -417,8 +417,9 @@ class EHA:
         """Run only the drive on measured values (a continuous plant outside, as in ``reference``);
         returns the phase voltage U (V)."""
         s, c, functions = self.record[0], self.coef[0], _functions()
-        functions.frictions(c, s, 0, velocity)  # the seals' friction: what the drive feeds forward of it
-        functions.drive_update(c, s, 0, command, current, speed, pressure, position, velocity, s["friction"][0])
+        friction = functions.dry_friction(c["seal_coulomb"][0], c["seal_stribeck"][0], c["seal_per_v_stribeck"][0],
+                                          c["seal_per_v_coulomb"][0], velocity)  # what the drive feeds forward of it
+        functions.drive_update(c, s, 0, command, current, speed, pressure, position, velocity, friction)
         return float(s["voltage"][0])
 
 
