@@ -26,7 +26,7 @@ f8, i8 = np.float64, np.int64
 # gains, limits and loop ratios (``CascadeDrive``). SI units.
 _EHA_COEF = np.dtype([
     ("ad", f8, (EHA_STATES, EHA_STATES)), ("bd_voltage", f8, (EHA_STATES,)), ("bd_external", f8, (EHA_STATES,)),
-    ("n_states", i8), ("bench", i8), ("load_mass", f8), ("stroke", f8), ("dt", f8),
+    ("bench", i8), ("load_mass", f8), ("stroke", f8), ("dt", f8),
     ("resistance", f8), ("inductance", f8), ("inertia", f8), ("viscous", f8), ("torque_constant", f8),
     ("back_emf", f8), ("piston_area", f8), ("displacement", f8), ("capacitance", f8), ("pump_leakage", f8),
     ("cylinder_leakage", f8), ("bypass", f8), ("leak_total", f8), ("piston_damping", f8), ("relief_pressure", f8),

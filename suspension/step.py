@@ -331,12 +331,12 @@ def dry_friction(coulomb, stribeck, per_v_stribeck, per_v_coulomb, v):
 
 
 @jit
-def stored_energy(c, s, l):
-    """Energy in lane ``l``'s inductance, rotor, oil (and on the bench load mass), J."""
+def stored_energy(c, s, l, bench):
+    """Energy in lane ``l``'s inductance, rotor, oil (and on the ``bench``, its load mass), J."""
     x = s["x"]
     e = (0.5 * c["inductance"][l] * x[0, l] * x[0, l] + 0.5 * c["inertia"][l] * x[1, l] * x[1, l]
          + 0.5 * c["capacitance"][l] * x[2, l] * x[2, l])
-    if c["bench"][l]:
+    if bench:
         e += 0.5 * c["load_mass"][l] * x[4, l] * x[4, l]
     return e
 
@@ -373,32 +373,32 @@ def eha_step(c, s, l, command, piston_velocity, piston_position, load_force):
     else:
         position, velocity, f_ext = piston_position, piston_velocity, 0.0
     drive_update(c, s, l, command, x[0, l], x[1, l], x[2, l], position, velocity, s["friction"][l])
-    return plant_step(c, s, l, position, velocity, f_ext)
+    return plant_step(c, s, l, position, velocity, f_ext, c["bench"][l] != 0)
 
 
 @jit
-def plant_step(c, s, l, position, velocity, f_ext):
+def plant_step(c, s, l, position, velocity, f_ext, bench):
     """One step of lane ``l``'s plant under the phase voltage its drive has set: the exact ZOH of the
     linear core (Eq. 2, 3, 7-9) with the voltage and the piston velocity (strut) or the external
     force ``f_ext`` (bench, N) held, the relief valve, then the energy (trapezoidal) and duty
     accounts. The piston at ``position`` (m) and ``velocity`` (m/s) at the step's start. Returns the
-    rod force (N), as ``eha_step``."""
+    rod force (N), as ``eha_step``. ``bench``: whether lane ``l`` is a bench's (its load mass two more
+    states; a constant where the caller knows it, so that the compiled strut step has no bench code)."""
     x = s["x"]
     i0, w0, p0 = x[0, l], x[1, l], x[2, l]
     friction, torque_friction = s["friction"][l], s["torque_friction"][l]
-    exo = f_ext + friction if c["bench"][l] else velocity
+    exo = f_ext + friction if bench else velocity
     u = s["voltage"][l]
     # The winding's resistance above its value at ambient, which the linear core (``ad``) holds: its
     # drop, at the step's start current, comes off the phase voltage the core sees.
     d_r = c["resistance_rise_per_k"][l] * (s["temperature"][l] - c["ambient"][l])
     u_core = u - d_r * i0
     ad, bu, be = c["ad"], c["bd_voltage"], c["bd_external"]
-    n = c["n_states"][l]
     new0 = ad[0, 0, l] * i0 + ad[0, 1, l] * w0 + ad[0, 2, l] * p0
     new1 = ad[1, 0, l] * i0 + ad[1, 1, l] * w0 + ad[1, 2, l] * p0
     new2 = ad[2, 0, l] * i0 + ad[2, 1, l] * w0 + ad[2, 2, l] * p0
     new3 = new4 = 0.0
-    if n == 5:
+    if bench:
         new0 += ad[0, 3, l] * x[3, l] + ad[0, 4, l] * x[4, l]
         new1 += ad[1, 3, l] * x[3, l] + ad[1, 4, l] * x[4, l]
         new2 += ad[2, 3, l] * x[3, l] + ad[2, 4, l] * x[4, l]
@@ -421,7 +421,7 @@ def plant_step(c, s, l, position, velocity, f_ext):
     relief_loss = 0.5 * c["capacitance"][l] * (p1 * p1 - p_cap * p_cap)
     s["relief_flow"][l] = c["capacitance"][l] * (abs(p1) - abs(p_cap)) * c["per_dt"][l]
     p1 = p_cap
-    v1 = new4 if c["bench"][l] else velocity
+    v1 = new4 if bench else velocity
     # Trapezoidal integrals of each power over the step (inputs held, states at both ends).
     h = 0.5 * c["dt"][l]
     pp = p0 * p0 + p1 * p1
@@ -435,7 +435,7 @@ def plant_step(c, s, l, position, velocity, f_ext):
     s["cylinder_leakage_loss"][l] += h * c["cylinder_leakage"][l] * pp
     s["bypass_loss"][l] += h * c["bypass"][l] * pp
     s["piston_damping_loss"][l] += h * c["piston_damping"][l] * (velocity * velocity + v1 * v1)
-    if c["bench"][l]:  # forces held on the load over the step: their work is exact on its travel
+    if bench:  # forces held on the load over the step: their work is exact on its travel
         travel = new3 - position
         s["seal_friction_loss"][l] += friction * travel
         s["mechanical_work_out"][l] += f_ext * travel
@@ -446,9 +446,9 @@ def plant_step(c, s, l, position, velocity, f_ext):
                                             + (area * p1 - kvp * velocity - friction) * velocity)
     s["relief_loss"][l] += relief_loss
     x[0, l], x[1, l], x[2, l] = i1, w1, p1
-    if n == 5:
+    if bench:
         x[3, l], x[4, l] = new3, new4
-    s["stored_final"][l] = stored_energy(c, s, l)
+    s["stored_final"][l] = stored_energy(c, s, l, bench)
     steady = c["ambient"][l] + (copper * c["per_dt"][l]) * c["thermal_resistance"][l]
     s["temperature"][l] = steady + (s["temperature"][l] - steady) * c["thermal_decay"][l]
     s["step_power"][l] = step_energy * c["per_dt"][l]
@@ -717,7 +717,7 @@ def block_step(c, s, sub):
         velocity, travel = strut_motion(c, s, l, sub)
         current_loop(c, s, l, s["x"][0, l], s["x"][1, l])
         s["tick"][l] += 1
-        s["force_sum"][l] += plant_step(c, s, l, travel, velocity, 0.0)
+        s["force_sum"][l] += plant_step(c, s, l, travel, velocity, 0.0, False)
     for l in range(lanes):  # each car's motors' power, summed in its first lane in the corners' order
         power = s["step_power"][l] + s["inverter_power"][l]
         if c["corner"][l] == 0:

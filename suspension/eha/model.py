@@ -251,7 +251,7 @@ class EHA:
             torque_input[1, 0] = -1.0 / params.motor.inertia
             c["bd_torque"][:n, 0] = zoh(a, torque_input, dt)[1][:, 0]
         values = dict(
-            n_states=n, bench=int(self.bench), load_mass=load_mass_kg or 0.0, stroke=hyd.stroke_half_m, dt=dt,
+            bench=int(self.bench), load_mass=load_mass_kg or 0.0, stroke=hyd.stroke_half_m, dt=dt,
             resistance=mot.resistance_ohm, inductance=mot.inductance_h, inertia=mot.inertia,
             viscous=mot.viscous_nm_s_per_rad, torque_constant=mot.torque_constant_nm_per_a,
             back_emf=mot.back_emf_v_s_per_rad, piston_area=hyd.piston_area_m2,
@@ -304,7 +304,7 @@ class EHA:
         s["duty_temperature_peak"] = s["temperature"]
         s["bus_voltage"] = s["bus_voltage_min"] = self.params.motor.bus_voltage_v  # its bus at rest
         s["bus_power_peak"] = -math.inf
-        s["stored_initial"] = s["stored_final"] = _functions().stored_energy(self.coef[0], s, 0)
+        s["stored_initial"] = s["stored_final"] = _functions().stored_energy(self.coef[0], s, 0, self.bench)
 
     @property
     def state(self) -> list[float]:
