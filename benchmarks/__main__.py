@@ -139,6 +139,9 @@ def main(argv: list[str] | None = None) -> int:
         "ours_rms_deviation_from_reference": ours_p["body_accel_rms"] / reference["body_accel_rms"] - 1,
         "loosest_peer_over_ours_multirate": loosest["wall_s"] / multi_p["wall_s"],
         "batch_us_per_vehicle_step": {n: by[(f"batch_{n}", s * n)]["us_per_step"] for n, s in batch_s.items()},
+        # the same without the batch's set-up and metrics (the floor's and the single runs' walls have none)
+        "batch_us_per_vehicle_step_stepping": {n: by[(f"batch_{n}", s * n)]["us_per_step_stepping"]
+                                               for n, s in batch_s.items()},
     }
     ratios["batch_256_cheaper_than_1"] = (ratios["batch_us_per_vehicle_step"][1]
                                           / ratios["batch_us_per_vehicle_step"][256])
@@ -146,6 +149,9 @@ def main(argv: list[str] | None = None) -> int:
     floor_256 = by[("fleet_floor_256", dp / 4 * 256)]["us_per_step"]
     ratios["fleet_floor_us_per_vehicle_step"] = {1: by[("fleet_floor_1", dp)]["us_per_step"], 256: floor_256}
     ratios["batch_256_over_mujoco_floor_256"] = ratios["batch_us_per_vehicle_step"][256] / floor_256
+    stepping_256 = ratios["batch_us_per_vehicle_step_stepping"][256]
+    ratios["batch_256_stepping_over_mujoco_floor_256"] = stepping_256 / floor_256
+    ratios["batch_256_stepping_cheaper_than_single_run"] = ours_p["us_per_step"] / stepping_256
     cpus = os.cpu_count() or 1
     # MuJoCo's own floor for the throughput sweep's cars at 0.2 ms: every core stepping fleets of 256,
     # measured with every core busy at once (this VM's two cores do not give twice one core's
@@ -206,9 +212,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"batch of {n:3d}: {us:6.2f} µs per vehicle-step")
     print(f"batch 256 vs batch 1: {ratios['batch_256_cheaper_than_1']:.1f}× cheaper per vehicle-step (target ≥ 5×); "
           f"vs a single run: {ratios['batch_256_cheaper_than_single_run']:.1f}×")
-    print(f"batch 256 vs MuJoCo's own floor for 256 cars ({floor_256:.2f} µs/car-step): "
-          f"{ratios['batch_256_over_mujoco_floor_256']:.2f}× (target ≤ 1.3×); vs a single run "
-          f"{ratios['batch_256_cheaper_than_single_run']:.1f}× cheaper (target ≥ 3×)")
+    print(f"batch 256 vs MuJoCo's own floor for 256 cars ({floor_256:.3f} µs/car-step): its steps "
+          f"{stepping_256:.3f} µs/car-step, {ratios['batch_256_stepping_over_mujoco_floor_256']:.2f}× (target ≤ 1.3×); "
+          f"the whole call with its set-up and metrics {ratios['batch_256_over_mujoco_floor_256']:.2f}×; vs a single "
+          f"run {ratios['batch_256_stepping_cheaper_than_single_run']:.1f}× cheaper (whole call "
+          f"{ratios['batch_256_cheaper_than_single_run']:.1f}×; target ≥ 3×)")
     print(f"sweep throughput_256, 1 ms multirate step: {ratios['sweep_car_s_per_wall_s_multirate']:.0f} car-s per "
           f"wall-s (target ≥ 1000); {ratios['sweep_multirate_all_workers_over_one']:.2f}× its rate on one worker")
     print(f"sweep throughput_256, 0.2 ms step: {ratios['sweep_car_s_per_wall_s_default_step']:.0f} car-s per wall-s, "

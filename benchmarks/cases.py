@@ -12,6 +12,7 @@ import resource
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +25,7 @@ def _rss_mb() -> float:
 
 
 MULTIRATE_DT_S = 1e-3  # physics step of the multirate cases: five 0.2 ms EHA steps in each
+SETUP_PROBE_S = 0.01  # simulated seconds of the batch cases' second, short batch: its set-up and metrics
 
 
 def _default_config(model: str, duration: float, physics_dt: float | None = None):
@@ -202,19 +204,33 @@ def hybrid_peer(variant: str, duration: float) -> dict:
 
 
 def batch(n: int, duration: float) -> dict:
-    """N baseline-to-improved EHA quarter cars stepped in lockstep as one fleet (``simulate_batch``)."""
+    """N baseline-to-improved EHA quarter cars stepped in lockstep as one fleet (``simulate_batch``),
+    timed whole (set-up, steps, metrics), after a warm-up (one car, one log interval: numba's import
+    and cached code, which the ``ours`` cases leave out too). The same batch of ``SETUP_PROBE_S``,
+    timed after it, is the set-up's and the metrics' fixed cost: the difference of the two walls over
+    their difference in car-steps is the batch's cost per car-step alone
+    (``us_per_step_stepping``), timed as the floor's and the single runs' are."""
     from suspension.batch import simulate_batch
     from suspension.eha import preset
     from suspension.sim import Variant
 
     spec, _, cfg = _default_config("quarter_car", duration)
+    _, _, short = _default_config("quarter_car", SETUP_PROBE_S)
     variants = [Variant(f"v{k}", "eha", preset("baseline", inertia_scale=1.0 - 0.54 * k / max(n - 1, 1),
                                                 peak_torque_nm=10.0 + 10.0 * k / max(n - 1, 1))) for k in range(n)]
     t0 = time.perf_counter()
+    simulate_batch(replace(short, duration_s=1.0 / short.log_hz), variants[:1])
+    warmup = time.perf_counter() - t0
+    t0 = time.perf_counter()
     simulate_batch(cfg, variants)
-    steps = int(round(duration / cfg.physics_dt))
     wall = time.perf_counter() - t0
-    return {"wall_s": wall, "sim_s": duration * n, "steps": steps * n, "vehicles": n}
+    t0 = time.perf_counter()
+    simulate_batch(short, variants)
+    setup = time.perf_counter() - t0
+    steps, short_steps = (int(round(c.duration_s / c.physics_dt)) for c in (cfg, short))
+    return {"wall_s": wall, "sim_s": duration * n, "steps": steps * n, "vehicles": n, "warmup_s": warmup,
+            "setup_s": setup, "setup_steps": short_steps * n,
+            "us_per_step_stepping": (wall - setup) / ((steps - short_steps) * n) * 1e6}
 
 
 def fleet_floor(n: int, duration: float, physics_dt: float = 2e-4, threads: int = 1) -> dict:
