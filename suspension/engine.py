@@ -290,7 +290,7 @@ class FleetRun:
     def _pack_ehas(self, n_corners: int) -> None:
         """The cars' EHAs into blocks of ``records.LANES`` lanes, whole cars to a block (the corners of
         a car, 1, 2 or 4, divide them), one ``n_sub`` to a block (the cars ordered by it). A block's
-        loops run over its ``block_lanes``, the first; the idle ones after them stay zero, with car -1.
+        loops run over its ``block_lanes``, the first; the idle ones after them stay zero.
         (One record type for every fleet: numba compiles the step once, and a single run's loops stop
         at its own EHAs.)"""
         eha_cars = sorted((k for k, s in enumerate(self.setups) if s.ehas), key=lambda k: self.setups[k].n_sub)
@@ -304,7 +304,6 @@ class FleetRun:
             else:
                 blocks.append(corners)
         self.ehas = np.zeros(len(blocks), records.EHA_BLOCK)
-        self.ehas["coef"]["car"] = -1
         if not blocks:
             return
         # every used lane's EHA, then each field into all of them at once
@@ -317,7 +316,6 @@ class FleetRun:
         records.copy_lanes(self.ehas["coef"], block, lane, coefs, 0)
         records.copy_lanes(self.ehas["state"], block, lane, states, 0)
         coef = self.ehas["coef"]
-        coef["car"][block, lane] = car
         coef["corner"][block, lane] = corner
         coef["n_sub"][block, lane] = [self.setups[k].n_sub for k in car]
         coef["c_bypass"][block, lane] = [self.setups[k].c_bypass[c] for k, c in zip(car, corner)]

@@ -57,9 +57,9 @@ _EHA_COEF = np.dtype([
     # divider several times as long; 2 % of a fleet's step, ten divisions per car-step)
     ("per_dt", f8), ("per_t_outer", f8), ("per_displacement", f8), ("per_piston_area", f8),
     ("per_torque_constant", f8),
-    # where the lane's EHA sits in its fleet: its car (-1 for an idle lane, a block's padding) and
-    # corner, its steps per physics step, and its strut's bypass damping c_b (N·s/m)
-    ("car", i8), ("corner", i8), ("n_sub", i8), ("c_bypass", f8),
+    # where the lane's EHA sits in its fleet: its corner of its car (the car's bus is in the lane of
+    # corner 0), its steps per physics step, and its strut's bypass damping c_b (N·s/m)
+    ("corner", i8), ("n_sub", i8), ("c_bypass", f8),
     ("block_lanes", i8),  # the lanes of its block that hold EHAs, the first ones (the same in each lane)
 ])
 

@@ -119,11 +119,13 @@ def test_cars_whose_ehas_share_blocks_of_lanes_get_their_own_runs():
     finally:
         engine.FleetRun._pack_ehas = original
     lanes = runs[0].ehas["coef"]
-    assert lanes["car"].shape[1] == records.LANES
+    assert lanes["n_sub"].shape[1] == records.LANES
     assert {int(lanes["n_sub"][b, 0]) for b in range(lanes.shape[0])} == {5, 10}
+    used = np.arange(records.LANES) < lanes["block_lanes"][:, :1]  # each block's lanes that hold EHAs
+    assert used.sum() == 9  # nine EHAs
     for b in range(lanes.shape[0]):  # one n_sub per block
-        assert len(set(lanes["n_sub"][b][lanes["car"][b] >= 0].tolist())) == 1
-    assert (lanes["car"] < 0).any()  # idle lanes
+        assert len(set(lanes["n_sub"][b][used[b]].tolist())) == 1
+    assert not used.all()  # idle lanes
     for cfg_k, v, got, interpreted in zip(cfgs, variants, fleet, slow):
         alone = simulate(cfg_k, v, keep_traces=False)
         assert _floats(got.metrics) == _floats(alone.metrics), v.name
