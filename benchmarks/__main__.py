@@ -2,7 +2,7 @@
 
 Measures, in one run on this machine, each case in a fresh process (so peak RSS is its own; the
 short cases three times, keeping the median, and the cases of the ratios to MuJoCo's fleet floor
-three times in turn):
+``--rounds`` times in turn; and the batch of 256 against its floor once more, paired in one process):
 floor (bare mj_step loop, mujoco.rollout, and MuJoCo's own cost for fleets of 1 and 256 cars), ours (coupled default scenario: quarter and half car,
 baseline and improved; and the improved EHA with a 1 ms multirate physics step), peer (solve_ivp
 LSODA/Radau on a smoothed ODE of the same system, and solve_ivp between the discrete drive's ticks),
@@ -23,8 +23,17 @@ import subprocess
 import sys
 from pathlib import Path
 
+from .cases import SETUP_PROBE_S
+
 ROOT = Path(__file__).resolve().parent.parent
+
 PEER_RTOLS = ("1e-02", "1e-03", "1e-06")
+
+
+def paired_seconds(peer_duration: float) -> float:
+    """Simulated seconds of each round's floor and batch in ``batch_floor_paired_256`` (at least four
+    times the set-up probe's, which the batch's steps are the difference from)."""
+    return min(2.0, max(peer_duration / 10.0, 4.0 * SETUP_PROBE_S))
 
 
 def run_case(name: str, duration: float) -> dict:
@@ -69,7 +78,7 @@ def main(argv: list[str] | None = None) -> int:
     sweep_s = min(20.0, d)  # simulated seconds per case of the throughput sweep (its file says 20)
     cases += [("sweep_throughput_multirate", sweep_s), ("sweep_throughput_multirate_one_worker", sweep_s),
               ("sweep_fixed_cost_no_bytecode", 0.01), ("sweep_fixed_cost", 0.01), ("sweep_fixed_cost_warm", 0.01),
-              ("dependency_floor", 0.0)]
+              ("dependency_floor", 0.0), ("batch_floor_paired_256", paired_seconds(dp))]
     if args.long:
         cases.append(("ours_quarter_improved", 3600.0))
         cases.append(("recording_quarter_improved", 600.0))  # memory of a streamed recording, flat in duration
@@ -152,6 +161,10 @@ def main(argv: list[str] | None = None) -> int:
     stepping_256 = ratios["batch_us_per_vehicle_step_stepping"][256]
     ratios["batch_256_stepping_over_mujoco_floor_256"] = stepping_256 / floor_256
     ratios["batch_256_stepping_cheaper_than_single_run"] = ours_p["us_per_step"] / stepping_256
+    # the same ratio with each round's two walls seconds apart in one process (the VM's drift cancels)
+    paired_case = next(r for r in results if r["case"] == "batch_floor_paired_256")
+    ratios["batch_256_stepping_over_mujoco_floor_256_paired"] = paired_case["ratio_median"]
+    ratios["batch_256_stepping_over_mujoco_floor_256_paired_rounds"] = paired_case["ratio_rounds"]
     cpus = os.cpu_count() or 1
     # MuJoCo's own floor for the throughput sweep's cars at 0.2 ms: every core stepping fleets of 256,
     # measured with every core busy at once (this VM's two cores do not give twice one core's
@@ -217,6 +230,10 @@ def main(argv: list[str] | None = None) -> int:
           f"the whole call with its set-up and metrics {ratios['batch_256_over_mujoco_floor_256']:.2f}×; vs a single "
           f"run {ratios['batch_256_stepping_cheaper_than_single_run']:.1f}× cheaper (whole call "
           f"{ratios['batch_256_cheaper_than_single_run']:.1f}×; target ≥ 3×)")
+    paired = ratios["batch_256_stepping_over_mujoco_floor_256_paired_rounds"]
+    print(f"the same, paired in one process ({len(paired)} rounds, each the floor's and the batch's walls seconds "
+          f"apart): median {ratios['batch_256_stepping_over_mujoco_floor_256_paired']:.3f}× (rounds "
+          f"{min(paired):.3f}–{max(paired):.3f}×; target ≤ 1.3×)")
     print(f"sweep throughput_256, 1 ms multirate step: {ratios['sweep_car_s_per_wall_s_multirate']:.0f} car-s per "
           f"wall-s (target ≥ 1000); {ratios['sweep_multirate_all_workers_over_one']:.2f}× its rate on one worker")
     print(f"sweep throughput_256, 0.2 ms step: {ratios['sweep_car_s_per_wall_s_default_step']:.0f} car-s per wall-s, "

@@ -211,13 +211,10 @@ def batch(n: int, duration: float) -> dict:
     their difference in car-steps is the batch's cost per car-step alone
     (``us_per_step_stepping``), timed as the floor's and the single runs' are."""
     from suspension.batch import simulate_batch
-    from suspension.eha import preset
-    from suspension.sim import Variant
 
     spec, _, cfg = _default_config("quarter_car", duration)
     _, _, short = _default_config("quarter_car", SETUP_PROBE_S)
-    variants = [Variant(f"v{k}", "eha", preset("baseline", inertia_scale=1.0 - 0.54 * k / max(n - 1, 1),
-                                                peak_torque_nm=10.0 + 10.0 * k / max(n - 1, 1))) for k in range(n)]
+    variants = _batch_variants(n)
     t0 = time.perf_counter()
     simulate_batch(replace(short, duration_s=1.0 / short.log_hz), variants[:1])
     warmup = time.perf_counter() - t0
@@ -231,6 +228,76 @@ def batch(n: int, duration: float) -> dict:
     return {"wall_s": wall, "sim_s": duration * n, "steps": steps * n, "vehicles": n, "warmup_s": warmup,
             "setup_s": setup, "setup_steps": short_steps * n,
             "us_per_step_stepping": (wall - setup) / ((steps - short_steps) * n) * 1e6}
+
+
+PAIRED_ROUNDS = 9  # rounds of ``batch_floor_paired``; each ratio is of two walls a second or two apart
+
+
+def batch_floor_paired(n: int, duration: float) -> dict:
+    """The batch of ``batch`` against MuJoCo's own floor of ``fleet_floor``, timed in one process in
+    ``PAIRED_ROUNDS`` rounds, each round the floor's ``duration`` and the batch's (its steps alone, as
+    ``batch`` gives them: the batch of ``duration`` less the same batch of ``SETUP_PROBE_S``), the
+    two in turn and their order swapped each round. This VM's speed drifts by 10-40 % over minutes,
+    and two cases timed in fresh processes minutes apart carry that drift into their ratio; each
+    round's ratio here is of walls seconds apart. Reports every round's ratio and their median."""
+    import numba  # noqa: F401  (the floor's loop and the batch's warm-up below load it)
+
+    from suspension.batch import simulate_batch
+    from suspension.engine import c_calls
+    from suspension.vehicle import GRAVITY, Fleet, VehicleParams
+
+    p = VehicleParams()
+    fleet = Fleet("quarter_car", [p] * n, timestep=2e-4, strut_damping=[False] * n)
+    weight = (p.sprung_mass_kg + p.unsprung_mass_kg) * GRAVITY
+    for k in range(n):
+        layout = fleet.layout(k)
+        fleet.data.qfrc_applied[layout["v0"] + layout["v_heave"]] = weight
+        fleet.data.qfrc_applied[layout["v0"] + layout["v_strut"][0]] = -weight
+    floor_steps = int(round(duration / 2e-4))
+    _mujoco_steps_alone(fleet.model, fleet.data, 1)  # compiles the floor's loop; not timed
+
+    spec, _, cfg = _default_config("quarter_car", duration)
+    _, _, short = _default_config("quarter_car", SETUP_PROBE_S)
+    variants = _batch_variants(n)
+    simulate_batch(replace(short, duration_s=1.0 / short.log_hz), variants[:1])  # numba's cached code
+    steps, short_steps = (int(round(c.duration_s / c.physics_dt)) for c in (cfg, short))
+
+    def floor_us() -> float:
+        return _mujoco_steps_alone(fleet.model, fleet.data, floor_steps) / (floor_steps * n) * 1e6
+
+    def batch_us() -> float:
+        t0 = time.perf_counter()
+        simulate_batch(cfg, variants)
+        wall = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        simulate_batch(short, variants)
+        return (wall - (time.perf_counter() - t0)) / ((steps - short_steps) * n) * 1e6
+
+    floors, batches = [], []
+    t_start = time.perf_counter()
+    for r in range(PAIRED_ROUNDS):
+        if r % 2 == 0:
+            floors.append(floor_us())
+            batches.append(batch_us())
+        else:
+            batches.append(batch_us())
+            floors.append(floor_us())
+    ratios = [b / f for b, f in zip(batches, floors)]
+    return {"wall_s": time.perf_counter() - t_start, "sim_s": 2.0 * duration * n * PAIRED_ROUNDS,
+            "vehicles": n, "rounds": PAIRED_ROUNDS, "floor_us_per_step_rounds": floors,
+            "batch_us_per_step_stepping_rounds": batches, "ratio_rounds": ratios,
+            "ratio_median": float(np.median(ratios)), "floor_us_per_step_median": float(np.median(floors)),
+            "batch_us_per_step_stepping_median": float(np.median(batches))}
+
+
+def _batch_variants(n: int) -> list:
+    """The batch cases' N EHA cars: baseline designs from the paper's rotor inertia down to 46 % of it,
+    peak torque 10 to 20 N·m."""
+    from suspension.eha import preset
+    from suspension.sim import Variant
+
+    return [Variant(f"v{k}", "eha", preset("baseline", inertia_scale=1.0 - 0.54 * k / max(n - 1, 1),
+                                           peak_torque_nm=10.0 + 10.0 * k / max(n - 1, 1))) for k in range(n)]
 
 
 def fleet_floor(n: int, duration: float, physics_dt: float = 2e-4, threads: int = 1) -> dict:
@@ -364,6 +431,7 @@ CASES = {
     "sweep_fixed_cost_warm": lambda d: sweep_fixed_cost_warm(d),
     "dependency_floor": lambda d: dependency_floor(d),
     **{f"batch_{n}": (lambda d, n=n: batch(n, d)) for n in (1, 16, 256)},
+    "batch_floor_paired_256": lambda d: batch_floor_paired(256, d),
     "floor_python": lambda d: floor_python(d),
     "floor_rollout": lambda d: floor_rollout(d),
     "floor_compiled": lambda d: floor_compiled(d),

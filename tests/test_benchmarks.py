@@ -24,7 +24,8 @@ def test_benchmark_command_writes_every_figure(tmp_path):
                      "fleet_floor_1", "fleet_floor_256", "fleet_floor_256_all_cores", "sweep_throughput_multirate",
                      "sweep_throughput_multirate_one_worker",
                      "sweep_throughput_default_step",
-                     "sweep_fixed_cost", "sweep_fixed_cost_no_bytecode", "sweep_fixed_cost_warm", "dependency_floor"):
+                     "sweep_fixed_cost", "sweep_fixed_cost_no_bytecode", "sweep_fixed_cost_warm", "dependency_floor",
+                     "batch_floor_paired_256"):
         assert expected in names, expected
     for case in data["cases"]:
         assert case["wall_s"] > 0 and case["peak_rss_mb"] > 0
@@ -40,8 +41,10 @@ def test_benchmark_command_writes_every_figure(tmp_path):
                 "dependency_floor_imports_s", "dependency_floor_numba_setup_s",
                 "mujoco_floor_car_s_per_wall_s_default_step_one_core_times_cores",
                 "sweep_default_step_over_mujoco_floor_one_core_times_cores", "sweep_multirate_all_workers_over_one",
-                "sweep_default_step_over_mujoco_floor_bound"):
+                "sweep_default_step_over_mujoco_floor_bound", "batch_256_stepping_over_mujoco_floor_256_paired"):
         assert isinstance(ratios[key], float)
+    paired = next(c for c in data["cases"] if c["case"] == "batch_floor_paired_256")
+    assert len(paired["ratio_rounds"]) == paired["rounds"] and all(r > 0 for r in paired["ratio_rounds"])
     assert set(ratios["peer_over_ours"]) == {c for c in names if c.startswith("peer_")}
 
 
