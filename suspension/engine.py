@@ -303,7 +303,7 @@ class FleetRun:
                 blocks[-1] += corners
             else:
                 blocks.append(corners)
-        self.ehas = np.zeros(len(blocks), records.EHA_BLOCK)
+        self.ehas = records.zeros_aligned(len(blocks), records.EHA_BLOCK)
         if not blocks:
             return
         # every used lane's EHA, then each field into all of them at once

@@ -104,6 +104,20 @@ EHA_COEF, EHA_STATE = in_lanes(_EHA_COEF, 1), in_lanes(_EHA_STATE, 1)  # one act
 EHA_BLOCK = np.dtype([("coef", in_lanes(_EHA_COEF, LANES)), ("state", in_lanes(_EHA_STATE, LANES))])
 
 
+CACHE_LINE = 64  # bytes: one lane field of a block (LANES doubles)
+
+
+def zeros_aligned(n: int, dtype: np.dtype) -> np.ndarray:
+    """``np.zeros(n, dtype)`` starting on a cache line. Every field of a block of lanes is one cache
+    line then; numpy's allocator starts an array on any 16 bytes, and a block 16 or 48 bytes off
+    splits half its four-lane vector loads and stores across two lines (3 % of a fleet's step,
+    256 EHA quarter cars, measured)."""
+    dtype = np.dtype(dtype)
+    raw = np.zeros(n * dtype.itemsize + CACHE_LINE, np.uint8)
+    start = -raw.ctypes.data % CACHE_LINE
+    return raw[start:start + n * dtype.itemsize].view(dtype)
+
+
 def copy_lanes(to: np.ndarray, rows, lanes, source: np.ndarray, source_lanes) -> None:
     """Every field of ``source[i]``'s lane ``source_lanes`` (one lane, or one per record) into lane
     ``lanes[i]`` of record ``to[rows[i]]``, for every record i of the array ``source``."""

@@ -126,6 +126,13 @@ def test_cars_whose_ehas_share_blocks_of_lanes_get_their_own_runs():
     for b in range(lanes.shape[0]):  # one n_sub per block
         assert len(set(lanes["n_sub"][b][used[b]].tolist())) == 1
     assert not used.all()  # idle lanes
+    # each lane field of every block is one whole cache line (a vector load never spans two)
+    assert runs[0].ehas.ctypes.data % records.CACHE_LINE == 0
+    assert records.EHA_BLOCK.itemsize % records.CACHE_LINE == 0
+    for half in ("coef", "state"):
+        block = records.EHA_BLOCK[half]
+        assert all((records.EHA_BLOCK.fields[half][1] + block.fields[f][1]) % records.CACHE_LINE == 0
+                   for f in block.names)
     for cfg_k, v, got, interpreted in zip(cfgs, variants, fleet, slow):
         alone = simulate(cfg_k, v, keep_traces=False)
         assert _floats(got.metrics) == _floats(alone.metrics), v.name
