@@ -32,7 +32,8 @@ PEER_RTOLS = ("1e-02", "1e-03", "1e-06")
 
 def paired_seconds(peer_duration: float) -> float:
     """Simulated seconds of each round's floor and batch in ``batch_floor_paired_256`` (at least four
-    times the set-up probe's, which the batch's steps are the difference from)."""
+    times the set-up probe's, which the batch's steps are the difference from; its ratios mean
+    something from rounds of about 1 s, where the batch's steps outweigh its set-up's jitter)."""
     return min(2.0, max(peer_duration / 10.0, 4.0 * SETUP_PROBE_S))
 
 

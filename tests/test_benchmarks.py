@@ -1,6 +1,7 @@
 """The benchmark command runs and its JSON has every figure (shape only: speed is never tested)."""
 
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -44,7 +45,8 @@ def test_benchmark_command_writes_every_figure(tmp_path):
                 "sweep_default_step_over_mujoco_floor_bound", "batch_256_stepping_over_mujoco_floor_256_paired"):
         assert isinstance(ratios[key], float)
     paired = next(c for c in data["cases"] if c["case"] == "batch_floor_paired_256")
-    assert len(paired["ratio_rounds"]) == paired["rounds"] and all(r > 0 for r in paired["ratio_rounds"])
+    # (at this test's 40 ms rounds the set-up's jitter swamps the steps: a ratio may even be negative)
+    assert len(paired["ratio_rounds"]) == paired["rounds"] and all(math.isfinite(r) for r in paired["ratio_rounds"])
     assert set(ratios["peer_over_ours"]) == {c for c in names if c.startswith("peer_")}
 
 
