@@ -22,13 +22,13 @@ SOURCE = Path(__file__).resolve().parent.parent / "suspension" / "step.py"
 MUJOCO = [("        mj_step1(m_ptr, d_ptr)\n", ""), ("        mj_step2(m_ptr, d_ptr)\n", "")]
 EHA = [("        step_ehas(ehas)\n", "")]
 # the struts' inputs written into the EHAs' lanes and their forces read back (the lanes' phases)
-LANE_IO = [("            strut_inputs(c, s, ehas, 0, lanes)\n", ""),
-           ("            strut_forces(c, s, ehas, 0, lanes)\n", "")]
-TOTALS = [("                count_step(c, s, 0, lanes)\n", "                pass\n")]  # both places
-LOG = [("                        log_sample(c, s, l, ehas, log[n], (j + 1) // n_log - 1, full_log)\n",
-        "                        pass\n")]
-CONTROLLER = [("                    s[\"demand\"][k, l] = shipped_force(c, k, l, travel, travel_v, body_v, wheel_v, "
-               "deflection)\n", "                    s[\"demand\"][k, l] = 0.0\n")]
+LANE_IO = [("            strut_inputs(qpos, qvel, qacc, car, cs, ehas)\n", ""),
+           ("            strut_forces(car, cs, ehas)\n", "")]
+TOTALS = [("                count_step(qpos, qvel, car, cs)\n", "                pass\n")]  # both places
+LOG = [("                    log_sample(qpos, qvel, car, cs, ehas, road_z, j, log[n], (j + 1) // n_log - 1, full_log)\n",
+        "                    pass\n")]
+CONTROLLER = [("                        cs[\"demand\"][k] = shipped_force(car, k, travel, travel_v, body_v, wheel_v, "
+               "deflection)\n", "                        cs[\"demand\"][k] = 0.0\n")]
 # What remains with MuJoCo's calls taken out, then each further part.
 STAGES = [("the whole step", []), ("without MuJoCo's two calls", MUJOCO),
           ("  … and without the EHA, drive and bus", MUJOCO + EHA),

@@ -240,11 +240,10 @@ class FleetRun:
         self.n_log, self.full_log = n_log, full_log
         n, nc = len(setups), len(fleet.corners)
         dt = fleet.timestep
-        self.cars = np.zeros(n, records.CAR)  # each car's constants, packed below into its block's lane
-        state = np.zeros(n, records.CAR_STATE)
-        state["diverged_at"] = -1
-        state["power_peak"] = -np.inf
-        state["cos_pitch"] = state["cos_roll"] = 1.0  # (a car without pitch or roll keeps them)
+        self.cars = np.zeros(n, records.CAR)
+        self.state = np.zeros(n, records.CAR_STATE)
+        self.state["diverged_at"] = -1
+        self.state["power_peak"] = -np.inf
         for k, (setup, p) in enumerate(zip(setups, fleet.params)):
             car, layout = self.cars[k], fleet.layout(k)
             for key, value in layout.items():
@@ -261,7 +260,7 @@ class FleetRun:
             car["road"][:nc] = road_rows[k]
             car["tyre_static"][:nc] = tyre_static
             car["deflection0"][:nc] = [f / c.tyre_n_per_m for f, c in zip(tyre_static, struts)]
-            state[k]["tyre_load"][:nc] = tyre_static
+            self.state[k]["tyre_load"][:nc] = tyre_static
             past_stop = max((travel_bound_factor - 1.0) * p.stroke_half_m, travel_bound_margin_m)
             values = dict(wheel_drop=WHEEL_DROP_M, stroke=p.stroke_half_m, reach=2.0 * dt,
                           at_stop=end_stop_fraction * p.stroke_half_m, travel_bound=p.stroke_half_m + past_stop,
@@ -278,14 +277,6 @@ class FleetRun:
             if car["controller"] == records.FULL_CAR_LQR:
                 car["gain_matrix"][:nc] = setup.laws[0].gain_matrix
         self._pack_ehas(nc)
-        # car k in lane k % CAR_LANES of block k // CAR_LANES; a block's loops stop at its block_cars
-        lanes = records.CAR_LANES
-        self._block, self._lane = np.arange(n) // lanes, np.arange(n) % lanes
-        self.cars["fleet_index"] = np.arange(n)
-        self.cars["block_cars"] = np.minimum(lanes, n - self._block * lanes)
-        self.blocks = records.zeros_aligned(-(-n // lanes), records.CAR_BLOCK)
-        records.copy_lanes(self.blocks["car"], self._block, self._lane, self.cars)
-        records.copy_lanes(self.blocks["state"], self._block, self._lane, state)
         rows = len(BODY_SIGNALS) + (len(CORNER_SIGNALS) * nc if full_log else 0)
         self.log = np.zeros((n, rows, chunk_samples))
         d = fleet.data
@@ -339,18 +330,13 @@ class FleetRun:
         step1, step2, move = c_calls()
         return int(self.functions.run_fleet(
             step1, step2, move, m._address, d._address, d.qpos, d.qvel, d.qacc, d.qfrc_applied,
-            d.warning.number, d.warning.lastinfo, self.fleet_addr, self.blocks, self.ehas,
+            d.warning.number, d.warning.lastinfo, self.fleet_addr, self.cars, self.state, self.ehas,
             self.own_ptr, self.own_data_ptr, self.own_addr, self.own_warning, road_z, road_v, step0,
             n_block, self.n_log, self.log, self.full_log))
 
     def own_warning_counts(self, k: int) -> np.ndarray:
         """Car k's count of each MuJoCo warning in its own model's data (as of its last impact)."""
         return self.own_warning[k, 1::2]
-
-    @property
-    def state(self) -> np.ndarray:
-        """Each car's ``records.CAR_STATE`` as it is now (a copy out of its block's lane)."""
-        return records.lanes_of(self.blocks["state"], self._block, self._lane, records.CAR_STATE)
 
     def diverged_car(self) -> int:
         return int(np.flatnonzero(self.state["diverged_at"] >= 0)[0])
@@ -387,4 +373,4 @@ class FleetRun:
         for (k, corner, e), state in zip(ehas, states):
             e.record[0] = state
             if corner == 0:
-                self.blocks["state"]["power_peak"][self._block[k], self._lane[k]] = state["bus_power_peak"][0]
+                self.state[k]["power_peak"] = state["bus_power_peak"][0]

@@ -118,28 +118,14 @@ def zeros_aligned(n: int, dtype: np.dtype) -> np.ndarray:
     return raw[start:start + n * dtype.itemsize].view(dtype)
 
 
-def copy_lanes(to: np.ndarray, rows, lanes, source: np.ndarray, source_lanes=None) -> None:
-    """Every field of ``source[i]``'s lane ``source_lanes`` (one lane, or one per record; None:
-    ``source`` has no lanes) into lane ``lanes[i]`` of record ``to[rows[i]]``, for every record i of
-    the array ``source``."""
+def copy_lanes(to: np.ndarray, rows, lanes, source: np.ndarray, source_lanes) -> None:
+    """Every field of ``source[i]``'s lane ``source_lanes`` (one lane, or one per record) into lane
+    ``lanes[i]`` of record ``to[rows[i]]``, for every record i of the array ``source``."""
     for name in source.dtype.names:
         field = source[name]
-        if source_lanes is None:
-            picked = field
-        elif np.ndim(source_lanes) == 0:
-            picked = field[..., source_lanes]
-        else:
-            picked = field[np.arange(len(field)), ..., source_lanes]
+        picked = (field[..., source_lanes] if np.ndim(source_lanes) == 0
+                  else field[np.arange(len(field)), ..., source_lanes])
         to[name][rows, ..., lanes] = picked
-
-
-def lanes_of(blocks: np.ndarray, rows, lanes, dtype: np.dtype) -> np.ndarray:
-    """Lane ``lanes[i]`` of record ``blocks[rows[i]]`` for each i, as records of ``dtype`` (the
-    blocks' fields without their lane axis): a copy."""
-    out = np.zeros(len(rows), dtype)
-    for name in dtype.names:
-        out[name] = blocks[name][rows, ..., lanes]
-    return out
 
 VARIANT_KINDS = {"passive": 0, "ideal": 1, "eha": 2}
 CONTROLLER_KINDS = {"Skyhook": 0, "Groundhook": 1, "Hybrid": 2, "LQR": 3}
@@ -166,8 +152,6 @@ CAR = np.dtype([
     ("seat_x", f8), ("seat_y", f8),
     ("kind", i8), ("n_sub", i8), ("impact_k", i8), ("controller", i8), ("gains", f8, (MAX_CORNERS, 4)),
     ("gain_matrix", f8, (MAX_CORNERS, LQR_MEASURES)), ("n_ctrl", i8),
-    ("fleet_index", i8),  # its number in the fleet (lane fleet_index % LANES of block fleet_index // LANES)
-    ("block_cars", i8),  # the lanes of its block that hold cars, the first ones (the same in each lane)
 ])
 
 STRUT_TOTALS = ("steps", "travel_sq", "travel_peak", "end_stop_steps", "tyre_dynamic_sq", "liftoff_steps")
@@ -176,28 +160,13 @@ CAR_TOTALS = ("body_accel_sq", "body_accel_peak", "pitch_accel_sq", "roll_accel_
 # loads, the velocities at the last log sample (for interval-mean accelerations), whether this step
 # starts near an end stop and its starting heave, pitch and roll velocities, its totals
 # (``metrics.StrutTotals`` per corner, ``metrics.CarTotals``) and the step it diverged at (-1).
-# Then what the lanes' loops read of MuJoCo's state and the roads, gathered into the record first
-# (``step.gather_state``, ``step.gather_roads``) — its heave z (m), pitch θ and roll φ (rad), their
-# velocities, sin and cos of θ and φ (0 and 1 where the car has none), each strut's travel (m),
-# velocity and acceleration, each wheel's road height (m) and velocity — and what they write for
-# MuJoCo: the car's generalized forces (N on the heave and struts, N·m on pitch and roll).
 CAR_STATE = np.dtype([
     ("demand", f8, C4), ("forces", f8, C4), ("tyre_load", f8, C4),
     ("heave_v_logged", f8), ("pitch_v_logged", f8), ("roll_v_logged", f8), ("seat_v_logged", f8),
     ("mount_v_logged", f8, C4), ("near", i8), ("heave_v0", f8), ("pitch_v0", f8), ("roll_v0", f8),
-    ("next_control", i8), ("control_due", i8),
+    ("next_control", i8),
     *((n, f8, C4) for n in STRUT_TOTALS), *((n, f8) for n in CAR_TOTALS), ("diverged_at", i8),
-    ("heave", f8), ("heave_v", f8), ("pitch", f8), ("pitch_v", f8), ("roll", f8), ("roll_v", f8),
-    ("sin_pitch", f8), ("cos_pitch", f8), ("sin_roll", f8), ("cos_roll", f8),
-    ("travel", f8, C4), ("travel_v", f8, C4), ("travel_a", f8, C4), ("road_z", f8, C4), ("road_v", f8, C4),
-    ("force_heave", f8), ("force_pitch", f8), ("force_roll", f8), ("force_strut", f8, C4),
 ])
-
-# A block of a fleet's cars, ``LANES`` lanes of one car each, as the two halves of one record (as
-# ``EHA_BLOCK``): the per-car passes of the step are loops over a block's lanes, vector
-# instructions, as the EHAs' are (``step.run_fleet``). Car n is lane n % LANES of block n // LANES.
-CAR_LANES = 64  # cars per block
-CAR_BLOCK = np.dtype([("car", in_lanes(CAR, CAR_LANES)), ("state", in_lanes(CAR_STATE, CAR_LANES))])
 
 # One comfort channel's running figures (``step.comfort_block``, ``metrics._Channel``): samples so
 # far, the sums of a², aw² and aw⁴ (a raw, aw ISO-weighted), the peaks of |a| and |aw|, the peak

@@ -348,7 +348,6 @@ def simulate_fleet(cfgs: list[SimConfig], variants: list[Variant], *, keep_trace
     run.write_back()
     duration = n_log_samples * n_log * dt
     results = []
-    states = run.state
     for k, (c, v, setup) in enumerate(zip(cfgs, variants, setups)):
         tyre_static = fleet.tyre_static(k)
         info: dict = {"tyre_load_static_n": float(sum(tyre_static)), "stroke_half_m": c.vehicle.stroke_half_m,
@@ -366,7 +365,7 @@ def simulate_fleet(cfgs: list[SimConfig], variants: list[Variant], *, keep_trace
             for key in accounts[0]:
                 if key != "residual_fraction":
                     info[f"eha_energy_{key}"] = float(sum(a[key] for a in accounts))
-        cs = states[k]
+        cs = run.state[k]
         struts = [StrutTotals(*(float(cs[f][corner]) for f in STRUT_TOTALS)) for corner in range(nc)]
         car = CarTotals(*(float(cs[f]) for f in CAR_TOTALS))
         motors = [Motor(e.duty, e.energy, e.params.motor.torque_constant_nm_per_a) for e in ehas]

@@ -505,177 +505,149 @@ def bench_run(coef, state, command, load_force, out):
 
 
 # -- the car: readouts of one corner (vehicle.Fleet's conventions) ---------------------------------
-# A car is lane ``l`` of a block of cars (``records.CAR_BLOCK``): ``c`` the block's constants, ``s``
-# its state. The readouts read MuJoCo's state as ``gather_state`` copied it into ``s``. The per-car
-# passes are loops over a block's lanes lo … hi-1 (hi at most ``block_cars``), innermost, that read
-# and write the block's record alone: those the compiler turns into vector instructions, four cars
-# at a time (with a second array it would need a run-time overlap check, which it does not make for
-# a loop of 8; ``block_step`` says the same of the EHAs). Every car of a fleet has the same corners.
 @jit
-def gather_state(qpos, qvel, qacc, c, s, lo, hi):
-    """MuJoCo's state of cars lo … hi-1 into their lanes: heave, pitch and roll and their velocities,
-    sin and cos of the angles, each strut's travel, velocity and acceleration. (A car without pitch
-    or roll keeps the 0 angle, rate and sine and the cosine 1 its record was made with.) A scalar
-    loop: it reads MuJoCo's arrays at each car's indices, and sin and cos are calls."""
-    for l in range(lo, hi):
-        q0, v0 = c["q0"][l], c["v0"][l]
-        s["heave"][l] = qpos[q0 + c["q_heave"][l]]
-        s["heave_v"][l] = qvel[v0 + c["v_heave"][l]]
-        if c["q_pitch"][l] >= 0:
-            th = qpos[q0 + c["q_pitch"][l]]
-            s["pitch"][l], s["pitch_v"][l] = th, qvel[v0 + c["v_pitch"][l]]
-            s["sin_pitch"][l], s["cos_pitch"][l] = math.sin(th), math.cos(th)
-        if c["q_roll"][l] >= 0:
-            ph = qpos[q0 + c["q_roll"][l]]
-            s["roll"][l], s["roll_v"][l] = ph, qvel[v0 + c["v_roll"][l]]
-            s["sin_roll"][l], s["cos_roll"][l] = math.sin(ph), math.cos(ph)
-        for k in range(c["n_corners"][l]):
-            s["travel"][k, l] = qpos[q0 + c["q_strut"][k, l]]
-            s["travel_v"][k, l] = qvel[v0 + c["v_strut"][k, l]]
-            s["travel_a"][k, l] = qacc[v0 + c["v_strut"][k, l]]
+def attitude(q, car):
+    """sin θ, cos θ of the pitch and sin φ, cos φ of the roll (0 and 1 where the car has no pitch or
+    no roll). The readouts below take it as an argument: computed once per car and state, not per
+    corner and readout (the full car's step made 30 sin/cos pairs of the same two angles)."""
+    if car["q_pitch"] < 0:
+        return 0.0, 1.0, 0.0, 1.0
+    th = q[car["q0"] + car["q_pitch"]]
+    if car["q_roll"] < 0:
+        return math.sin(th), math.cos(th), 0.0, 1.0
+    ph = q[car["q0"] + car["q_roll"]]
+    return math.sin(th), math.cos(th), math.sin(ph), math.cos(ph)
 
 
 @jit
-def gather_roads(road_z, road_v, j, c, s, lo, hi):
-    """Each wheel's road height (m) and velocity (m/s) at step j into the lanes of cars lo … hi-1:
-    wheel k's road is row ``c["road"][k]`` of ``road_z``/``road_v`` (road × step)."""
-    for l in range(lo, hi):
-        for k in range(c["n_corners"][l]):
-            row = c["road"][k, l]
-            s["road_z"][k, l] = road_z[row, j]
-            s["road_v"][k, l] = road_v[row, j]
+def roll_rate(v, car):
+    """φ̇ (rad/s), 0 where the car has no roll."""
+    return v[car["v0"] + car["v_roll"]] if car["v_roll"] >= 0 else 0.0
 
 
 @jit
-def wheel_height(c, s, k, l):
+def wheel_height(q, car, k, att):
     """Wheel centre height from its static position (m): the body's heave z, pitch θ and roll φ carry
     the strut top at (x, y) from the CG, the wheel hangs drop + travel s below it along the body's
-    −z: z − x·sin θ + cos θ·(y·sin φ − (drop + s)·cos φ) + drop."""
-    if c["q_pitch"][l] < 0:
-        return s["heave"][l] - s["travel"][k, l]
-    h = c["wheel_drop"][l] + s["travel"][k, l]
-    return (s["heave"][l] - c["arm"][k, l] * s["sin_pitch"][l] - h * s["cos_pitch"][l] * s["cos_roll"][l]
-            + c["lateral"][k, l] * s["sin_roll"][l] * s["cos_pitch"][l] + c["wheel_drop"][l])
+    −z: z − x·sin θ + cos θ·(y·sin φ − (drop + s)·cos φ) + drop. ``att``: ``attitude(q, car)``."""
+    q0 = car["q0"]
+    if car["q_pitch"] < 0:
+        return q[q0 + car["q_heave"]] - q[q0 + car["q_strut"][k]]
+    sth, cth, sph, cph = att
+    h = car["wheel_drop"] + q[q0 + car["q_strut"][k]]
+    return q[q0 + car["q_heave"]] - car["arm"][k] * sth - h * cth * cph + car["lateral"][k] * sph * cth + car[
+        "wheel_drop"]
 
 
 @jit
-def wheel_jacobian(c, s, k, l):
+def wheel_jacobian(q, car, k, att):
     """The partial derivatives of ``wheel_height`` of wheel k by the pitch θ, the roll φ and the
     strut's travel s (by the heave z it is 1): −x·cos θ + (drop + s)·sin θ·cos φ − y·sin θ·sin φ (m/rad),
     cos θ·(y·cos φ + (drop + s)·sin φ) (m/rad) and −cos θ·cos φ. The wheel's vertical velocity is
     this row times the velocities, and a vertical force F on the wheel is F times it in generalized
     forces (virtual work). On the quarter car (0, 0, −1)."""
-    if c["q_pitch"][l] < 0:
+    if car["q_pitch"] < 0:
         return 0.0, 0.0, -1.0
-    sth, cth, sph, cph = s["sin_pitch"][l], s["cos_pitch"][l], s["sin_roll"][l], s["cos_roll"][l]
-    h, y = c["wheel_drop"][l] + s["travel"][k, l], c["lateral"][k, l]
-    return -c["arm"][k, l] * cth + h * sth * cph - y * sth * sph, cth * (y * cph + h * sph), -cth * cph
+    sth, cth, sph, cph = att
+    h, y = car["wheel_drop"] + q[car["q0"] + car["q_strut"][k]], car["lateral"][k]
+    return -car["arm"][k] * cth + h * sth * cph - y * sth * sph, cth * (y * cph + h * sph), -cth * cph
 
 
 @jit
-def wheel_velocity(c, s, k, l):
+def wheel_velocity(q, v, car, k, att):
     """Absolute vertical velocity of wheel k (m/s): the time derivative of ``wheel_height``,
     ``wheel_jacobian`` times the velocities."""
-    if c["q_pitch"][l] < 0:
-        return s["heave_v"][l] - s["travel_v"][k, l]
-    by_pitch, by_roll, by_strut = wheel_jacobian(c, s, k, l)
-    return (s["heave_v"][l] + by_pitch * s["pitch_v"][l] + by_roll * s["roll_v"][l]
-            + by_strut * s["travel_v"][k, l])
+    v0 = car["v0"]
+    if car["q_pitch"] < 0:
+        return v[v0 + car["v_heave"]] - v[v0 + car["v_strut"][k]]
+    by_pitch, by_roll, by_strut = wheel_jacobian(q, car, k, att)
+    return (v[v0 + car["v_heave"]] + by_pitch * v[v0 + car["v_pitch"]] + by_roll * roll_rate(v, car)
+            + by_strut * v[v0 + car["v_strut"][k]])
 
 
 @jit
-def point_velocity(c, s, x, y, l):
+def point_velocity(v, car, x, y, att):
     """Absolute vertical velocity of the body's point (x, y) from the CG at its height (m/s)."""
-    if c["q_pitch"][l] < 0:
-        return s["heave_v"][l]
-    sth, cth, sph, cph = s["sin_pitch"][l], s["cos_pitch"][l], s["sin_roll"][l], s["cos_roll"][l]
-    w, wr = s["pitch_v"][l], s["roll_v"][l]
-    return s["heave_v"][l] - x * cth * w + y * (cth * cph * wr - sth * w * sph)
+    if car["q_pitch"] < 0:
+        return v[car["v0"] + car["v_heave"]]
+    sth, cth, sph, cph = att
+    w, wr = v[car["v0"] + car["v_pitch"]], roll_rate(v, car)
+    return v[car["v0"] + car["v_heave"]] - x * cth * w + y * (cth * cph * wr - sth * w * sph)
 
 
 @jit
-def mount_velocity(c, s, k, l):
+def mount_velocity(v, car, k, att):
     """Absolute vertical velocity of the body above strut k (m/s)."""
-    return point_velocity(c, s, c["arm"][k, l], c["lateral"][k, l], l)
+    return point_velocity(v, car, car["arm"][k], car["lateral"][k], att)
 
 
 @jit
-def tyre_loads(c, s, lo, hi):
-    """Point-follower tyres that can only push: ``s["tyre_load"]`` F = k·(static deflection +
-    z_road − z_wheel) + c·(ż_road − ż_wheel), floored at 0 (N, up on the wheel)."""
-    for k in range(c["n_corners"][lo]):
-        for l in range(lo, hi):
-            zw = wheel_height(c, s, k, l)
-            vw = wheel_velocity(c, s, k, l)
-            f = (c["tyre_k"][k, l] * (c["deflection0"][k, l] + s["road_z"][k, l] - zw)
-                 + c["tyre_c"][k, l] * (s["road_v"][k, l] - vw))
-            s["tyre_load"][k, l] = f if f > 0.0 else 0.0
+def tyre_loads(q, v, car, cs, road_z, road_v, j, att):
+    """Point-follower tyres that can only push: ``cs["tyre_load"]`` F = k·(static deflection +
+    z_road − z_wheel) + c·(ż_road − ż_wheel), floored at 0 (N, up on the wheel); wheel k's road is
+    row ``car["road"][k]`` of ``road_z``/``road_v`` (road × step); ``att``: ``attitude(q, car)``."""
+    for k in range(car["n_corners"]):
+        zw = wheel_height(q, car, k, att)
+        vw = wheel_velocity(q, v, car, k, att)
+        row = car["road"][k]
+        f = car["tyre_k"][k] * (car["deflection0"][k] + road_z[row, j] - zw) + car["tyre_c"][k] * (road_v[row, j] - vw)
+        cs["tyre_load"][k] = f if f > 0.0 else 0.0
 
 
 @jit
-def load_forces(c, s, lo, hi):
-    """The cars' applied generalized forces (``force_*``): each tyre load up on its wheel through
-    ``wheel_jacobian`` (N on the heave and the struts, N·m on pitch and roll), and each strut's force
-    ``s["forces"]`` on its strut (N, + = extension)."""
-    for l in range(lo, hi):
-        s["force_heave"][l], s["force_pitch"][l], s["force_roll"][l] = 0.0, 0.0, 0.0
-    for k in range(c["n_corners"][lo]):
-        for l in range(lo, hi):
-            f = s["tyre_load"][k, l]
-            by_pitch, by_roll, by_strut = wheel_jacobian(c, s, k, l)
-            s["force_heave"][l] += f
-            s["force_pitch"][l] += by_pitch * f
-            s["force_roll"][l] += by_roll * f
-            s["force_strut"][k, l] = by_strut * f + s["forces"][k, l]
+def load_forces(q, qfrc, car, cs, att):
+    """The car's applied generalized forces (``qfrc``, MjData.qfrc_applied of its block): each tyre
+    load up on its wheel through ``wheel_jacobian`` (N on the heave and the struts, N·m on pitch and
+    roll), and each strut's force ``cs["forces"]`` on its strut (N, + = extension)."""
+    v0 = car["v0"]
+    heave = pitch = roll = 0.0
+    for k in range(car["n_corners"]):
+        f = cs["tyre_load"][k]
+        by_pitch, by_roll, by_strut = wheel_jacobian(q, car, k, att)
+        heave += f
+        pitch += by_pitch * f
+        roll += by_roll * f
+        qfrc[v0 + car["v_strut"][k]] = by_strut * f + cs["forces"][k]
+    qfrc[v0 + car["v_heave"]] = heave
+    if car["v_pitch"] >= 0:
+        qfrc[v0 + car["v_pitch"]] = pitch
+    if car["v_roll"] >= 0:
+        qfrc[v0 + car["v_roll"]] = roll
 
 
 @jit
-def scatter_forces(qfrc, c, s, lo, hi):
-    """Cars lo … hi-1's ``force_*`` into ``qfrc`` (MjData.qfrc_applied), at each car's dofs."""
-    for l in range(lo, hi):
-        v0 = c["v0"][l]
-        for k in range(c["n_corners"][l]):
-            qfrc[v0 + c["v_strut"][k, l]] = s["force_strut"][k, l]
-        qfrc[v0 + c["v_heave"][l]] = s["force_heave"][l]
-        if c["v_pitch"][l] >= 0:
-            qfrc[v0 + c["v_pitch"][l]] = s["force_pitch"][l]
-        if c["v_roll"][l] >= 0:
-            qfrc[v0 + c["v_roll"][l]] = s["force_roll"][l]
-
-
-@jit
-def shipped_force(c, k, l, travel, travel_velocity, body_velocity, wheel_velocity_, tyre_deflection):
+def shipped_force(car, k, travel, travel_velocity, body_velocity, wheel_velocity_, tyre_deflection):
     """The active force u (N) at corner k of the shipped laws (``control``): skyhook −c·ż_body,
     groundhook +c·ż_wheel, their α-blend, and LQR −K·[travel, ż_body, −deflection, ż_wheel]."""
-    g0, g1, g2, g3 = c["gains"][k, 0, l], c["gains"][k, 1, l], c["gains"][k, 2, l], c["gains"][k, 3, l]
-    kind = c["controller"][l]
+    g, kind = car["gains"][k], car["controller"]
     if kind == SKYHOOK:
-        return -g0 * body_velocity
+        return -g[0] * body_velocity
     if kind == GROUNDHOOK:
-        return g0 * wheel_velocity_
+        return g[0] * wheel_velocity_
     if kind == HYBRID:
-        return -g2 * g0 * body_velocity + (1 - g2) * g1 * wheel_velocity_
-    return -(g0 * travel + g1 * body_velocity - g2 * tyre_deflection + g3 * wheel_velocity_)
+        return -g[2] * g[0] * body_velocity + (1 - g[2]) * g[1] * wheel_velocity_
+    return -(g[0] * travel + g[1] * body_velocity - g[2] * tyre_deflection + g[3] * wheel_velocity_)
 
 
 @jit
-def full_car_lqr(c, s, l):
+def full_car_lqr(qpos, qvel, car, cs, att):
     """The full car's LQR: every strut's demand u = −G·y from the car's measures y (records.LQR_MEASURES:
     travels, tyre deflections, heave, pitch and roll rates, wheel velocities; ``control``)."""
-    n = c["n_corners"][l]
-    g = c["gain_matrix"]
+    n = car["n_corners"]
+    q0, v0 = car["q0"], car["v0"]
+    g = car["gain_matrix"]
     for k in range(n):
-        s["demand"][k, l] = 0.0
+        cs["demand"][k] = 0.0
     for j in range(n):
-        travel = s["travel"][j, l]
-        deflection = (s["tyre_load"][j, l] - c["tyre_static"][j, l]) / c["tyre_k"][j, l]
-        wheel_v = wheel_velocity(c, s, j, l)
+        travel = qpos[q0 + car["q_strut"][j]]
+        deflection = (cs["tyre_load"][j] - car["tyre_static"][j]) / car["tyre_k"][j]
+        wheel_v = wheel_velocity(qpos, qvel, car, j, att)
         for k in range(n):
-            s["demand"][k, l] -= g[k, j, l] * travel + g[k, n + j, l] * deflection + g[k, 2 * n + 3 + j, l] * wheel_v
-    rates = (s["heave_v"][l], s["pitch_v"][l], s["roll_v"][l])
+            cs["demand"][k] -= g[k, j] * travel + g[k, n + j] * deflection + g[k, 2 * n + 3 + j] * wheel_v
+    rates = (qvel[v0 + car["v_heave"]], qvel[v0 + car["v_pitch"]], qvel[v0 + car["v_roll"]])
     for k in range(n):
         for r in range(3):
-            s["demand"][k, l] -= g[k, 2 * n + r, l] * rates[r]
+            cs["demand"][k] -= g[k, 2 * n + r] * rates[r]
 
 
 @jit
@@ -686,54 +658,21 @@ def custom_force(car_index, corner, travel, travel_velocity, body_velocity, whee
 
 
 @jit
-def controls(c, s, lo, hi, step):
-    """Each car's controller at its rate (its ``n_ctrl``-th steps): its struts' demands (N)."""
-    due_any = full_due = False
-    for l in range(lo, hi):
-        due = step == s["next_control"][l]
-        s["control_due"][l] = 1 if due else 0
-        due_any = due_any or due
-        full_due = full_due or (due and c["controller"][l] == FULL_CAR_LQR)
-    if not due_any:  # (most steps: a vector would compute the laws anyway)
-        return
-    for k in range(c["n_corners"][lo]):
-        for l in range(lo, hi):
-            if s["control_due"][l] and c["controller"][l] != FULL_CAR_LQR:
-                travel, travel_v = s["travel"][k, l], s["travel_v"][k, l]
-                body_v = mount_velocity(c, s, k, l)
-                wheel_v = wheel_velocity(c, s, k, l)
-                deflection = (s["tyre_load"][k, l] - c["tyre_static"][k, l]) / c["tyre_k"][k, l]
-                if c["controller"][l] == CUSTOM:
-                    s["demand"][k, l] = custom_force(c["fleet_index"][l], k, travel, travel_v, body_v, wheel_v,
-                                                     deflection)
-                else:
-                    s["demand"][k, l] = shipped_force(c, k, l, travel, travel_v, body_v, wheel_v, deflection)
-    if full_due:
-        for l in range(lo, hi):
-            if s["control_due"][l] and c["controller"][l] == FULL_CAR_LQR:
-                full_car_lqr(c, s, l)
-    for l in range(lo, hi):
-        if s["control_due"][l]:
-            s["next_control"][l] += c["n_ctrl"][l]
-
-
-@jit
-def strut_inputs(c, s, ehas, lo, hi):
+def strut_inputs(qpos, qvel, qacc, car, cs, ehas):
     """Before the EHAs step: an ideal actuator's force is its demand exactly; an EHA's strut gets its
     motion at the step's start and its demand into its lane (``in_*``), its force sum zeroed. (A
     passive strut has no force here: the MJCF damper acts.)"""
-    for l in range(lo, hi):
-        if c["kind"][l] == KIND_IDEAL:
-            for k in range(c["n_corners"][l]):
-                s["forces"][k, l] = s["demand"][k, l]
-        elif c["kind"][l] == KIND_EHA:
-            for k in range(c["n_corners"][l]):
-                e, m = ehas[c["eha_block"][k, l]]["state"], c["eha_lane"][k, l]
-                e["in_travel"][m] = s["travel"][k, l]
-                e["in_velocity"][m] = s["travel_v"][k, l]
-                e["in_accel"][m] = s["travel_a"][k, l]
-                e["in_demand"][m] = s["demand"][k, l]
-                e["force_sum"][m] = 0.0
+    if car["kind"] == KIND_IDEAL:
+        for k in range(car["n_corners"]):
+            cs["forces"][k] = cs["demand"][k]
+    elif car["kind"] == KIND_EHA:
+        for k in range(car["n_corners"]):
+            s, l = ehas[car["eha_block"][k]]["state"], car["eha_lane"][k]
+            s["in_travel"][l] = qpos[car["q0"] + car["q_strut"][k]]
+            s["in_velocity"][l] = qvel[car["v0"] + car["v_strut"][k]]
+            s["in_accel"][l] = qacc[car["v0"] + car["v_strut"][k]]
+            s["in_demand"][l] = cs["demand"][k]
+            s["force_sum"][l] = 0.0
 
 
 @jit
@@ -801,26 +740,22 @@ def step_ehas(ehas):
 
 
 @jit
-def strut_forces(c, s, ehas, lo, hi):
-    """The EHA cars' strut forces (N) after ``step_ehas``: each rod force's mean over the physics step."""
-    for l in range(lo, hi):
-        if c["kind"][l] == KIND_EHA:
-            n_sub = c["n_sub"][l]
-            for k in range(c["n_corners"][l]):
-                total = ehas[c["eha_block"][k, l]]["state"]["force_sum"][c["eha_lane"][k, l]]
-                s["forces"][k, l] = total / n_sub if n_sub > 1 else total  # (x / 1 is x: skipped)
+def strut_forces(car, cs, ehas):
+    """An EHA car's strut forces (N) after ``step_ehas``: each rod force's mean over the physics step."""
+    if car["kind"] == KIND_EHA:
+        for k in range(car["n_corners"]):
+            total = ehas[car["eha_block"][k]]["state"]["force_sum"][car["eha_lane"][k]]
+            cs["forces"][k] = total / car["n_sub"] if car["n_sub"] > 1 else total  # (x / 1 is x: skipped)
 
 
 @jit
-def near_end_stops(c, s, lo, hi):
-    """Each car's ``near``: whether a strut is at its end stop, or within ``reach`` (s) of it at its
-    present speed."""
-    for l in range(lo, hi):
-        s["near"][l] = 0
-    for k in range(c["n_corners"][lo]):
-        for l in range(lo, hi):
-            if abs(s["travel"][k, l]) + c["reach"][l] * abs(s["travel_v"][k, l]) > c["stroke"][l]:
-                s["near"][l] = 1
+def near_end_stop(qpos, qvel, car):
+    """Whether a strut is at its end stop, or within ``reach`` (s) of it at its present speed."""
+    for k in range(car["n_corners"]):
+        if (abs(qpos[car["q0"] + car["q_strut"][k]]) + car["reach"] * abs(qvel[car["v0"] + car["v_strut"][k]])
+                > car["stroke"]):
+            return True
+    return False
 
 
 # Rows of ``aux_addr`` / ``fleet_addr``: the data arrays moved between a car's block of the fleet and
@@ -829,12 +764,12 @@ A_QPOS, A_QVEL, A_QACC, A_WARMSTART, A_QFRC, A_WARNING = range(6)
 
 
 @jit
-def move_state(memcpy, to_addr, from_addr, to_own, c, l, fields):
-    """Copy the listed arrays of car ``l``'s block of the fleet data between it and its own data
-    (each array the car's qpos or dofs: from the block's offset in the fleet, from 0 in its own model)."""
+def move_state(memcpy, to_addr, from_addr, to_own, car, fields):
+    """Copy the listed arrays of car's block between the fleet data and its own data (each array
+    the car's qpos or dofs: from the block's offset in the fleet, from 0 in its own model)."""
     for f in fields:
-        block = DOUBLE * (c["q0"][l] if f == A_QPOS else c["v0"][l])
-        size = DOUBLE * (c["nq"][l] if f == A_QPOS else c["nv"][l])
+        block = DOUBLE * (car["q0"] if f == A_QPOS else car["v0"])
+        size = DOUBLE * (car["nq"] if f == A_QPOS else car["nv"])
         # int(): the interpreted run hands ctypes plain ints, not numpy's
         if to_own:
             memcpy(int(to_addr[f]), int(from_addr[f] + block), int(size))
@@ -843,223 +778,223 @@ def move_state(memcpy, to_addr, from_addr, to_own, c, l, fields):
 
 
 @jit
-def impact_steps(mj_step1, mj_step2, memcpy, own_m, own_d, own_addr, fleet_addr, qpos, qvel, qacc, qfrc, c, s, l,
-                 own_warning):
-    """Integrate car ``l``, which starts near an end stop, on its own model (end stops on, step
-    dt/impact_k) in ``impact_k`` steps, its strut forces held and its tyres recomputed on the step's
-    road; its state was moved there (``move_state``) before the fleet's integration, and goes back after."""
+def impact_steps(mj_step1, mj_step2, memcpy, own_m, own_d, own_addr, fleet_addr, qpos, qvel, qfrc, car, cs, road_z,
+                 road_v, j, own_warning):
+    """Integrate a car that starts near an end stop on its own model (end stops on, step dt/impact_k)
+    in ``impact_k`` steps, its strut forces held and its tyres recomputed on the step's road; its
+    state was moved there (``move_state``) before the fleet's integration, and goes back after."""
     own_m, own_d = int(own_m), int(own_d)
     mj_step1(own_m, own_d)
     mj_step2(own_m, own_d)
-    for _ in range(c["impact_k"][l] - 1):
-        move_state(memcpy, fleet_addr, own_addr, False, c, l, (A_QPOS, A_QVEL))
-        gather_state(qpos, qvel, qacc, c, s, l, l + 1)
-        tyre_loads(c, s, l, l + 1)
-        load_forces(c, s, l, l + 1)
-        scatter_forces(qfrc, c, s, l, l + 1)
-        move_state(memcpy, own_addr, fleet_addr, True, c, l, (A_QFRC,))
+    for _ in range(car["impact_k"] - 1):
+        move_state(memcpy, fleet_addr, own_addr, False, car, (A_QPOS, A_QVEL))
+        att = attitude(qpos, car)
+        tyre_loads(qpos, qvel, car, cs, road_z, road_v, j, att)
+        load_forces(qpos, qfrc, car, cs, att)
+        move_state(memcpy, own_addr, fleet_addr, True, car, (A_QFRC,))
         mj_step1(own_m, own_d)
         mj_step2(own_m, own_d)
-    move_state(memcpy, fleet_addr, own_addr, False, c, l, (A_QPOS, A_QVEL, A_QACC, A_WARMSTART))
+    move_state(memcpy, fleet_addr, own_addr, False, car, (A_QPOS, A_QVEL, A_QACC, A_WARMSTART))
     memcpy(own_warning.ctypes.data, int(own_addr[A_WARNING]), int(4 * own_warning.shape[0]))
 
 
 @jit
-def count_step(c, s, lo, hi):
-    """The cars' totals of every physics step (metrics.StrutTotals, CarTotals), from the state at
-    the step's end (gathered); an acceleration is the step's mean, its velocity change over the step."""
-    for l in range(lo, hi):
-        heave = (s["heave_v"][l] - s["heave_v0"][l]) * c["per_dt"][l]
-        s["body_accel_sq"][l] += heave * heave
-        heave = abs(heave)
-        if heave > s["body_accel_peak"][l]:
-            s["body_accel_peak"][l] = heave
-        if c["v_pitch"][l] >= 0:
-            pitch = (s["pitch_v"][l] - s["pitch_v0"][l]) * c["per_dt"][l]
-            s["pitch_accel_sq"][l] += pitch * pitch
-        if c["v_roll"][l] >= 0:
-            roll = (s["roll_v"][l] - s["roll_v0"][l]) * c["per_dt"][l]
-            s["roll_accel_sq"][l] += roll * roll
-            angle = s["roll"][l]
-            s["roll_sq"][l] += angle * angle
-    for k in range(c["n_corners"][lo]):
-        for l in range(lo, hi):
-            x = s["travel"][k, l]
-            s["steps"][k, l] += 1.0
-            s["travel_sq"][k, l] += x * x
-            x = abs(x)
-            if x > s["travel_peak"][k, l]:
-                s["travel_peak"][k, l] = x
-            if x >= c["at_stop"][l]:
-                s["end_stop_steps"][k, l] += 1.0
-            load = s["tyre_load"][k, l]
-            dyn = load - c["tyre_static"][k, l]
-            s["tyre_dynamic_sq"][k, l] += dyn * dyn
-            if load <= 0.0:
-                s["liftoff_steps"][k, l] += 1.0
+def count_step(qpos, qvel, car, cs):
+    """The car's totals of every physics step (metrics.StrutTotals, CarTotals); an acceleration is
+    the step's mean, its velocity change over the step."""
+    heave = (qvel[car["v0"] + car["v_heave"]] - cs["heave_v0"]) * car["per_dt"]
+    cs["body_accel_sq"] += heave * heave
+    heave = abs(heave)
+    if heave > cs["body_accel_peak"]:
+        cs["body_accel_peak"] = heave
+    if car["v_pitch"] >= 0:
+        pitch = (qvel[car["v0"] + car["v_pitch"]] - cs["pitch_v0"]) * car["per_dt"]
+        cs["pitch_accel_sq"] += pitch * pitch
+    if car["v_roll"] >= 0:
+        roll = (qvel[car["v0"] + car["v_roll"]] - cs["roll_v0"]) * car["per_dt"]
+        cs["roll_accel_sq"] += roll * roll
+        angle = qpos[car["q0"] + car["q_roll"]]
+        cs["roll_sq"] += angle * angle
+    for k in range(car["n_corners"]):
+        x = qpos[car["q0"] + car["q_strut"][k]]
+        cs["steps"][k] += 1.0
+        cs["travel_sq"][k] += x * x
+        x = abs(x)
+        if x > cs["travel_peak"][k]:
+            cs["travel_peak"][k] = x
+        if x >= car["at_stop"]:
+            cs["end_stop_steps"][k] += 1.0
+        load = cs["tyre_load"][k]
+        dyn = load - car["tyre_static"][k]
+        cs["tyre_dynamic_sq"][k] += dyn * dyn
+        if load <= 0.0:
+            cs["liftoff_steps"][k] += 1.0
 
 
 @jit
-def log_sample(c, s, l, ehas, log, i, full_log):
-    """Car ``l``'s log column i, from its gathered state: accelerations as the mean over the log
-    interval (velocity change over it), the rest sampled now; with ``full_log`` every corner's
-    traces, else the car's rows only."""
-    interval = c["interval"][l]
-    heave_v = s["heave_v"][l]
-    log[ROW_HEAVE_ACCEL, i] = (heave_v - s["heave_v_logged"][l]) / interval
-    log[ROW_BODY_HEIGHT, i] = s["heave"][l]
-    s["heave_v_logged"][l] = heave_v
-    if c["v_pitch"][l] >= 0:
-        pitch_v = s["pitch_v"][l]
-        log[ROW_PITCH_ACCEL, i] = (pitch_v - s["pitch_v_logged"][l]) / interval
-        log[ROW_PITCH, i] = s["pitch"][l]
-        s["pitch_v_logged"][l] = pitch_v
-    if c["v_roll"][l] >= 0:
-        roll_v = s["roll_v"][l]
-        log[ROW_ROLL_ACCEL, i] = (roll_v - s["roll_v_logged"][l]) / interval
-        log[ROW_ROLL, i] = s["roll"][l]
-        s["roll_v_logged"][l] = roll_v
-        seat_v = point_velocity(c, s, c["seat_x"][l], c["seat_y"][l], l)
-        log[ROW_SEAT_ACCEL, i] = (seat_v - s["seat_v_logged"][l]) / interval
-        s["seat_v_logged"][l] = seat_v
+def log_sample(qpos, qvel, car, cs, ehas, road_z, j, log, i, full_log):
+    """Log column i: accelerations as the mean over the log interval (velocity change over it), the
+    rest sampled now; with ``full_log`` every corner's traces, else the car's rows only."""
+    interval = car["interval"]
+    att = attitude(qpos, car)
+    heave_v = qvel[car["v0"] + car["v_heave"]]
+    log[ROW_HEAVE_ACCEL, i] = (heave_v - cs["heave_v_logged"]) / interval
+    log[ROW_BODY_HEIGHT, i] = qpos[car["q0"] + car["q_heave"]]
+    cs["heave_v_logged"] = heave_v
+    if car["v_pitch"] >= 0:
+        pitch_v = qvel[car["v0"] + car["v_pitch"]]
+        log[ROW_PITCH_ACCEL, i] = (pitch_v - cs["pitch_v_logged"]) / interval
+        log[ROW_PITCH, i] = qpos[car["q0"] + car["q_pitch"]]
+        cs["pitch_v_logged"] = pitch_v
+    if car["v_roll"] >= 0:
+        roll_v = qvel[car["v0"] + car["v_roll"]]
+        log[ROW_ROLL_ACCEL, i] = (roll_v - cs["roll_v_logged"]) / interval
+        log[ROW_ROLL, i] = qpos[car["q0"] + car["q_roll"]]
+        cs["roll_v_logged"] = roll_v
+        seat_v = point_velocity(qvel, car, car["seat_x"], car["seat_y"], att)
+        log[ROW_SEAT_ACCEL, i] = (seat_v - cs["seat_v_logged"]) / interval
+        cs["seat_v_logged"] = seat_v
     if not full_log:
         return
-    for k in range(c["n_corners"][l]):
+    for k in range(car["n_corners"]):
         r = BODY_ROWS + CORNER_ROWS * k
-        mount_v = mount_velocity(c, s, k, l)
-        log[r + ROW_ROAD, i] = s["road_z"][k, l]
-        log[r + ROW_TRAVEL, i] = s["travel"][k, l]
-        log[r + ROW_TRAVEL_V, i] = s["travel_v"][k, l]
-        log[r + ROW_TYRE, i] = s["tyre_load"][k, l]
-        log[r + ROW_WHEEL, i] = wheel_height(c, s, k, l)
-        log[r + ROW_MOUNT_ACCEL, i] = (mount_v - s["mount_v_logged"][k, l]) / interval
-        s["mount_v_logged"][k, l] = mount_v
-        log[r + ROW_DEMAND, i] = s["demand"][k, l]
-        log[r + ROW_DELIVERED, i] = s["forces"][k, l]
-        if c["kind"][l] == KIND_EHA:
-            block, m = ehas[c["eha_block"][k, l]], c["eha_lane"][k, l]
-            ec, es = block["coef"], block["state"]
-            x = es["x"]
-            log[r + ROW_CURRENT, i] = x[0, m]
-            log[r + ROW_VOLTAGE, i] = es["voltage"][m]
-            log[r + ROW_SPEED, i] = x[1, m]
-            log[r + ROW_TORQUE, i] = ec["torque_constant"][m] * x[0, m]
-            log[r + ROW_TORQUE_LIMIT, i] = ec["torque_constant"][m] * es["i_limit"][m]
-            log[r + ROW_PRESSURE, i] = x[2, m]
-            log[r + ROW_PUMP_FLOW, i] = ec["displacement"][m] * x[1, m]
-            log[r + ROW_POWER, i] = es["voltage"][m] * x[0, m]
-            log[r + ROW_TEMPERATURE, i] = es["temperature"][m]
-            log[r + ROW_RELIEF, i] = es["relief_flow"][m]
-            log[r + ROW_AT_CURRENT, i] = es["sat_current"][m]
-            log[r + ROW_AT_SPEED, i] = 1.0 if abs(x[1, m]) >= ec["speed_at_limit"][m] else 0.0
-            log[r + ROW_SPEED_CLAMPED, i] = es["sat_speed"][m]
-            log[r + ROW_DERATED, i] = es["derated"][m]
-            log[r + ROW_BUS_VOLTAGE, i] = es["voltage_limit"][m]  # the bus voltage the drive had in its last step
+        mount_v = mount_velocity(qvel, car, k, att)
+        log[r + ROW_ROAD, i] = road_z[car["road"][k], j]
+        log[r + ROW_TRAVEL, i] = qpos[car["q0"] + car["q_strut"][k]]
+        log[r + ROW_TRAVEL_V, i] = qvel[car["v0"] + car["v_strut"][k]]
+        log[r + ROW_TYRE, i] = cs["tyre_load"][k]
+        log[r + ROW_WHEEL, i] = wheel_height(qpos, car, k, att)
+        log[r + ROW_MOUNT_ACCEL, i] = (mount_v - cs["mount_v_logged"][k]) / interval
+        cs["mount_v_logged"][k] = mount_v
+        log[r + ROW_DEMAND, i] = cs["demand"][k]
+        log[r + ROW_DELIVERED, i] = cs["forces"][k]
+        if car["kind"] == KIND_EHA:
+            block, l = ehas[car["eha_block"][k]], car["eha_lane"][k]
+            c, s = block["coef"], block["state"]
+            x = s["x"]
+            log[r + ROW_CURRENT, i] = x[0, l]
+            log[r + ROW_VOLTAGE, i] = s["voltage"][l]
+            log[r + ROW_SPEED, i] = x[1, l]
+            log[r + ROW_TORQUE, i] = c["torque_constant"][l] * x[0, l]
+            log[r + ROW_TORQUE_LIMIT, i] = c["torque_constant"][l] * s["i_limit"][l]
+            log[r + ROW_PRESSURE, i] = x[2, l]
+            log[r + ROW_PUMP_FLOW, i] = c["displacement"][l] * x[1, l]
+            log[r + ROW_POWER, i] = s["voltage"][l] * x[0, l]
+            log[r + ROW_TEMPERATURE, i] = s["temperature"][l]
+            log[r + ROW_RELIEF, i] = s["relief_flow"][l]
+            log[r + ROW_AT_CURRENT, i] = s["sat_current"][l]
+            log[r + ROW_AT_SPEED, i] = 1.0 if abs(x[1, l]) >= c["speed_at_limit"][l] else 0.0
+            log[r + ROW_SPEED_CLAMPED, i] = s["sat_speed"][l]
+            log[r + ROW_DERATED, i] = s["derated"][l]
+            log[r + ROW_BUS_VOLTAGE, i] = s["voltage_limit"][l]  # the bus voltage the drive had in its last step
 
 
 @jit
-def warning_is_cars(w, index, c, l):
-    """Whether MuJoCo's fleet warning ``w`` concerns car ``l``: a bad position, velocity or
+def warning_is_cars(w, index, car):
+    """Whether MuJoCo's fleet warning ``w`` concerns this car: a bad position, velocity or
     acceleration names the first bad element (``index``: a qpos or dof index of the fleet), which
     lies in one car's block; any other warning concerns the whole fleet, so every car."""
     if w == WARN_BADQPOS:
-        return c["q0"][l] <= index < c["q0"][l] + c["nq"][l]
+        return car["q0"] <= index < car["q0"] + car["nq"]
     if w == WARN_BADQVEL or w == WARN_BADQACC:
-        return c["v0"][l] <= index < c["v0"][l] + c["nv"][l]
+        return car["v0"] <= index < car["v0"] + car["nv"]
     return True
 
 
 @jit
-def diverged(qacc, c, s, l, warnings, warning_index, own_warning):
-    """Non-finite acceleration, a MuJoCo instability warning of car ``l`` (it resets the state), or
+def diverged(qacc, car, cs, warnings, warning_index, own_warning):
+    """Non-finite acceleration, a MuJoCo instability warning of this car (it resets the state), or
     a strut past its end stop by far (its peak covers every step since the last check).
     ``warnings``/``warning_index``: the fleet's warning counts and each one's last index."""
-    if not math.isfinite(qacc[c["v0"][l] + c["v_heave"][l]]):
+    if not math.isfinite(qacc[car["v0"] + car["v_heave"]]):
         return True
     for w in range(warnings.shape[0]):
-        if warnings[w] > 0 and warning_is_cars(w, warning_index[w], c, l):
+        if warnings[w] > 0 and warning_is_cars(w, warning_index[w], car):
             return True
     for w in range(own_warning.shape[0] // 2):
         if own_warning[2 * w + 1] > 0:
             return True
-    for k in range(c["n_corners"][l]):
-        if s["travel_peak"][k, l] > c["travel_bound"][l]:
+    for k in range(car["n_corners"]):
+        if cs["travel_peak"][k] > car["travel_bound"]:
             return True
     return False
 
 
 @jit
 def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, qfrc, warnings, warning_index,
-              fleet_addr, cars, ehas, own_model, own_data, own_addr, own_warning, road_z, road_v, step0,
+              fleet_addr, cars, car_state, ehas, own_model, own_data, own_addr, own_warning, road_z, road_v, step0,
               n_block, n_log, log, full_log):
     """Advance every car of the fleet ``n_block`` physics steps in lockstep; return -1, or the step
-    j at which a car diverged (its ``diverged_at`` in its block's state says which).
+    j at which a car diverged (its ``car_state["diverged_at"]`` says which).
 
-    Each step: the fleet's kinematics (mj_step1); per block of cars (``cars``: records.CAR_BLOCK)
-    their state and roads gathered (``road_z``, ``road_v``: road × step), their tyres, their
-    controllers at their rates and their struts' inputs; every EHA of the fleet, a block of lanes at
-    a time (``step_ehas``); per block of cars their strut forces; the fleet's integration (mj_step2).
-    The fleet model has no end stops: a car that starts a step near one is integrated on its own
-    model instead (``impact_steps``), so a car's numbers do not depend on the fleet it is in. Then
-    each car's totals (counted in the next step's pass where no log falls), and every ``n_log``
-    steps its log column and checks. Car n's arrays (``own_*``, ``log``) are at n = ``fleet_index``."""
+    Each step: the fleet's kinematics (mj_step1); per car its tyres on its roads (``road_z``,
+    ``road_v``: road × step, wheel k of car n on row ``cars[n]["road"][k]``), its controller at its
+    rate and its struts' inputs; every EHA of the fleet, a block of lanes at a time (``step_ehas``);
+    per car its strut forces; the fleet's integration (mj_step2).
+    The fleet model has no end stops: a car
+    that starts a step near one is integrated on its own model instead (``impact_steps``), so a
+    car's numbers do not depend on the fleet it is in. Then each car's totals (counted in the next
+    step's pass where no log falls), and every ``n_log`` steps its log column and checks."""
+    n_cars = cars.shape[0]
     # The caller holds every array until this returns: the loop need not count references to them.
     qpos, qvel, qacc, qfrc = borrowed(qpos), borrowed(qvel), borrowed(qacc), borrowed(qfrc)
     warnings, warning_index, fleet_addr = borrowed(warnings), borrowed(warning_index), borrowed(fleet_addr)
-    cars, ehas = borrowed(cars), borrowed(ehas)
+    cars, car_state, ehas = borrowed(cars), borrowed(car_state), borrowed(ehas)
     own_model, own_data, own_addr = borrowed(own_model), borrowed(own_data), borrowed(own_addr)
     own_warning, road_z, road_v, log = borrowed(own_warning), borrowed(road_z), borrowed(road_v), borrowed(log)
     counted = True  # the step before this block, if any, ended one and was counted there
     for j in range(n_block):
         # mj_step1 computes the kinematics only: qpos and qvel are the step's start still below
         mj_step1(m_ptr, d_ptr)
-        for b in range(cars.shape[0]):
-            c, s = cars[b]["car"], cars[b]["state"]
-            lanes = c["block_cars"][0]
-            gather_state(qpos, qvel, qacc, c, s, 0, lanes)
-            gather_roads(road_z, road_v, j, c, s, 0, lanes)
+        for n in range(n_cars):
+            car, cs = cars[n], car_state[n]
             if not counted:  # the last step's totals: its end state is this one's start
-                count_step(c, s, 0, lanes)
-            near_end_stops(c, s, 0, lanes)
-            for l in range(lanes):
-                s["heave_v0"][l], s["pitch_v0"][l], s["roll_v0"][l] = s["heave_v"][l], s["pitch_v"][l], s["roll_v"][l]
-            tyre_loads(c, s, 0, lanes)
-            controls(c, s, 0, lanes, step0 + j)
-            strut_inputs(c, s, ehas, 0, lanes)
+                count_step(qpos, qvel, car, cs)
+            cs["near"] = 1 if near_end_stop(qpos, qvel, car) else 0
+            cs["heave_v0"] = qvel[car["v0"] + car["v_heave"]]
+            cs["pitch_v0"] = qvel[car["v0"] + car["v_pitch"]] if car["v_pitch"] >= 0 else 0.0
+            cs["roll_v0"] = qvel[car["v0"] + car["v_roll"]] if car["v_roll"] >= 0 else 0.0
+            att = attitude(qpos, car)
+            tyre_loads(qpos, qvel, car, cs, road_z, road_v, j, att)
+            if step0 + j == cs["next_control"] and car["controller"] == FULL_CAR_LQR:
+                cs["next_control"] += car["n_ctrl"]
+                full_car_lqr(qpos, qvel, car, cs, att)
+            elif step0 + j == cs["next_control"]:  # the controller's rate
+                cs["next_control"] += car["n_ctrl"]
+                for k in range(car["n_corners"]):
+                    travel = qpos[car["q0"] + car["q_strut"][k]]
+                    travel_v = qvel[car["v0"] + car["v_strut"][k]]
+                    body_v = mount_velocity(qvel, car, k, att)
+                    wheel_v = wheel_velocity(qpos, qvel, car, k, att)
+                    deflection = (cs["tyre_load"][k] - car["tyre_static"][k]) / car["tyre_k"][k]
+                    if car["controller"] == CUSTOM:
+                        cs["demand"][k] = custom_force(n, k, travel, travel_v, body_v, wheel_v, deflection)
+                    else:
+                        cs["demand"][k] = shipped_force(car, k, travel, travel_v, body_v, wheel_v, deflection)
+            strut_inputs(qpos, qvel, qacc, car, cs, ehas)
         step_ehas(ehas)
-        for b in range(cars.shape[0]):
-            c, s = cars[b]["car"], cars[b]["state"]
-            lanes = c["block_cars"][0]
-            strut_forces(c, s, ehas, 0, lanes)
-            load_forces(c, s, 0, lanes)
-            scatter_forces(qfrc, c, s, 0, lanes)
-            for l in range(lanes):
-                if s["near"][l]:
-                    move_state(memcpy, own_addr[c["fleet_index"][l]], fleet_addr, True, c, l,
-                               (A_QPOS, A_QVEL, A_WARMSTART, A_QFRC))
+        for n in range(n_cars):
+            car, cs = cars[n], car_state[n]
+            strut_forces(car, cs, ehas)
+            load_forces(qpos, qfrc, car, cs, attitude(qpos, car))
+            if cs["near"]:
+                move_state(memcpy, own_addr[n], fleet_addr, True, car, (A_QPOS, A_QVEL, A_WARMSTART, A_QFRC))
         mj_step2(m_ptr, d_ptr)
-        for b in range(cars.shape[0]):
-            c, s = cars[b]["car"], cars[b]["state"]
-            for l in range(c["block_cars"][0]):
-                if s["near"][l]:
-                    n = c["fleet_index"][l]
-                    impact_steps(mj_step1, mj_step2, memcpy, own_model[n], own_data[n], own_addr[n], fleet_addr, qpos,
-                                 qvel, qacc, qfrc, c, s, l, own_warning[n])
+        for n in range(n_cars):
+            if car_state[n]["near"]:
+                impact_steps(mj_step1, mj_step2, memcpy, own_model[n], own_data[n], own_addr[n], fleet_addr, qpos,
+                             qvel, qfrc, cars[n], car_state[n], road_z, road_v, j, own_warning[n])
         log_now = (j + 1) % n_log == 0
         # A step's totals are counted in the next step's pass over the cars (one pass per step, not
         # two: 3 % of the step), except where it logs, as the checks read them, or ends the block.
         counted = log_now or j == n_block - 1
         if counted:
-            for b in range(cars.shape[0]):
-                c, s = cars[b]["car"], cars[b]["state"]
-                lanes = c["block_cars"][0]
-                gather_state(qpos, qvel, qacc, c, s, 0, lanes)
-                count_step(c, s, 0, lanes)
+            for n in range(n_cars):
+                car, cs = cars[n], car_state[n]
+                count_step(qpos, qvel, car, cs)
                 if log_now:
-                    for l in range(lanes):
-                        n = c["fleet_index"][l]
-                        log_sample(c, s, l, ehas, log[n], (j + 1) // n_log - 1, full_log)
-                        if diverged(qacc, c, s, l, warnings, warning_index, own_warning[n]):
-                            s["diverged_at"][l] = j
-                            return j
+                    log_sample(qpos, qvel, car, cs, ehas, road_z, j, log[n], (j + 1) // n_log - 1, full_log)
+                    if diverged(qacc, car, cs, warnings, warning_index, own_warning[n]):
+                        cs["diverged_at"] = j
+                        return j
     return -1

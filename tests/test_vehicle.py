@@ -352,36 +352,36 @@ def test_the_generalized_forces_are_mujocos_own_wheel_forces_and_strut_motors(na
                           n_log=5, chunk_samples=4, full_log=False, travel_bound_factor=DIVERGED_TRAVEL_FACTOR,
                           travel_bound_margin_m=DIVERGED_TRAVEL_MARGIN_M,
                           end_stop_fraction=END_STOP_FRACTION)
-    c, s = run.blocks[0]["car"], run.blocks[0]["state"]  # the car is lane 0 of the first block
+    car, cs = run.cars[0], run.state[0]
     motors = compiled_model(cfg.model, cfg.vehicle, cfg.physics_dt, False)
     ours, theirs = fleet.data, mujoco.MjData(motors)
     rng = np.random.default_rng(11)
     for _ in range(5):
         q = rng.uniform(-0.04, 0.04, fleet.model.nq)  # travels within the stops, heave (m), angles (rad)
         v = rng.normal(0.0, 0.5, fleet.model.nv)
-        s["tyre_load"][:nc, 0] = rng.uniform(0.0, 3e4, nc)
-        s["forces"][:nc, 0] = rng.normal(0.0, 5e3, nc)
+        cs["tyre_load"][:nc] = rng.uniform(0.0, 3e4, nc)
+        cs["forces"][:nc] = rng.normal(0.0, 5e3, nc)
         for d in (ours, theirs):
             d.qpos[:], d.qvel[:] = q, v
-        step.gather_state(ours.qpos, ours.qvel, ours.qacc, c, s, 0, 1)
+        att = step.attitude(ours.qpos, car)
         ours.qfrc_applied[:] = np.nan  # every entry of the car's block must be written
-        step.load_forces(c, s, 0, 1)
-        step.scatter_forces(ours.qfrc_applied, c, s, 0, 1)
+        step.load_forces(ours.qpos, ours.qfrc_applied, car, cs, att)
         layout = fleet.layout(0)
-        for k, corner in enumerate(fleet.corners):
-            wheel = mujoco.mj_name2id(motors, mujoco.mjtObj.mjOBJ_BODY, f"wheel_{corner}")
-            theirs.xfrc_applied[wheel] = [0.0, 0.0, s["tyre_load"][k, 0], 0.0, 0.0, 0.0]
-            theirs.ctrl[mujoco.mj_name2id(motors, mujoco.mjtObj.mjOBJ_ACTUATOR, f"eha_{corner}")] = s["forces"][k, 0]
+        for k, c in enumerate(fleet.corners):
+            wheel = mujoco.mj_name2id(motors, mujoco.mjtObj.mjOBJ_BODY, f"wheel_{c}")
+            theirs.xfrc_applied[wheel] = [0.0, 0.0, cs["tyre_load"][k], 0.0, 0.0, 0.0]
+            theirs.ctrl[mujoco.mj_name2id(motors, mujoco.mjtObj.mjOBJ_ACTUATOR, f"eha_{c}")] = cs["forces"][k]
         mujoco.mj_forward(fleet.model, ours)
         mujoco.mj_forward(motors, theirs)
         assert theirs.nefc == 0  # no end stop engaged: the models differ only in how the forces enter
         assert np.all(np.isfinite(ours.qfrc_applied))
         np.testing.assert_allclose(ours.qacc, theirs.qacc, rtol=1e-11, atol=1e-9)
-        for k, corner in enumerate(fleet.corners):
+        for k, c in enumerate(fleet.corners):
             velocity = np.zeros(6)
-            wheel = mujoco.mj_name2id(motors, mujoco.mjtObj.mjOBJ_BODY, f"wheel_{corner}")
+            wheel = mujoco.mj_name2id(motors, mujoco.mjtObj.mjOBJ_BODY, f"wheel_{c}")
             mujoco.mj_objectVelocity(motors, theirs, mujoco.mjtObj.mjOBJ_BODY, wheel, velocity, 0)
-            assert step.wheel_velocity(c, s, k, 0) == pytest.approx(velocity[5], rel=1e-12, abs=1e-12)
+            assert step.wheel_velocity(ours.qpos, ours.qvel, car, k, att) == pytest.approx(velocity[5], rel=1e-12,
+                                                                                          abs=1e-12)
         assert layout["q0"] == 0 and layout["v0"] == 0
 
 
