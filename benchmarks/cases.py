@@ -203,31 +203,57 @@ def hybrid_peer(variant: str, duration: float) -> dict:
     return {"wall_s": time.perf_counter() - t0, "sim_s": duration, "body_accel_rms": rms(res["body_accel"])}
 
 
+def _batch_variants(n: int) -> list:
+    """The batch cases' N EHA cars: baseline designs from the paper's rotor inertia down to 46 % of it,
+    peak torque 10 to 20 N·m."""
+    from suspension.eha import preset
+    from suspension.sim import Variant
+
+    return [Variant(f"v{k}", "eha", preset("baseline", inertia_scale=1.0 - 0.54 * k / max(n - 1, 1),
+                                           peak_torque_nm=10.0 + 10.0 * k / max(n - 1, 1))) for k in range(n)]
+
+
+class _Batch:
+    """The batch cases' fleet of ``_batch_variants(n)`` on the default road for ``duration``, and the
+    same batch of ``SETUP_PROBE_S``, after a warm-up (one car, one log interval: numba's import and
+    cached code, which the ``ours`` cases leave out too; its wall is ``warmup_s``)."""
+
+    def __init__(self, n: int, duration: float) -> None:
+        from suspension.batch import simulate_batch
+
+        self.simulate, self.n = simulate_batch, n
+        _, _, self.cfg = _default_config("quarter_car", duration)
+        _, _, self.short = _default_config("quarter_car", SETUP_PROBE_S)
+        self.variants = _batch_variants(n)
+        t0 = time.perf_counter()
+        simulate_batch(replace(self.short, duration_s=1.0 / self.short.log_hz), self.variants[:1])
+        self.warmup_s = time.perf_counter() - t0
+        self.steps, self.short_steps = (int(round(c.duration_s / c.physics_dt)) for c in (self.cfg, self.short))
+
+    def walls(self) -> tuple[float, float]:
+        """The wall (s) of the whole batch, then of the same batch of ``SETUP_PROBE_S``: its set-up's
+        and its metrics' fixed cost."""
+        t0 = time.perf_counter()
+        self.simulate(self.cfg, self.variants)
+        wall = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        self.simulate(self.short, self.variants)
+        return wall, time.perf_counter() - t0
+
+    def stepping_us(self, wall: float, setup: float) -> float:
+        """The batch's cost per car-step alone (µs): the two walls' difference over their difference in
+        car-steps, timed as the floor's and the single runs' walls are."""
+        return (wall - setup) / ((self.steps - self.short_steps) * self.n) * 1e6
+
+
 def batch(n: int, duration: float) -> dict:
     """N baseline-to-improved EHA quarter cars stepped in lockstep as one fleet (``simulate_batch``),
-    timed whole (set-up, steps, metrics), after a warm-up (one car, one log interval: numba's import
-    and cached code, which the ``ours`` cases leave out too). The same batch of ``SETUP_PROBE_S``,
-    timed after it, is the set-up's and the metrics' fixed cost: the difference of the two walls over
-    their difference in car-steps is the batch's cost per car-step alone
-    (``us_per_step_stepping``), timed as the floor's and the single runs' are."""
-    from suspension.batch import simulate_batch
-
-    spec, _, cfg = _default_config("quarter_car", duration)
-    _, _, short = _default_config("quarter_car", SETUP_PROBE_S)
-    variants = _batch_variants(n)
-    t0 = time.perf_counter()
-    simulate_batch(replace(short, duration_s=1.0 / short.log_hz), variants[:1])
-    warmup = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    simulate_batch(cfg, variants)
-    wall = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    simulate_batch(short, variants)
-    setup = time.perf_counter() - t0
-    steps, short_steps = (int(round(c.duration_s / c.physics_dt)) for c in (cfg, short))
-    return {"wall_s": wall, "sim_s": duration * n, "steps": steps * n, "vehicles": n, "warmup_s": warmup,
-            "setup_s": setup, "setup_steps": short_steps * n,
-            "us_per_step_stepping": (wall - setup) / ((steps - short_steps) * n) * 1e6}
+    timed whole (set-up, steps, metrics) after a warm-up, and its steps alone (``us_per_step_stepping``,
+    ``_Batch.stepping_us``)."""
+    run = _Batch(n, duration)
+    wall, setup = run.walls()
+    return {"wall_s": wall, "sim_s": duration * n, "steps": run.steps * n, "vehicles": n, "warmup_s": run.warmup_s,
+            "setup_s": setup, "setup_steps": run.short_steps * n, "us_per_step_stepping": run.stepping_us(wall, setup)}
 
 
 PAIRED_ROUNDS = 9  # rounds of ``batch_floor_paired``; each ratio is of two walls a second or two apart
@@ -235,43 +261,20 @@ PAIRED_ROUNDS = 9  # rounds of ``batch_floor_paired``; each ratio is of two wall
 
 def batch_floor_paired(n: int, duration: float) -> dict:
     """The batch of ``batch`` against MuJoCo's own floor of ``fleet_floor``, timed in one process in
-    ``PAIRED_ROUNDS`` rounds, each round the floor's ``duration`` and the batch's (its steps alone, as
-    ``batch`` gives them: the batch of ``duration`` less the same batch of ``SETUP_PROBE_S``), the
+    ``PAIRED_ROUNDS`` rounds, each round the floor's ``duration`` and the batch's steps alone, the
     two in turn and their order swapped each round. This VM's speed drifts by 10-40 % over minutes,
     and two cases timed in fresh processes minutes apart carry that drift into their ratio; each
     round's ratio here is of walls seconds apart. Reports every round's ratio and their median."""
-    import numba  # noqa: F401  (the floor's loop and the batch's warm-up below load it)
-
-    from suspension.batch import simulate_batch
-    from suspension.engine import c_calls
-    from suspension.vehicle import GRAVITY, Fleet, VehicleParams
-
-    p = VehicleParams()
-    fleet = Fleet("quarter_car", [p] * n, timestep=2e-4, strut_damping=[False] * n)
-    weight = (p.sprung_mass_kg + p.unsprung_mass_kg) * GRAVITY
-    for k in range(n):
-        layout = fleet.layout(k)
-        fleet.data.qfrc_applied[layout["v0"] + layout["v_heave"]] = weight
-        fleet.data.qfrc_applied[layout["v0"] + layout["v_strut"][0]] = -weight
+    fleet = _resting_fleet(n, 2e-4)
     floor_steps = int(round(duration / 2e-4))
     _mujoco_steps_alone(fleet.model, fleet.data, 1)  # compiles the floor's loop; not timed
-
-    spec, _, cfg = _default_config("quarter_car", duration)
-    _, _, short = _default_config("quarter_car", SETUP_PROBE_S)
-    variants = _batch_variants(n)
-    simulate_batch(replace(short, duration_s=1.0 / short.log_hz), variants[:1])  # numba's cached code
-    steps, short_steps = (int(round(c.duration_s / c.physics_dt)) for c in (cfg, short))
+    run = _Batch(n, duration)
 
     def floor_us() -> float:
         return _mujoco_steps_alone(fleet.model, fleet.data, floor_steps) / (floor_steps * n) * 1e6
 
     def batch_us() -> float:
-        t0 = time.perf_counter()
-        simulate_batch(cfg, variants)
-        wall = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        simulate_batch(short, variants)
-        return (wall - (time.perf_counter() - t0)) / ((steps - short_steps) * n) * 1e6
+        return run.stepping_us(*run.walls())
 
     floors, batches = [], []
     t_start = time.perf_counter()
@@ -290,32 +293,28 @@ def batch_floor_paired(n: int, duration: float) -> dict:
             "batch_us_per_step_stepping_median": float(np.median(batches))}
 
 
-def _batch_variants(n: int) -> list:
-    """The batch cases' N EHA cars: baseline designs from the paper's rotor inertia down to 46 % of it,
-    peak torque 10 to 20 N·m."""
-    from suspension.eha import preset
-    from suspension.sim import Variant
-
-    return [Variant(f"v{k}", "eha", preset("baseline", inertia_scale=1.0 - 0.54 * k / max(n - 1, 1),
-                                           peak_torque_nm=10.0 + 10.0 * k / max(n - 1, 1))) for k in range(n)]
-
-
-def fleet_floor(n: int, duration: float, physics_dt: float = 2e-4, threads: int = 1) -> dict:
-    """MuJoCo's own floor for a fleet: N quarter cars in one model (``vehicle.Fleet``), resting at
-    mid-stroke on a constant wheel force equal to their weight, given as our step gives the tyres'
-    (generalized forces: up on the heave, down on the strut), stepped by ``mj_step1`` +
-    ``mj_step2`` from a numba loop and nothing else; ``threads`` such fleets at once (every core
-    busy, as in a sweep), counted together."""
+def _resting_fleet(n: int, physics_dt: float):
+    """N quarter cars in one model (``vehicle.Fleet``), resting at mid-stroke on a constant wheel
+    force equal to their weight, given as our step gives the tyres' (generalized forces: up on the
+    heave, down on the strut)."""
     from suspension.vehicle import GRAVITY, Fleet, VehicleParams
 
     p = VehicleParams()
     fleet = Fleet("quarter_car", [p] * n, timestep=physics_dt, strut_damping=[False] * n)
-    data = fleet.data
     weight = (p.sprung_mass_kg + p.unsprung_mass_kg) * GRAVITY
     for k in range(n):
         layout = fleet.layout(k)
-        data.qfrc_applied[layout["v0"] + layout["v_heave"]] = weight
-        data.qfrc_applied[layout["v0"] + layout["v_strut"][0]] = -weight
+        fleet.data.qfrc_applied[layout["v0"] + layout["v_heave"]] = weight
+        fleet.data.qfrc_applied[layout["v0"] + layout["v_strut"][0]] = -weight
+    return fleet
+
+
+def fleet_floor(n: int, duration: float, physics_dt: float = 2e-4, threads: int = 1) -> dict:
+    """MuJoCo's own floor for a fleet: N quarter cars at rest (``_resting_fleet``), stepped by
+    ``mj_step1`` + ``mj_step2`` from a numba loop and nothing else; ``threads`` such fleets at once
+    (every core busy, as in a sweep), counted together."""
+    fleet = _resting_fleet(n, physics_dt)
+    data = fleet.data
     steps = int(round(duration / physics_dt))
     wall = _mujoco_steps_alone(fleet.model, data, steps, threads)
     return {"wall_s": wall, "sim_s": duration * n * threads, "steps": steps * n * threads, "vehicles": n * threads,
