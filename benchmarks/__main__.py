@@ -1,7 +1,7 @@
-"""``python -m benchmarks [--duration S] [--peer-duration S] [--long] [--json PATH] [--rounds N]``
+"""``python -m benchmarks [--duration S] [--peer-duration S] [--long] [--json PATH] [--rounds N] [--repeats N]``
 
 Measures, in one run on this machine, each case in a fresh process (so peak RSS is its own; the
-short cases three times, keeping the median, and the cases of the ratios to MuJoCo's fleet floor
+short cases ``--repeats`` times (3), keeping the median, and the cases of the ratios to MuJoCo's fleet floor
 ``--rounds`` times in turn; and the batch of 256 against its floor once more, paired in one process):
 floor (bare mj_step loop, mujoco.rollout, and MuJoCo's own cost for fleets of 1 and 256 cars), ours (coupled default scenario: quarter and half car,
 baseline and improved; and the improved EHA with a 1 ms multirate physics step), peer (solve_ivp
@@ -63,7 +63,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--long", action="store_true", help="also a one-hour drive (memory target)")
     ap.add_argument("--json", default="benchmarks/results.json")
     ap.add_argument("--rounds", type=int, default=3, help="rounds of the cases timed in turn for the fleet ratios")
+    ap.add_argument("--repeats", type=int, default=3,
+                    help="runs of each short case, keeping the median (1: a check of the figures' shape)")
     args = ap.parse_args(argv)
+    if args.repeats < 1 or args.rounds < 1:
+        ap.error("--repeats and --rounds must be 1 or more")
     d, dp = args.duration, args.peer_duration
     batch_s = {1: dp, 16: dp, 256: dp}  # simulated seconds per car: as long as a sweep case, so set-up is amortised as there
     cases = [("floor_python", d), ("floor_rollout", d), ("floor_compiled", d), ("ours_quarter_passive", d),
@@ -103,7 +107,7 @@ def main(argv: list[str] | None = None) -> int:
     for name, dur in cases:
         # The short cases run three times and keep the median: one stray process on a 2-core machine
         # moves a 1 s case by 10-30 %, and the ratios quoted are between such cases.
-        reps = 3 if dur <= 60.0 and not name.startswith(("ours_python", "peer", "hybrid", "batch")) else 1
+        reps = args.repeats if dur <= 60.0 and not name.startswith(("ours_python", "peer", "hybrid", "batch")) else 1
         keep_median(name, dur, [run_case(name, dur) for _ in range(reps)])
     rounds: dict[str, list[dict]] = {name: [] for name, _ in paired}
     for _ in range(args.rounds):

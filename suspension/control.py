@@ -92,7 +92,7 @@ class LQR:
     tyre_weight: float = 1.0e-8
     force_weight: float = 1.0e-10
     gain: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
-    # Set by ``design_full_car_lqr``: u = −G·y over the whole car (rows: corners; records.LQR_MEASURES).
+    # Set by ``design_full_car_lqr``: u = −G·y over the whole car (rows: corners; ``records.lqr_measures``).
     gain_matrix: tuple[tuple[float, ...], ...] = ()
 
     def __post_init__(self) -> None:

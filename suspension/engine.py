@@ -240,12 +240,16 @@ class FleetRun:
         self.n_log, self.full_log = n_log, full_log
         n, nc = len(setups), len(fleet.corners)
         dt = fleet.timestep
-        self.cars = np.zeros(n, records.CAR)
-        self.state = np.zeros(n, records.CAR_STATE)
+        self.cars = np.zeros(n, records.car_dtype(nc))
+        self.state = np.zeros(n, records.car_state_dtype(nc))
         self.state["diverged_at"] = -1
         self.state["power_peak"] = -np.inf
         for k, (setup, p) in enumerate(zip(setups, fleet.params)):
             car, layout = self.cars[k], fleet.layout(k)
+            if (layout["q_pitch"] >= 0) != (nc >= 2) or (layout["q_roll"] >= 0) != (nc == 4):
+                # the step reads a car's pitch and roll from its corners (step.pitches, step.rolls)
+                raise ValueError(f"a {nc}-corner car must pitch iff it has 2 or more corners and roll iff 4; "
+                                 f"{fleet.name} has pitch {layout['q_pitch'] >= 0}, roll {layout['q_roll'] >= 0}")
             for key, value in layout.items():
                 if isinstance(value, list):
                     car[key][:len(value)] = value
@@ -291,8 +295,8 @@ class FleetRun:
         """The cars' EHAs into blocks of ``records.LANES`` lanes, whole cars to a block (the corners of
         a car, 1, 2 or 4, divide them), one ``n_sub`` to a block (the cars ordered by it). A block's
         loops run over its ``block_lanes``, the first; the idle ones after them stay zero.
-        (One record type for every fleet: numba compiles the step once, and a single run's loops stop
-        at its own EHAs.)"""
+        (One block type for every fleet: a single run's loops stop at its own EHAs, and numba compiles
+        the step once per model, for its car records' type, not per size of fleet.)"""
         eha_cars = sorted((k for k, s in enumerate(self.setups) if s.ehas), key=lambda k: self.setups[k].n_sub)
         lanes = records.LANES
         blocks: list[list[tuple[int, int]]] = []

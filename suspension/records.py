@@ -2,7 +2,9 @@
 dtypes, one field per quantity, so the compiled and the interpreted runs of that one source, and
 the Python objects around them, agree on names rather than on slot numbers.
 
-``MAX_CORNERS`` sizes the per-corner fields of a car; a car uses the first ``n_corners``.
+A car's record is sized for its model (``car_dtype``): its per-corner fields hold its 1, 2 or 4
+corners, so the compiled step knows a car's corners, and whether its body pitches and rolls, when
+it compiles (a fleet's cars share one model).
 
 The EHAs' records are blocks of ``lanes``: every field has a last axis of one entry per EHA (one
 lane per EHA), so the compiled step advances the EHAs of a block in one loop over its lanes, which
@@ -12,11 +14,13 @@ uses its first ``block_lanes``; one actuator and the bench rig in records of one
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from .eha.model import DutyAccount, EnergyAccount
 
-MAX_CORNERS = 4
+CORNERS = (1, 2, 4)  # the quarter, half and full car
 EHA_STATES = 5  # i, ω, p, and on the bench the load's x, v
 LANES = 8  # EHAs per block of a fleet: two AVX2 vectors of four doubles
 
@@ -132,41 +136,59 @@ CONTROLLER_KINDS = {"Skyhook": 0, "Groundhook": 1, "Hybrid": 2, "LQR": 3}
 FULL_CAR_LQR = 4  # an LQR designed on the full car: one gain matrix over the whole car's measures
 CUSTOM_CONTROLLER = -1  # any other force law: the interpreted run calls its ``force``
 
-C4 = (MAX_CORNERS,)
-# The full car's LQR reads, per step: the four travels, the four tyre deflections, the body's
-# heave, pitch and roll rates and the four wheels' velocities (``control.design_full_car_lqr``).
-LQR_MEASURES = 15
-# One car of a fleet: where its state lives — indices in the car's own model, which in the fleet
-# model sit at the block offsets q0 and v0 (+ local index) — its tyres and geometry, the row of the
-# fleet's road arrays each wheel reads (cars on one road share a row), its actuator kind,
-# controller and step counts.
-CAR = np.dtype([
-    ("n_corners", i8), ("q0", i8), ("v0", i8), ("nq", i8), ("nv", i8),
-    ("q_heave", i8), ("v_heave", i8), ("q_pitch", i8), ("v_pitch", i8), ("q_roll", i8), ("v_roll", i8),
-    ("q_strut", i8, C4), ("v_strut", i8, C4), ("road", i8, C4),
-    ("eha_block", i8, C4), ("eha_lane", i8, C4),  # where each corner's EHA is in the fleet's EHA blocks
-    ("arm", f8, C4), ("lateral", f8, C4), ("deflection0", f8, C4), ("tyre_static", f8, C4),
-    ("tyre_k", f8, C4), ("tyre_c", f8, C4),
-    ("wheel_drop", f8), ("stroke", f8), ("reach", f8), ("at_stop", f8),
-    ("travel_bound", f8), ("dt", f8), ("per_dt", f8), ("interval", f8),  # per_dt = 1/dt, as in EHA_COEF
-    ("seat_x", f8), ("seat_y", f8),
-    ("kind", i8), ("n_sub", i8), ("impact_k", i8), ("controller", i8), ("gains", f8, (MAX_CORNERS, 4)),
-    ("gain_matrix", f8, (MAX_CORNERS, LQR_MEASURES)), ("n_ctrl", i8),
-])
+
+def lqr_measures(n_corners: int) -> int:
+    """The full car's LQR's measures per step (``control.design_full_car_lqr``): each corner's travel
+    and tyre deflection, the body's heave, pitch and roll rates, each wheel's velocity."""
+    return 3 * n_corners + 3
+
+
+@functools.cache
+def car_dtype(n_corners: int) -> np.dtype:
+    """One car of a fleet of ``n_corners``-corner cars (``CORNERS``): where its state lives —
+    indices in the car's own model, which in the fleet model sit at the block offsets q0 and v0
+    (+ local index) — its tyres and geometry, the row of the fleet's road arrays each wheel reads
+    (cars on one road share a row), its actuator kind, controller and step counts. Its body pitches
+    with 2 or more corners and rolls with 4 (``step.pitches``, ``step.rolls``); ``q_pitch`` …
+    ``v_roll`` index those joints where it has them."""
+    if n_corners not in CORNERS:
+        raise ValueError(f"a car has 1, 2 or 4 corners, got {n_corners}")
+    c = (n_corners,)
+    return np.dtype([
+        ("q0", i8), ("v0", i8), ("nq", i8), ("nv", i8),
+        ("q_heave", i8), ("v_heave", i8), ("q_pitch", i8), ("v_pitch", i8), ("q_roll", i8), ("v_roll", i8),
+        ("q_strut", i8, c), ("v_strut", i8, c), ("road", i8, c),
+        ("eha_block", i8, c), ("eha_lane", i8, c),  # where each corner's EHA is in the fleet's EHA blocks
+        ("arm", f8, c), ("lateral", f8, c), ("deflection0", f8, c), ("tyre_static", f8, c),
+        ("tyre_k", f8, c), ("tyre_c", f8, c),
+        ("wheel_drop", f8), ("stroke", f8), ("reach", f8), ("at_stop", f8),
+        ("travel_bound", f8), ("dt", f8), ("per_dt", f8), ("interval", f8),  # per_dt = 1/dt, as in EHA_COEF
+        ("seat_x", f8), ("seat_y", f8),
+        ("kind", i8), ("n_sub", i8), ("impact_k", i8), ("controller", i8), ("gains", f8, (n_corners, 4)),
+        ("gain_matrix", f8, (n_corners, lqr_measures(n_corners))), ("n_ctrl", i8),
+    ])
+
 
 STRUT_TOTALS = ("steps", "travel_sq", "travel_peak", "end_stop_steps", "tyre_dynamic_sq", "liftoff_steps")
 CAR_TOTALS = ("body_accel_sq", "body_accel_peak", "pitch_accel_sq", "roll_accel_sq", "roll_sq", "power_peak")
-# One car's running state outside MuJoCo and the EHAs: the held demand and delivered forces, tyre
-# loads, the velocities at the last log sample (for interval-mean accelerations), whether this step
-# starts near an end stop and its starting heave, pitch and roll velocities, its totals
-# (``metrics.StrutTotals`` per corner, ``metrics.CarTotals``) and the step it diverged at (-1).
-CAR_STATE = np.dtype([
-    ("demand", f8, C4), ("forces", f8, C4), ("tyre_load", f8, C4),
-    ("heave_v_logged", f8), ("pitch_v_logged", f8), ("roll_v_logged", f8), ("seat_v_logged", f8),
-    ("mount_v_logged", f8, C4), ("near", i8), ("heave_v0", f8), ("pitch_v0", f8), ("roll_v0", f8),
-    ("next_control", i8),
-    *((n, f8, C4) for n in STRUT_TOTALS), *((n, f8) for n in CAR_TOTALS), ("diverged_at", i8),
-])
+
+
+@functools.cache
+def car_state_dtype(n_corners: int) -> np.dtype:
+    """One ``n_corners``-corner car's running state outside MuJoCo and the EHAs: the held demand and
+    delivered forces, tyre loads, the velocities at the last log sample (for interval-mean
+    accelerations), whether this step starts near an end stop and its starting heave, pitch and roll
+    velocities, its totals (``metrics.StrutTotals`` per corner, ``metrics.CarTotals``) and the step
+    it diverged at (-1)."""
+    c = (n_corners,)
+    return np.dtype([
+        ("demand", f8, c), ("forces", f8, c), ("tyre_load", f8, c),
+        ("heave_v_logged", f8), ("pitch_v_logged", f8), ("roll_v_logged", f8), ("seat_v_logged", f8),
+        ("mount_v_logged", f8, c), ("near", i8), ("heave_v0", f8), ("pitch_v0", f8), ("roll_v0", f8),
+        ("next_control", i8),
+        *((n, f8, c) for n in STRUT_TOTALS), *((n, f8) for n in CAR_TOTALS), ("diverged_at", i8),
+    ])
+
 
 # One comfort channel's running figures (``step.comfort_block``, ``metrics._Channel``): samples so
 # far, the sums of a², aw² and aw⁴ (a raw, aw ISO-weighted), the peaks of |a| and |aw|, the peak

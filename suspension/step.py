@@ -506,14 +506,35 @@ def bench_run(coef, state, command, load_force, out):
 
 # -- the car: readouts of one corner (vehicle.Fleet's conventions) ---------------------------------
 @jit
+def n_corners(car):
+    """The car's corners, 1, 2 or 4: the length of its record's corner fields (``records.car_dtype``),
+    so a constant of the compiled code, which unrolls the loops over them and drops the branches of
+    the models it is not (a fleet's cars share one model; 8 of our 46 ns per car-step on 256 quarter
+    cars when read from a field at run time)."""
+    return len(car["q_strut"])
+
+
+@jit
+def pitches(car):
+    """Whether the car's body pitches: the half and the full car."""
+    return n_corners(car) >= 2
+
+
+@jit
+def rolls(car):
+    """Whether the car's body rolls: the full car."""
+    return n_corners(car) == 4
+
+
+@jit
 def attitude(q, car):
     """sin θ, cos θ of the pitch and sin φ, cos φ of the roll (0 and 1 where the car has no pitch or
     no roll). The readouts below take it as an argument: computed once per car and state, not per
     corner and readout (the full car's step made 30 sin/cos pairs of the same two angles)."""
-    if car["q_pitch"] < 0:
+    if not pitches(car):
         return 0.0, 1.0, 0.0, 1.0
     th = q[car["q0"] + car["q_pitch"]]
-    if car["q_roll"] < 0:
+    if not rolls(car):
         return math.sin(th), math.cos(th), 0.0, 1.0
     ph = q[car["q0"] + car["q_roll"]]
     return math.sin(th), math.cos(th), math.sin(ph), math.cos(ph)
@@ -522,7 +543,7 @@ def attitude(q, car):
 @jit
 def roll_rate(v, car):
     """φ̇ (rad/s), 0 where the car has no roll."""
-    return v[car["v0"] + car["v_roll"]] if car["v_roll"] >= 0 else 0.0
+    return v[car["v0"] + car["v_roll"]] if rolls(car) else 0.0
 
 
 @jit
@@ -531,7 +552,7 @@ def wheel_height(q, car, k, att):
     the strut top at (x, y) from the CG, the wheel hangs drop + travel s below it along the body's
     −z: z − x·sin θ + cos θ·(y·sin φ − (drop + s)·cos φ) + drop. ``att``: ``attitude(q, car)``."""
     q0 = car["q0"]
-    if car["q_pitch"] < 0:
+    if not pitches(car):
         return q[q0 + car["q_heave"]] - q[q0 + car["q_strut"][k]]
     sth, cth, sph, cph = att
     h = car["wheel_drop"] + q[q0 + car["q_strut"][k]]
@@ -546,7 +567,7 @@ def wheel_jacobian(q, car, k, att):
     cos θ·(y·cos φ + (drop + s)·sin φ) (m/rad) and −cos θ·cos φ. The wheel's vertical velocity is
     this row times the velocities, and a vertical force F on the wheel is F times it in generalized
     forces (virtual work). On the quarter car (0, 0, −1)."""
-    if car["q_pitch"] < 0:
+    if not pitches(car):
         return 0.0, 0.0, -1.0
     sth, cth, sph, cph = att
     h, y = car["wheel_drop"] + q[car["q0"] + car["q_strut"][k]], car["lateral"][k]
@@ -558,7 +579,7 @@ def wheel_velocity(q, v, car, k, att):
     """Absolute vertical velocity of wheel k (m/s): the time derivative of ``wheel_height``,
     ``wheel_jacobian`` times the velocities."""
     v0 = car["v0"]
-    if car["q_pitch"] < 0:
+    if not pitches(car):
         return v[v0 + car["v_heave"]] - v[v0 + car["v_strut"][k]]
     by_pitch, by_roll, by_strut = wheel_jacobian(q, car, k, att)
     return (v[v0 + car["v_heave"]] + by_pitch * v[v0 + car["v_pitch"]] + by_roll * roll_rate(v, car)
@@ -568,7 +589,7 @@ def wheel_velocity(q, v, car, k, att):
 @jit
 def point_velocity(v, car, x, y, att):
     """Absolute vertical velocity of the body's point (x, y) from the CG at its height (m/s)."""
-    if car["q_pitch"] < 0:
+    if not pitches(car):
         return v[car["v0"] + car["v_heave"]]
     sth, cth, sph, cph = att
     w, wr = v[car["v0"] + car["v_pitch"]], roll_rate(v, car)
@@ -586,7 +607,7 @@ def tyre_loads(q, v, car, cs, road_z, road_v, j, att):
     """Point-follower tyres that can only push: ``cs["tyre_load"]`` F = k·(static deflection +
     z_road − z_wheel) + c·(ż_road − ż_wheel), floored at 0 (N, up on the wheel); wheel k's road is
     row ``car["road"][k]`` of ``road_z``/``road_v`` (road × step); ``att``: ``attitude(q, car)``."""
-    for k in range(car["n_corners"]):
+    for k in range(n_corners(car)):
         zw = wheel_height(q, car, k, att)
         vw = wheel_velocity(q, v, car, k, att)
         row = car["road"][k]
@@ -601,7 +622,7 @@ def load_forces(q, qfrc, car, cs, att):
     roll), and each strut's force ``cs["forces"]`` on its strut (N, + = extension)."""
     v0 = car["v0"]
     heave = pitch = roll = 0.0
-    for k in range(car["n_corners"]):
+    for k in range(n_corners(car)):
         f = cs["tyre_load"][k]
         by_pitch, by_roll, by_strut = wheel_jacobian(q, car, k, att)
         heave += f
@@ -609,9 +630,9 @@ def load_forces(q, qfrc, car, cs, att):
         roll += by_roll * f
         qfrc[v0 + car["v_strut"][k]] = by_strut * f + cs["forces"][k]
     qfrc[v0 + car["v_heave"]] = heave
-    if car["v_pitch"] >= 0:
+    if pitches(car):
         qfrc[v0 + car["v_pitch"]] = pitch
-    if car["v_roll"] >= 0:
+    if rolls(car):
         qfrc[v0 + car["v_roll"]] = roll
 
 
@@ -631,9 +652,9 @@ def shipped_force(car, k, travel, travel_velocity, body_velocity, wheel_velocity
 
 @jit
 def full_car_lqr(qpos, qvel, car, cs, att):
-    """The full car's LQR: every strut's demand u = −G·y from the car's measures y (records.LQR_MEASURES:
+    """The full car's LQR: every strut's demand u = −G·y from the car's measures y (``records.lqr_measures``:
     travels, tyre deflections, heave, pitch and roll rates, wheel velocities; ``control``)."""
-    n = car["n_corners"]
+    n = n_corners(car)
     q0, v0 = car["q0"], car["v0"]
     g = car["gain_matrix"]
     for k in range(n):
@@ -663,10 +684,10 @@ def strut_inputs(qpos, qvel, qacc, car, cs, ehas):
     motion at the step's start and its demand into its lane (``in_*``), its force sum zeroed. (A
     passive strut has no force here: the MJCF damper acts.)"""
     if car["kind"] == KIND_IDEAL:
-        for k in range(car["n_corners"]):
+        for k in range(n_corners(car)):
             cs["forces"][k] = cs["demand"][k]
     elif car["kind"] == KIND_EHA:
-        for k in range(car["n_corners"]):
+        for k in range(n_corners(car)):
             s, l = ehas[car["eha_block"][k]]["state"], car["eha_lane"][k]
             s["in_travel"][l] = qpos[car["q0"] + car["q_strut"][k]]
             s["in_velocity"][l] = qvel[car["v0"] + car["v_strut"][k]]
@@ -743,7 +764,7 @@ def step_ehas(ehas):
 def strut_forces(car, cs, ehas):
     """An EHA car's strut forces (N) after ``step_ehas``: each rod force's mean over the physics step."""
     if car["kind"] == KIND_EHA:
-        for k in range(car["n_corners"]):
+        for k in range(n_corners(car)):
             total = ehas[car["eha_block"][k]]["state"]["force_sum"][car["eha_lane"][k]]
             cs["forces"][k] = total / car["n_sub"] if car["n_sub"] > 1 else total  # (x / 1 is x: skipped)
 
@@ -751,7 +772,7 @@ def strut_forces(car, cs, ehas):
 @jit
 def near_end_stop(qpos, qvel, car):
     """Whether a strut is at its end stop, or within ``reach`` (s) of it at its present speed."""
-    for k in range(car["n_corners"]):
+    for k in range(n_corners(car)):
         if (abs(qpos[car["q0"] + car["q_strut"][k]]) + car["reach"] * abs(qvel[car["v0"] + car["v_strut"][k]])
                 > car["stroke"]):
             return True
@@ -807,15 +828,15 @@ def count_step(qpos, qvel, car, cs):
     heave = abs(heave)
     if heave > cs["body_accel_peak"]:
         cs["body_accel_peak"] = heave
-    if car["v_pitch"] >= 0:
+    if pitches(car):
         pitch = (qvel[car["v0"] + car["v_pitch"]] - cs["pitch_v0"]) * car["per_dt"]
         cs["pitch_accel_sq"] += pitch * pitch
-    if car["v_roll"] >= 0:
+    if rolls(car):
         roll = (qvel[car["v0"] + car["v_roll"]] - cs["roll_v0"]) * car["per_dt"]
         cs["roll_accel_sq"] += roll * roll
         angle = qpos[car["q0"] + car["q_roll"]]
         cs["roll_sq"] += angle * angle
-    for k in range(car["n_corners"]):
+    for k in range(n_corners(car)):
         x = qpos[car["q0"] + car["q_strut"][k]]
         cs["steps"][k] += 1.0
         cs["travel_sq"][k] += x * x
@@ -841,12 +862,12 @@ def log_sample(qpos, qvel, car, cs, ehas, road_z, j, log, i, full_log):
     log[ROW_HEAVE_ACCEL, i] = (heave_v - cs["heave_v_logged"]) / interval
     log[ROW_BODY_HEIGHT, i] = qpos[car["q0"] + car["q_heave"]]
     cs["heave_v_logged"] = heave_v
-    if car["v_pitch"] >= 0:
+    if pitches(car):
         pitch_v = qvel[car["v0"] + car["v_pitch"]]
         log[ROW_PITCH_ACCEL, i] = (pitch_v - cs["pitch_v_logged"]) / interval
         log[ROW_PITCH, i] = qpos[car["q0"] + car["q_pitch"]]
         cs["pitch_v_logged"] = pitch_v
-    if car["v_roll"] >= 0:
+    if rolls(car):
         roll_v = qvel[car["v0"] + car["v_roll"]]
         log[ROW_ROLL_ACCEL, i] = (roll_v - cs["roll_v_logged"]) / interval
         log[ROW_ROLL, i] = qpos[car["q0"] + car["q_roll"]]
@@ -856,7 +877,7 @@ def log_sample(qpos, qvel, car, cs, ehas, road_z, j, log, i, full_log):
         cs["seat_v_logged"] = seat_v
     if not full_log:
         return
-    for k in range(car["n_corners"]):
+    for k in range(n_corners(car)):
         r = BODY_ROWS + CORNER_ROWS * k
         mount_v = mount_velocity(qvel, car, k, att)
         log[r + ROW_ROAD, i] = road_z[car["road"][k], j]
@@ -914,7 +935,7 @@ def diverged(qacc, car, cs, warnings, warning_index, own_warning):
     for w in range(own_warning.shape[0] // 2):
         if own_warning[2 * w + 1] > 0:
             return True
-    for k in range(car["n_corners"]):
+    for k in range(n_corners(car)):
         if cs["travel_peak"][k] > car["travel_bound"]:
             return True
     return False
@@ -952,8 +973,8 @@ def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, qfrc, 
                 count_step(qpos, qvel, car, cs)
             cs["near"] = 1 if near_end_stop(qpos, qvel, car) else 0
             cs["heave_v0"] = qvel[car["v0"] + car["v_heave"]]
-            cs["pitch_v0"] = qvel[car["v0"] + car["v_pitch"]] if car["v_pitch"] >= 0 else 0.0
-            cs["roll_v0"] = qvel[car["v0"] + car["v_roll"]] if car["v_roll"] >= 0 else 0.0
+            cs["pitch_v0"] = qvel[car["v0"] + car["v_pitch"]] if pitches(car) else 0.0
+            cs["roll_v0"] = qvel[car["v0"] + car["v_roll"]] if rolls(car) else 0.0
             att = attitude(qpos, car)
             tyre_loads(qpos, qvel, car, cs, road_z, road_v, j, att)
             if step0 + j == cs["next_control"] and car["controller"] == FULL_CAR_LQR:
@@ -961,7 +982,7 @@ def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, qfrc, 
                 full_car_lqr(qpos, qvel, car, cs, att)
             elif step0 + j == cs["next_control"]:  # the controller's rate
                 cs["next_control"] += car["n_ctrl"]
-                for k in range(car["n_corners"]):
+                for k in range(n_corners(car)):
                     travel = qpos[car["q0"] + car["q_strut"][k]]
                     travel_v = qvel[car["v0"] + car["v_strut"][k]]
                     body_v = mount_velocity(qvel, car, k, att)

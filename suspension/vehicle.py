@@ -401,13 +401,13 @@ class Fleet:
         return "".join(self._prefixes(k)) + name
 
     def layout(self, k: int) -> dict[str, object]:
-        """Car k's entries of ``records.CAR`` that say where its state lives: indices in its own
+        """Car k's entries of ``records.car_dtype`` that say where its state lives: indices in its own
         model, and the offsets of its block in the fleet model (checked to be one contiguous block)."""
         own, fleet = self.own_models[k], self.model
         joint = lambda m, name: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)  # noqa: E731
         local = lambda name: joint(own, name)  # noqa: E731
         prefixed = lambda name: joint(fleet, self.element_name(k, name))  # noqa: E731
-        out: dict[str, object] = {"n_corners": len(self.corners), "nq": own.nq, "nv": own.nv}
+        out: dict[str, object] = {"nq": own.nq, "nv": own.nv}
         out["q0"] = int(fleet.jnt_qposadr[prefixed("body_z")] - own.jnt_qposadr[local("body_z")])
         out["v0"] = int(fleet.jnt_dofadr[prefixed("body_z")] - own.jnt_dofadr[local("body_z")])
         out["q_heave"], out["v_heave"] = int(own.jnt_qposadr[local("body_z")]), int(own.jnt_dofadr[local("body_z")])

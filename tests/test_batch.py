@@ -137,3 +137,25 @@ def test_cars_whose_ehas_share_blocks_of_lanes_get_their_own_runs():
         alone = simulate(cfg_k, v, keep_traces=False)
         assert _floats(got.metrics) == _floats(alone.metrics), v.name
         assert got.metrics == interpreted.metrics, v.name
+
+
+@pytest.mark.parametrize("model, corners, pitches, rolls", [("quarter_car", 1, False, False),
+                                                             ("half_car", 2, True, False), ("full_car", 4, True, True)])
+def test_a_cars_record_is_sized_for_its_model(model, corners, pitches, rolls):
+    """The step knows a car's corners from its record's type (``records.car_dtype``: a constant of
+    the compiled code) and whether its body pitches and rolls from them (``step.pitches``,
+    ``step.rolls``): each model's joints in MuJoCo say the same."""
+    from suspension import engine, records
+    from suspension.vehicle import Fleet, VehicleParams
+
+    fleet = Fleet(model, [VehicleParams()], timestep=2e-4, strut_damping=[False])
+    layout = fleet.layout(0)
+    assert len(fleet.corners) == corners
+    assert (layout["q_pitch"] >= 0, layout["q_roll"] >= 0) == (pitches, rolls)
+    car = np.zeros(1, records.car_dtype(corners))[0]
+    step = engine.interpreted()
+    assert (step.n_corners(car), step.pitches(car), step.rolls(car)) == (corners, pitches, rolls)
+    assert records.car_state_dtype(corners)["tyre_load"].shape == (corners,)
+    assert records.car_dtype(corners)["gain_matrix"].shape == (corners, records.lqr_measures(corners))
+    with pytest.raises(ValueError, match="1, 2 or 4 corners"):
+        records.car_dtype(3)

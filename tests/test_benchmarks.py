@@ -12,7 +12,7 @@ ROOT = Path(__file__).resolve().parent.parent
 def test_benchmark_command_writes_every_figure(tmp_path):
     out = tmp_path / "bench.json"
     r = subprocess.run([sys.executable, "-m", "benchmarks", "--duration", "0.4", "--peer-duration", "0.4",
-                        "--rounds", "1", "--json", str(out)], cwd=ROOT, capture_output=True, text=True, timeout=600)
+                        "--rounds", "1", "--repeats", "1", "--json", str(out)], cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
     data = json.loads(out.read_text())
     assert {"machine", "command", "cases", "ratios", "startup_run_1s_wall_s"} <= set(data)
