@@ -170,6 +170,7 @@ def main(argv: list[str] | None = None) -> int:
     paired_case = next(r for r in results if r["case"] == "batch_floor_paired_256")
     ratios["batch_256_stepping_over_mujoco_floor_256_paired"] = paired_case["ratio_median"]
     ratios["batch_256_stepping_over_mujoco_floor_256_paired_rounds"] = paired_case["ratio_rounds"]
+    ratios["batch_256_stepping_over_mujoco_floor_256_paired_best"] = paired_case["ratio_best"]
     cpus = os.cpu_count() or 1
     # MuJoCo's own floor for the throughput sweep's cars at 0.2 ms: every core stepping fleets of 256,
     # measured with every core busy at once (this VM's two cores do not give twice one core's
@@ -238,7 +239,8 @@ def main(argv: list[str] | None = None) -> int:
     paired = ratios["batch_256_stepping_over_mujoco_floor_256_paired_rounds"]
     print(f"the same, paired in one process ({len(paired)} rounds, each the floor's and the batch's walls seconds "
           f"apart): median {ratios['batch_256_stepping_over_mujoco_floor_256_paired']:.3f}× (rounds "
-          f"{min(paired):.3f}–{max(paired):.3f}×; target ≤ 1.3×)")
+          f"{min(paired):.3f}–{max(paired):.3f}×; target ≤ 1.3×); its best rounds "
+          f"{ratios['batch_256_stepping_over_mujoco_floor_256_paired_best']:.3f}×")
     print(f"sweep throughput_256, 1 ms multirate step: {ratios['sweep_car_s_per_wall_s_multirate']:.0f} car-s per "
           f"wall-s (target ≥ 1000); {ratios['sweep_multirate_all_workers_over_one']:.2f}× its rate on one worker")
     print(f"sweep throughput_256, 0.2 ms step: {ratios['sweep_car_s_per_wall_s_default_step']:.0f} car-s per wall-s, "

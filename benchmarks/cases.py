@@ -264,7 +264,11 @@ def batch_floor_paired(n: int, duration: float) -> dict:
     ``PAIRED_ROUNDS`` rounds, each round the floor's ``duration`` and the batch's steps alone, the
     two in turn and their order swapped each round. This VM's speed drifts by 10-40 % over minutes,
     and two cases timed in fresh processes minutes apart carry that drift into their ratio; each
-    round's ratio here is of walls seconds apart. Reports every round's ratio and their median."""
+    round's ratio here is of walls seconds apart. Reports every round's ratio and their median, and
+    the ratio of the best rounds: another process on the VM only ever adds time, so each wall's
+    fastest round is the nearest to its cost alone, as ``timeit`` takes it (the batch's steps from
+    its whole wall's and its short batch's fastest rounds: the least of the rounds' differences
+    would pick the round whose short batch was slowed the most)."""
     fleet = _resting_fleet(n, 2e-4)
     floor_steps = int(round(duration / 2e-4))
     _mujoco_steps_alone(fleet.model, fleet.data, 1)  # compiles the floor's loop; not timed
@@ -273,8 +277,11 @@ def batch_floor_paired(n: int, duration: float) -> dict:
     def floor_us() -> float:
         return _mujoco_steps_alone(fleet.model, fleet.data, floor_steps) / (floor_steps * n) * 1e6
 
+    walls = []
+
     def batch_us() -> float:
-        return run.stepping_us(*run.walls())
+        walls.append(run.walls())
+        return run.stepping_us(*walls[-1])
 
     floors, batches = [], []
     t_start = time.perf_counter()
@@ -289,7 +296,8 @@ def batch_floor_paired(n: int, duration: float) -> dict:
     return {"wall_s": time.perf_counter() - t_start, "sim_s": 2.0 * duration * n * PAIRED_ROUNDS,
             "vehicles": n, "rounds": PAIRED_ROUNDS, "floor_us_per_step_rounds": floors,
             "batch_us_per_step_stepping_rounds": batches, "ratio_rounds": ratios,
-            "ratio_median": float(np.median(ratios)), "floor_us_per_step_median": float(np.median(floors)),
+            "ratio_median": float(np.median(ratios)), "ratio_best": run.stepping_us(*np.min(walls, axis=0)) / min(floors),
+            "floor_us_per_step_median": float(np.median(floors)),
             "batch_us_per_step_stepping_median": float(np.median(batches))}
 
 

@@ -42,7 +42,8 @@ def test_benchmark_command_writes_every_figure(tmp_path):
                 "dependency_floor_imports_s", "dependency_floor_numba_setup_s",
                 "mujoco_floor_car_s_per_wall_s_default_step_one_core_times_cores",
                 "sweep_default_step_over_mujoco_floor_one_core_times_cores", "sweep_multirate_all_workers_over_one",
-                "sweep_default_step_over_mujoco_floor_bound", "batch_256_stepping_over_mujoco_floor_256_paired"):
+                "sweep_default_step_over_mujoco_floor_bound", "batch_256_stepping_over_mujoco_floor_256_paired",
+                "batch_256_stepping_over_mujoco_floor_256_paired_best"):
         assert isinstance(ratios[key], float)
     paired = next(c for c in data["cases"] if c["case"] == "batch_floor_paired_256")
     # (at this test's 40 ms rounds the set-up's jitter swamps the steps: a ratio may even be negative)
