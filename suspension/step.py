@@ -34,6 +34,8 @@ if INTERPRETED:
     def jit(function):
         return function
 
+    outlined = jit
+
     def borrowed(array):
         return array
 else:
@@ -66,6 +68,10 @@ else:
     # no zero-divisor test and branch before each division (3 % of a fleet's step; no divisor here
     # can be zero, as the parameters are validated, and a zero would give inf, caught as divergence).
     jit = numba.njit(cache=True, nogil=True, inline="always", error_model="numpy")
+    # A helper that runs only at log steps or near an end stop is compiled as a function of its own
+    # and called: inlined, numba copied its IR into each call site (a quarter of the step's compile
+    # time, 21 -> 16 s per model), for no speed that the step could measure.
+    outlined = numba.njit(cache=True, nogil=True, error_model="numpy")
 
 # Log rows: the car's, then CORNER_ROWS per corner, in the order of ``signals``.
 BODY_ROWS = len(BODY_SIGNALS)
@@ -798,7 +804,7 @@ def move_state(memcpy, to_addr, from_addr, to_own, car, fields):
             memcpy(int(to_addr[f] + block), int(from_addr[f]), int(size))
 
 
-@jit
+@outlined
 def impact_steps(mj_step1, mj_step2, memcpy, own_m, own_d, own_addr, fleet_addr, qpos, qvel, qfrc, car, cs, road_z,
                  road_v, j, own_warning):
     """Integrate a car that starts near an end stop on its own model (end stops on, step dt/impact_k)
@@ -852,7 +858,7 @@ def count_step(qpos, qvel, car, cs):
             cs["liftoff_steps"][k] += 1.0
 
 
-@jit
+@outlined
 def log_sample(qpos, qvel, car, cs, ehas, road_z, j, log, i, full_log):
     """Log column i: accelerations as the mean over the log interval (velocity change over it), the
     rest sampled now; with ``full_log`` every corner's traces, else the car's rows only."""
@@ -922,7 +928,7 @@ def warning_is_cars(w, index, car):
     return True
 
 
-@jit
+@outlined
 def diverged(qacc, car, cs, warnings, warning_index, own_warning):
     """Non-finite acceleration, a MuJoCo instability warning of this car (it resets the state), or
     a strut past its end stop by far (its peak covers every step since the last check).
