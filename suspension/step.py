@@ -70,7 +70,9 @@ else:
     jit = numba.njit(cache=True, nogil=True, inline="always", error_model="numpy")
     # A helper that runs only at log steps or near an end stop is compiled as a function of its own
     # and called: inlined, numba copied its IR into each call site (a quarter of the step's compile
-    # time, 21 -> 16 s per model), for no speed that the step could measure.
+    # time, 21 -> 16 s per model), for no speed that the step could measure. So are the fleet's EHA
+    # blocks (``step_ehas``, one call per physics step): their arguments do not depend on the cars'
+    # record type, so they compile once for the three models (the second model's step 21 -> 8 s).
     outlined = numba.njit(cache=True, nogil=True, error_model="numpy")
 
 # Log rows: the car's, then CORNER_ROWS per corner, in the order of ``signals``.
@@ -756,7 +758,7 @@ def block_step(c, s, sub):
             bus_step(c, s, l, s["bus_power"][l])
 
 
-@jit
+@outlined
 def step_ehas(ehas):
     """Every EHA of the fleet through one physics step: each block (whole cars, one ``n_sub``) in
     ``n_sub`` EHA steps (``block_step``), each car's motors on its one bus."""
