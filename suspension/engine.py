@@ -250,21 +250,18 @@ class FleetRun:
                 # the step reads a car's pitch and roll from its corners (step.pitches, step.rolls)
                 raise ValueError(f"a {nc}-corner car must pitch iff it has 2 or more corners and roll iff 4; "
                                  f"{fleet.name} has pitch {layout['q_pitch'] >= 0}, roll {layout['q_roll'] >= 0}")
-            for key, value in layout.items():
-                if isinstance(value, list):
-                    car[key][:len(value)] = value
-                else:
-                    car[key] = value
+            for key, value in layout.items():  # (a corner field holds exactly the car's corners)
+                car[key] = value
             struts = fleet.corners_of(k)
             tyre_static = fleet.tyre_static(k)
-            car["arm"][:nc] = [c.x_m for c in struts]
-            car["lateral"][:nc] = [c.y_m for c in struts]
-            car["tyre_k"][:nc] = [c.tyre_n_per_m for c in struts]
-            car["tyre_c"][:nc] = [c.tyre_damping_n_s_per_m for c in struts]
-            car["road"][:nc] = road_rows[k]
-            car["tyre_static"][:nc] = tyre_static
-            car["deflection0"][:nc] = [f / c.tyre_n_per_m for f, c in zip(tyre_static, struts)]
-            self.state[k]["tyre_load"][:nc] = tyre_static
+            car["arm"] = [c.x_m for c in struts]
+            car["lateral"] = [c.y_m for c in struts]
+            car["tyre_k"] = [c.tyre_n_per_m for c in struts]
+            car["tyre_c"] = [c.tyre_damping_n_s_per_m for c in struts]
+            car["road"] = road_rows[k]
+            car["tyre_static"] = tyre_static
+            car["deflection0"] = [f / c.tyre_n_per_m for f, c in zip(tyre_static, struts)]
+            self.state[k]["tyre_load"] = tyre_static
             past_stop = max((travel_bound_factor - 1.0) * p.stroke_half_m, travel_bound_margin_m)
             values = dict(wheel_drop=WHEEL_DROP_M, stroke=p.stroke_half_m, reach=2.0 * dt,
                           at_stop=end_stop_fraction * p.stroke_half_m, travel_bound=p.stroke_half_m + past_stop,
@@ -279,7 +276,7 @@ class FleetRun:
                 car["controller"], car["gains"][corner] = (shipped if shipped is not None
                                                            else (records.CUSTOM_CONTROLLER, [0.0] * 4))
             if car["controller"] == records.FULL_CAR_LQR:
-                car["gain_matrix"][:nc] = setup.laws[0].gain_matrix
+                car["gain_matrix"] = setup.laws[0].gain_matrix
         self._pack_ehas(nc)
         rows = len(BODY_SIGNALS) + (len(CORNER_SIGNALS) * nc if full_log else 0)
         self.log = np.zeros((n, rows, chunk_samples))
