@@ -27,7 +27,11 @@ VARIANT_SPACING_M = 2.5  # side-by-side offset of the variants' cars in the 3-D 
 
 
 WRITE_TIMEOUT_S = 120.0  # far above the 0.1 s a 60 s run's recording takes to write
-SEND_QUEUE_BLOCKS = 128  # simulated seconds a recording may lag behind the run (the child imports Rerun): ~6 MB
+SEND_QUEUE_BLOCKS = 16  # merged blocks a recording may lag behind the run (the child imports Rerun): ~8 MB
+# The child's cost is per Rerun call, not per sample (~0.35 ms a series): blocks are merged in the
+# parent until a series or the scene has this many rows, and sent as one. One-second blocks cost the
+# child 0.54 s for the 60 s default run, more than the run; merged to 10 s, 0.07 s (docs/performance.md).
+CHUNK_ROWS = 2500
 
 
 RECORDING_BYTES_PER_SAMPLE = 12.0  # measured: 6.5 MB for the 60 s default run, 23 series at 250 Hz, with the scene
@@ -69,6 +73,7 @@ class RecordingWriter:
         self._sender = threading.Thread(target=self._drain, daemon=True)
         self._sender.start()
         self._thin: dict[str, float] = {}
+        self._pending: dict[str, list[dict]] = {}  # each variant's thinned blocks not yet sent
         self._path: Path | None = None
 
     def _drain(self) -> None:
@@ -91,16 +96,26 @@ class RecordingWriter:
 
     def block(self, name: str, first: int, time_s: np.ndarray, signals: Mapping[str, np.ndarray]) -> None:
         """Log samples ``first`` … of variant ``name``: ``time_s`` (s) and its signals (SI); only what
-        the recording keeps is sent (``thin_block``)."""
+        the recording keeps is sent (``thin_block``), once ``CHUNK_ROWS`` rows are pending."""
         if np.size(time_s):
-            self._send("thinned", name=name, thinned=thin_block(first, time_s, signals, **self._thin))
+            pending = self._pending.setdefault(name, [])
+            pending.append(thin_block(first, time_s, signals, **self._thin))
+            if max(sum(part[key][0].size for part in pending) for key in ("series", "view")) >= CHUNK_ROWS:
+                self._send_pending(name)
+
+    def _send_pending(self, name: str) -> None:
+        if pending := self._pending.pop(name, None):
+            self._send("thinned", name=name, thinned=merge_thinned(pending))
 
     def end_variant(self, name: str, info: Mapping[str, float]) -> None:
+        self._send_pending(name)
         self._send("end_variant", name=name, info=dict(info))
 
     def finish(self, metrics: Mapping[str, Mapping[str, object]], timeout_s: float = WRITE_TIMEOUT_S) -> None:
         """Complete the file; the child's error, if any, raised here. A child that neither answers
         nor ends within ``timeout_s`` (a full disk can block Rerun's writer for ever) is killed."""
+        for name in list(self._pending):
+            self._send_pending(name)
         self._send("finish", metrics={k: dict(v) for k, v in metrics.items()})
         self._queue.put(None)
         self._sender.join(timeout=timeout_s)
@@ -314,6 +329,16 @@ def thin_block(first: int, time_s: np.ndarray, signals: Mapping[str, np.ndarray]
             "view": pick(max(1, int(round(1.0 / (view_hz * dt)))),
                          ["body_height", "pitch", "roll", *("wheel_height" + c for c in suffixes)]),
             "road": pick(max(1, int(round(0.05 / max(speed_m_s * dt, 1e-9)))), ["road_height" + c for c in suffixes])}
+
+
+def merge_thinned(parts: list[dict]) -> dict:
+    """Consecutive blocks as ``thin_block`` returns them, as one: what thinning their samples
+    together gives."""
+    def joined(key: str) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        times, first = [part[key][0] for part in parts], parts[0][key][1]
+        return np.concatenate(times), {k: np.concatenate([part[key][1][k] for part in parts]) for k in first}
+
+    return {key: joined(key) for key in parts[0]}
 
 
 class VehicleRecording:

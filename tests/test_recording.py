@@ -191,6 +191,28 @@ def test_a_run_streams_every_sample_once_in_blocks():
     assert streamed.metrics == kept.metrics
 
 
+def test_blocks_thinned_and_merged_are_the_run_thinned():
+    """The writer thins each block and merges them before sending: what the recording gets must be
+    what thinning the whole run gives, sample for sample (here with blocks that cut the strides)."""
+    from suspension.recording import merge_thinned, thin_block
+    from suspension.sim import simulate
+
+    spec, _ = sc.load("half_car_iso8608_c_72kmh", ["duration_s=1.3"])
+    kept = simulate(sc.build_config(spec), sc.build_variant(spec, "improved"))
+    rates = {"scalar_hz": 250.0, "view_hz": 60.0, "speed_m_s": 20.0}
+    cuts = [0, 7, 333, 334, 1000, kept.time.size]
+    parts = [thin_block(a, kept.time[a:b], {k: v[a:b] for k, v in kept.signals.items()}, **rates)
+             for a, b in zip(cuts, cuts[1:])]
+    merged, whole = merge_thinned(parts), thin_block(0, kept.time, kept.signals, **rates)
+    assert merged.keys() == whole.keys()
+    for key in whole:
+        np.testing.assert_array_equal(merged[key][0], whole[key][0])
+        assert merged[key][1].keys() == whole[key][1].keys()
+        for name in whole[key][1]:
+            np.testing.assert_array_equal(merged[key][1][name], whole[key][1][name])
+    assert whole["series"][0].size == 325  # 1.3 s at 250 Hz: the strides are real, not 1
+
+
 @pytest.mark.parametrize("model", ["quarter_car", "half_car", "full_car"])
 def test_every_path_the_blueprint_shows_is_logged(tmp_path, model):
     """Rerun's query expressions take exact paths or a trailing /** only: a path that matches no
