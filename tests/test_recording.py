@@ -213,6 +213,25 @@ def test_blocks_thinned_and_merged_are_the_run_thinned():
     assert whole["series"][0].size == 325  # 1.3 s at 250 Hz: the strides are real, not 1
 
 
+def test_a_long_run_is_recorded_whole_in_merged_chunks(tmp_path):
+    """The writer sends a variant's blocks once ``CHUNK_ROWS`` rows are pending: a 6 s run at
+    1000 Hz goes out as two chunks of 3000 rows (three one-second blocks each), every sample once
+    and in order."""
+    from suspension.recording import CHUNK_ROWS
+    from suspension.sim import simulate
+
+    path = tmp_path / "long.rrd"
+    assert main(["run", "iso8608_c_72kmh", "--variant", "improved", "--duration", "6", "--rrd-hz", "1000",
+                 "--rrd", str(path), "--skip-expect"]) == 0
+    entity = "/variants/improved/eha/current"
+    chunks = [int(m.group(1)) for m in map(CHUNK.match, _print(path).splitlines())
+              if m and m.group(2) == entity and "Scalars:scalars" in m.group(3)]  # not its static style
+    assert CHUNK_ROWS <= 3000 < CHUNK_ROWS + 1000 and chunks == [3000, 3000]
+    spec, _ = sc.load("iso8608_c_72kmh", ["duration_s=6"])
+    res = simulate(sc.build_config(spec), sc.build_variant(spec, "improved"))
+    np.testing.assert_allclose(_scalar_values(path, entity), res["eha_current"], rtol=1e-12, atol=1e-12)
+
+
 @pytest.mark.parametrize("model", ["quarter_car", "half_car", "full_car"])
 def test_every_path_the_blueprint_shows_is_logged(tmp_path, model):
     """Rerun's query expressions take exact paths or a trailing /** only: a path that matches no
