@@ -175,11 +175,7 @@ def configured_spec(model: str, params: VehicleParams, *, timestep: float, strut
     draws the car (``without_visuals``): the same dynamics, bit for bit, in less of MuJoCo's time.
     ``motors`` False drops the struts' motors (``without_motors``), for a caller that applies the
     strut forces as generalized forces."""
-    spec = _parsed_spec(model).copy()
-    if not visuals:
-        without_visuals(spec)
-    if not motors:
-        without_motors(spec)
+    spec = _stripped_spec(model, visuals, motors).copy()
     spec.option.timestep = timestep
     body = _find(spec.body, "body", "body")
     struts = corners(model, params)
@@ -257,6 +253,18 @@ def euler_is_exact(model: mujoco.MjModel) -> bool:
 def _parsed_spec(model: str) -> mujoco.MjSpec:
     """The shipped MJCF parsed once per process (``configured_spec`` works on copies)."""
     return mujoco.MjSpec.from_file(str(mjcf_path(model)))
+
+
+@functools.lru_cache(maxsize=16)
+def _stripped_spec(model: str, visuals: bool, motors: bool) -> mujoco.MjSpec:
+    """The parsed MJCF less what ``configured_spec`` drops, once per process: a fleet builds a spec
+    per car, and deleting each car's geoms, sites, lights and motors again was a fifth of its build."""
+    spec = _parsed_spec(model).copy()
+    if not visuals:
+        without_visuals(spec)
+    if not motors:
+        without_motors(spec)
+    return spec
 
 
 # The wheels are point masses on their struts: a rotational inertia would pitch with the body and
