@@ -117,7 +117,8 @@ def _run_and_write(args: argparse.Namespace, sc, spec, text: str, cfg, variants,
             from .recording import recording_size_bytes
             from .vehicle import corners
 
-            _check_free_space(args.rrd, "--rrd", recording_size_bytes(spec.duration_s, len(variants), args.rrd_hz))
+            _check_free_space(args.rrd, "--rrd", recording_size_bytes(spec.duration_s, len(variants), args.rrd_hz,
+                                                                         spec.model))
             rrd_tmp = stack.enter_context(_atomic_output(args.rrd))
             # On failure the child is ended first (it may still be opening the file), then the file removed.
             stack.callback(recorder.close)

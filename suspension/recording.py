@@ -34,11 +34,18 @@ SEND_QUEUE_BLOCKS = 16  # merged blocks a recording may lag behind the run (the 
 CHUNK_ROWS = 2500
 
 
-RECORDING_BYTES_PER_SAMPLE = 12.0  # measured: 6.5 MB for the 60 s default run, 23 series at 250 Hz, with the scene
+# Bytes of the file per series sample, the scene, road strip and Rerun's row ids included. Measured
+# 2026-12-15 (`suspension compare … --rrd`, four variants): 13.9 (quarter car), 15.4 (half car) and
+# 16.6 (full car) at 250 Hz over 60 s, 15.7 (full car) at 1000 Hz over 20 s, 10.1 (full car) at 10 Hz.
+RECORDING_BYTES_PER_SAMPLE = 20.0
 
 
-def recording_size_bytes(duration_s: float, n_variants: int, scalar_hz: float, n_series: int = 40) -> float:
-    """An upper estimate of a vehicle recording's size (bytes), for a free-space check before the run."""
+def recording_size_bytes(duration_s: float, n_variants: int, scalar_hz: float, model: str) -> float:
+    """An upper estimate of a vehicle recording's size (bytes), for a free-space check before the
+    run: every variant counted with the EHA series of each of the model's corners, and the scene at
+    no less than its 60 Hz."""
+    n_corners = len(SUFFIXES[model])
+    n_series = sum(n_corners if "{c}" in signal else 1 for signal, *_ in VEHICLE_SERIES) + 1  # + the Wk series
     return 1e6 + RECORDING_BYTES_PER_SAMPLE * n_series * n_variants * duration_s * max(scalar_hz, 60.0)
 
 

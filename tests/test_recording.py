@@ -232,6 +232,20 @@ def test_a_long_run_is_recorded_whole_in_merged_chunks(tmp_path):
     np.testing.assert_allclose(_scalar_values(path, entity), res["eha_current"], rtol=1e-12, atol=1e-12)
 
 
+@pytest.mark.parametrize("scenario", ["iso8608_c_72kmh", "full_car_iso8608_c_72kmh"])
+def test_the_free_space_estimate_bounds_the_recording(scenario, tmp_path):
+    """The command refuses a recording that the disk cannot hold before it runs, from
+    ``recording_size_bytes``: it must be an upper bound of the file, and not a loose one (a full
+    car's file was 2.5 times the estimate when it counted 40 series whatever the model)."""
+    from suspension.recording import recording_size_bytes
+
+    path = tmp_path / "r.rrd"
+    assert main(["compare", scenario, "--duration", "3", "--rrd-hz", "1000", "--rrd", str(path), "--skip-expect"]) == 0
+    spec, _ = sc.load(scenario)
+    estimate = recording_size_bytes(3.0, len(spec.variants), 1000.0, spec.model)
+    assert path.stat().st_size <= estimate <= 2.0 * path.stat().st_size
+
+
 @pytest.mark.parametrize("model", ["quarter_car", "half_car", "full_car"])
 def test_every_path_the_blueprint_shows_is_logged(tmp_path, model):
     """Rerun's query expressions take exact paths or a trailing /** only: a path that matches no
