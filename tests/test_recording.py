@@ -232,7 +232,7 @@ def test_a_long_run_is_recorded_whole_in_merged_chunks(tmp_path):
     np.testing.assert_allclose(_scalar_values(path, entity), res["eha_current"], rtol=1e-12, atol=1e-12)
 
 
-@pytest.mark.parametrize("scenario", ["iso8608_c_72kmh", "full_car_iso8608_c_72kmh"])
+@pytest.mark.parametrize("scenario", ["iso8608_c_72kmh", "half_car_iso8608_c_72kmh", "full_car_iso8608_c_72kmh"])
 def test_the_free_space_estimate_bounds_the_recording(scenario, tmp_path):
     """The command refuses a recording that the disk cannot hold before it runs, from
     ``recording_size_bytes``: it must be an upper bound of the file, and not a loose one (a full
