@@ -261,6 +261,24 @@ def simulate_fleet(cfgs: list[SimConfig], variants: list[Variant], *, keep_trace
     """Run N cars in lockstep in one MuJoCo model; car k is ``cfgs[k]`` with ``variants[k]`` (its own
     vehicle, controller, actuator, road and speed; ``fleet_key`` shared). Each car's result equals
     its run alone. ``full_log`` False logs only the body rows the comfort metrics need."""
+    return run_to_end(fleet_chunks(cfgs, variants, keep_traces=keep_traces, engine=engine, on_block=on_block,
+                                   full_log=full_log))
+
+
+def run_to_end(chunks):
+    """Advance a generator of chunks (``fleet_chunks``) to its end; returns what it returns."""
+    while True:
+        try:
+            next(chunks)
+        except StopIteration as done:
+            return done.value
+
+
+def fleet_chunks(cfgs: list[SimConfig], variants: list[Variant], *, keep_traces: bool = False,
+                 engine: str = "auto", on_block=None, full_log: bool = False):
+    """``simulate_fleet`` as a generator: it yields after each chunk of the run (a simulated second
+    of a fleet) and returns the results, so that a scheduler can interleave fleets on a few threads
+    (any thread may advance it, one at a time). The set-up and its checks run at the first ``next``."""
     if engine not in ("auto", "python", "compiled"):
         raise ValueError(f"engine must be 'auto', 'python' or 'compiled', got {engine!r}")
     if not cfgs or len(cfgs) != len(variants):
@@ -343,6 +361,7 @@ def simulate_fleet(cfgs: list[SimConfig], variants: list[Variant], *, keep_trace
         step0 += n_chunk
         if bar is not None:
             bar.update(n_chunk)
+        yield
     if bar is not None:
         bar.close()
     run.write_back()

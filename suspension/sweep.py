@@ -4,9 +4,10 @@ A sweep file (``roads/sweeps/*.yaml``) names a base scenario, fixed overrides an
 scenario paths. Cases × variants that share model, physics step, duration, log rate and impact
 sub-steps (``sim.fleet_key``) are grouped into batches; a batch is one task and runs as one fleet
 of cars in lockstep (``sim.simulate_fleet``), each car's metrics those of its run alone. Locally
-the tasks go to worker threads of this process, which run the compiled loop without the GIL (warm:
-no process start, no second numba import, no Dask); ``--dask`` sends the same tasks to a
-``dask.distributed`` scheduler (``submit`` and ``as_completed`` are the same calls there). Each finished row is written
+the batches run on worker threads of this process, which run the compiled loop without the GIL
+(warm: no process start, no second numba import, no Dask), a simulated second of one fleet at a
+time and the fleets in turn (``interleave``), so that all of them end together; ``--dask`` sends
+each batch as one task to a ``dask.distributed`` scheduler. Each finished row is written
 at once to ``RESULTS.parquet.parts/`` and the Parquet file is rebuilt from those parts as the
 sweep runs, so an interrupted sweep keeps every finished batch and a rerun computes only the
 missing cases; a batch lost with its worker loses only its own cases.
@@ -360,9 +361,18 @@ def run_batch(base: str, cases: list[tuple[list[str], str]]) -> list[dict[str, A
     """Run cases (assignments, variant) of one fleet key as one fleet; a result per case, as
     ``run_case`` gives. A case that cannot be built is an error row; if the fleet fails (a car
     diverges), every case runs alone, so each gets its own row or its own error."""
-    from .sim import simulate_fleet
+    from .sim import run_to_end
 
-    t0 = time.perf_counter()
+    return run_to_end(batch_chunks(base, cases))
+
+
+def batch_chunks(base: str, cases: list[tuple[list[str], str]]):
+    """``run_batch`` as a generator that yields after each chunk of its fleet (``sim.fleet_chunks``)
+    and returns the results. A row's ``wall_s`` is the time spent in this batch (between its yields)
+    over its cases, not the time it waited while other batches ran."""
+    from .sim import fleet_chunks
+
+    busy, t0 = 0.0, time.perf_counter()
     built, results = [], [None] * len(cases)
     for k, (assignments, variant) in enumerate(cases):
         try:
@@ -370,11 +380,20 @@ def run_batch(base: str, cases: list[tuple[list[str], str]]) -> list[dict[str, A
         except Exception as exc:
             results[k] = _error_row(exc, 0.0)
     if built:
-        try:
-            runs = simulate_fleet([c for _, c, _ in built], [v for _, _, v in built])
-        except Exception:
-            runs = None
-        wall = (time.perf_counter() - t0) / len(built)
+        chunks = fleet_chunks([c for _, c, _ in built], [v for _, _, v in built])
+        while True:
+            try:
+                next(chunks)
+            except StopIteration as done:
+                runs = done.value
+                break
+            except Exception:
+                runs = None
+                break
+            busy += time.perf_counter() - t0
+            yield
+            t0 = time.perf_counter()
+        wall = (busy + time.perf_counter() - t0) / len(built)
         for i, (k, _, _) in enumerate(built):
             if runs is None:
                 results[k] = run_case(base, *cases[k])
@@ -402,21 +421,44 @@ def fleet_group(resolved: str) -> str:
     return json.dumps([doc.get(k) for k in ("model", "physics_dt_s", "duration_s", "log_hz", "impact_substeps")])
 
 
-def batches(tasks: list[tuple], batch_size: int | None, workers: int) -> list[list[tuple]]:
+def batches(tasks: list[tuple], batch_size: int | None, workers: int, per_worker: int = 1) -> list[list[tuple]]:
     """``tasks`` (case id, index, case, variant, group) cut into batches of one group each: at most
-    ``batch_size`` tasks, or by default an even share of each group per worker (at most
-    MAX_BATCH). Invalid cases run one by one."""
+    ``batch_size`` tasks, or by default each group in even batches, ``per_worker`` for each worker
+    where that leaves MIN_SHARED_FLEET cars a fleet (fewer, down to one a worker, where it does not),
+    at most MAX_BATCH cars each. Invalid cases run one by one."""
     groups: dict[str, list[tuple]] = {}
     for t in tasks:
         groups.setdefault(t[4], []).append(t)
     out = []
     for group, members in groups.items():
-        size = 1 if not group else batch_size or min(MAX_BATCH, max(1, math.ceil(len(members) / max(workers, 1))))
+        fleets = max(workers, 1) * per_worker
+        while fleets > max(workers, 1) and len(members) < MIN_SHARED_FLEET * fleets:
+            fleets -= 1
+        size = 1 if not group else batch_size or min(MAX_BATCH, max(1, math.ceil(len(members) / fleets)))
         out += [members[i:i + size] for i in range(0, len(members), size)]
     return out
 
 
+def _batch_cases(spec: SweepSpec, batch: list[tuple]) -> list[tuple[list[str], str]]:
+    """A batch's cases as ``run_batch`` takes them: (assignments, variant)."""
+    return [(_assignments({**spec.set, **case}), v) for _, _, case, v, _ in batch]
+
+
+def _outcome(future) -> tuple[str, list[dict[str, Any]]] | BaseException:
+    """A Dask batch's (code identity, results), or the exception of the worker lost under it."""
+    try:
+        return future.result()
+    except Exception as exc:
+        return exc
+
+
 MAX_BATCH = 256  # cars per fleet by default: past about 64 the cost per car-step no longer falls
+# Local fleets started at once, per thread: with more fleets than threads, a thread that a slowed
+# core leaves behind hands its share of chunks to the others (``interleave``). A group is cut into
+# more fleets than workers only where each keeps 32 cars (which cost 4 % more per car-step than 64;
+# fewer cost more: 16 cars about 30 %).
+LIVE_FLEETS_PER_THREAD = 2
+MIN_SHARED_FLEET = 32
 
 
 # -- the sweep -------------------------------------------------------------------------------------------
@@ -531,36 +573,39 @@ def run_sweep(sweep_path: str | Path, out: str | Path, *, workers: int | None = 
         f"{len(tasks) - len(todo)} on disk, {len(todo)} to run")
     if todo:
         n = workers or os.cpu_count() or 1
+        client = runner = None
+        here = code_identity()
         if dask_address:
             from dask.distributed import as_completed
 
             client = _connect(dask_address)
             n = max(1, len(client.scheduler_info().get("workers", {})))
-            submit = lambda fn, *a, key: client.submit(fn, *a, key=key, pure=False)  # noqa: E731
+            todo_batches = batches(todo, batch_size, n)
+            futures = {client.submit(_run_batch_signed, str(base), _batch_cases(spec, batch),
+                                     key=f"batch-{batch[0][0]}-{len(batch)}", pure=False): batch
+                       for batch in todo_batches}
+            finished = ((futures[fut], _outcome(fut)) for fut in as_completed(futures))
         else:
-            # Threads in this process: the compiled loop releases the GIL, the code is already warm,
-            # and nothing starts (no cluster, no worker processes, no second numba import).
-            from concurrent.futures import ThreadPoolExecutor, as_completed
+            # Threads of this process: the compiled loop releases the GIL, the code is already warm,
+            # and nothing starts (no cluster, no worker processes, no second numba import). The
+            # fleets advance a simulated second at a time in turn, a few more of them than threads.
+            from .interleave import Interleaved
 
-            client = ThreadPoolExecutor(max_workers=n, thread_name_prefix="sweep")
-            submit = lambda fn, *a, key: client.submit(fn, *a)  # noqa: E731
-        here = code_identity()
+            todo_batches = batches(todo, batch_size, n, LIVE_FLEETS_PER_THREAD)
+            runner = Interleaved([(i, functools.partial(batch_chunks, str(base), _batch_cases(spec, batch)))
+                                  for i, batch in enumerate(todo_batches)],
+                                 threads=n, live=n * LIVE_FLEETS_PER_THREAD)
+            finished = ((todo_batches[i], value if isinstance(value, BaseException) else (here, value))
+                        for i, value in runner)
         try:
-            futures = {}
-            for batch in batches(todo, batch_size, n):
-                cases_in = [(_assignments({**spec.set, **case}), v) for _, _, case, v, _ in batch]
-                fut = submit(_run_batch_signed, str(base), cases_in, key=f"batch-{batch[0][0]}-{len(batch)}")
-                futures[fut] = batch
             bar = _bar(progress, len(todo))
             last_write = time.monotonic()
             lost = 0
-            for fut in as_completed(futures):
-                batch = futures[fut]
-                try:
-                    source, results = fut.result()
-                except Exception:  # the worker died under this batch: not the cases' fault, so not rows
+            for batch, outcome in finished:
+                if isinstance(outcome, BaseException):  # the worker died under this batch: not the cases' fault
                     lost += len(batch)
                     continue
+                source, results = outcome
                 if source != here:  # its rows would carry this code's identity: none is kept
                     raise SweepError(f"a worker runs other code than this process ({source}; here {here}): "
                                      "install the same suspension and mujoco on the cluster's workers as here")
@@ -580,10 +625,10 @@ def run_sweep(sweep_path: str | Path, out: str | Path, *, workers: int | None = 
         finally:
             if rows:
                 write_table(out, list(rows.values()))
-            if dask_address:
+            if client is not None:
                 client.close()
-            else:  # Ctrl-C: drop the batches not started; those running finish (compiled code cannot be stopped)
-                client.shutdown(wait=True, cancel_futures=True)
+            if runner is not None:  # Ctrl-C: the threads stop after their chunks; unfinished batches are dropped
+                runner.stop()
     else:
         write_table(out, list(rows.values()))
     final = [rows[t[0]] for t in tasks if t[0] in rows]

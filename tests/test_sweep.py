@@ -93,6 +93,26 @@ def test_batched_rows_equal_single_runs_whatever_the_workers_and_batch_size(tmp_
                 assert row[key] == value, key  # exactly: the issue asks 1e-9
 
 
+def test_local_fleets_outnumber_the_threads_where_each_keeps_enough_cars():
+    """Local threads take fleets in turn (``interleave``), so a group is cut into two fleets per
+    thread where each keeps 32 cars, into fewer (down to one per thread) where it would not; a Dask
+    cluster gets one per worker; ``--batch-size`` wins. Invalid cases run alone."""
+    from suspension.sweep import batches
+
+    def sizes(n, *args):
+        tasks = [(f"id{k}", k, {}, "baseline", "g") for k in range(n)] + [("bad", n, {}, "baseline", "")]
+        out = batches(tasks, *args)
+        assert out[-1] == [tasks[-1]] and sorted(t[0] for b in out for t in b) == sorted(t[0] for t in tasks)
+        return [len(b) for b in out[:-1]]
+
+    assert sizes(256, None, 2, 2) == [64] * 4
+    assert sizes(100, None, 2, 2) == [34, 34, 32]  # four fleets would hold 25 cars
+    assert sizes(27, None, 2, 2) == [14, 13]  # the paper grid: one fleet per thread, as on Dask
+    assert sizes(256, None, 2) == [128, 128]
+    assert sizes(2000, None, 2, 2) == [256] * 7 + [208]
+    assert sizes(20, 7, 2, 2) == [7, 7, 6]
+
+
 def _ctrl_c_default() -> None:
     """In the child: Ctrl-C as at a terminal (a background job inherits SIGINT ignored)."""
     signal.signal(signal.SIGINT, signal.SIG_DFL)
@@ -144,13 +164,18 @@ def test_rows_of_other_code_are_never_resumed_nor_mixed(tmp_path, monkeypatch):
 
     import mujoco
 
+    from dask.distributed import LocalCluster
+
     def elsewhere(base, cases):  # a worker with another MuJoCo
         return f"source {source_fingerprint()}, mujoco 3.0.0", sweep_module.run_batch(base, cases)
     monkeypatch.setattr(sweep_module, "_run_batch_signed", elsewhere)
     other = tmp_path / "other.parquet"
-    with pytest.raises(SweepError, match=rf"a worker runs other code than this process \(source \w{{16}}, mujoco 3\.0\.0; "
-                                         rf"here source \w{{16}}, mujoco {re.escape(mujoco.__version__)}\)"):
-        run_sweep(sweep, other, **quiet)
+    # A worker in this process, so that it runs the patched task.
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
+        with pytest.raises(SweepError, match=rf"a worker runs other code than this process \(source \w{{16}}, "
+                                             rf"mujoco 3\.0\.0; here source \w{{16}}, "
+                                             rf"mujoco {re.escape(mujoco.__version__)}\)"):
+            run_sweep(sweep, other, dask_address=cluster.scheduler_address, progress=False, log=lambda *_: None)
     assert not list(sweep_module.parts_dir(other).glob("*.json"))
 
 
