@@ -421,17 +421,17 @@ def fleet_group(resolved: str) -> str:
     return json.dumps([doc.get(k) for k in ("model", "physics_dt_s", "duration_s", "log_hz", "impact_substeps")])
 
 
-def batches(tasks: list[tuple], batch_size: int | None, workers: int, per_worker: int = 1) -> list[list[tuple]]:
+def batches(tasks: list[tuple], batch_size: int | None, workers: int, extra: int = 0) -> list[list[tuple]]:
     """``tasks`` (case id, index, case, variant, group) cut into batches of one group each: at most
-    ``batch_size`` tasks, or by default each group in even batches, ``per_worker`` for each worker
-    where that leaves MIN_SHARED_FLEET cars a fleet (fewer, down to one a worker, where it does not),
-    at most MAX_BATCH cars each. Invalid cases run one by one."""
+    ``batch_size`` tasks, or by default each group in ``workers + extra`` even batches where that
+    leaves MIN_SHARED_FLEET cars a fleet (fewer, down to one a worker, where it does not), at most
+    MAX_BATCH cars each. Invalid cases run one by one."""
     groups: dict[str, list[tuple]] = {}
     for t in tasks:
         groups.setdefault(t[4], []).append(t)
     out = []
     for group, members in groups.items():
-        fleets = max(workers, 1) * per_worker
+        fleets = max(workers, 1) + extra
         while fleets > max(workers, 1) and len(members) < MIN_SHARED_FLEET * fleets:
             fleets -= 1
         size = 1 if not group else batch_size or min(MAX_BATCH, max(1, math.ceil(len(members) / fleets)))
@@ -453,11 +453,13 @@ def _outcome(future) -> tuple[str, list[dict[str, Any]]] | BaseException:
 
 
 MAX_BATCH = 256  # cars per fleet by default: past about 64 the cost per car-step no longer falls
-# Local fleets started at once, per thread: with more fleets than threads, a thread that a slowed
-# core leaves behind hands its share of chunks to the others (``interleave``). A group is cut into
-# more fleets than workers only where each keeps 32 cars (which cost 4 % more per car-step than 64;
-# fewer cost more: 16 cars about 30 %).
-LIVE_FLEETS_PER_THREAD = 2
+# Local threads take the fleets in turn (``interleave``), a simulated second at a time, so a thread
+# that a slowed core holds back hands its share of chunks to the others: that needs a fleet more
+# than there are threads. More fleets than that would cost more than they balance: a group cut
+# into 86-car fleets costs 2 % more than into 128-car ones, into 64-car ones 4.5 % (the 256 cases
+# of ``throughput_256`` × 5 s at the 0.2 ms step, one thread pinned to one core, 6–8 rounds in
+# turn). A group is cut so only where each fleet keeps MIN_SHARED_FLEET cars.
+EXTRA_LOCAL_FLEETS = 1
 MIN_SHARED_FLEET = 32
 
 
@@ -588,13 +590,13 @@ def run_sweep(sweep_path: str | Path, out: str | Path, *, workers: int | None = 
         else:
             # Threads of this process: the compiled loop releases the GIL, the code is already warm,
             # and nothing starts (no cluster, no worker processes, no second numba import). The
-            # fleets advance a simulated second at a time in turn, a few more of them than threads.
+            # fleets advance a simulated second at a time in turn, one more of them than threads.
             from .interleave import Interleaved
 
-            todo_batches = batches(todo, batch_size, n, LIVE_FLEETS_PER_THREAD)
+            todo_batches = batches(todo, batch_size, n, EXTRA_LOCAL_FLEETS)
             runner = Interleaved([(i, functools.partial(batch_chunks, str(base), _batch_cases(spec, batch)))
                                   for i, batch in enumerate(todo_batches)],
-                                 threads=n, live=n * LIVE_FLEETS_PER_THREAD)
+                                 threads=n, live=n + EXTRA_LOCAL_FLEETS)
             finished = ((todo_batches[i], value if isinstance(value, BaseException) else (here, value))
                         for i, value in runner)
         try:

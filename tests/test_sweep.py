@@ -94,8 +94,8 @@ def test_batched_rows_equal_single_runs_whatever_the_workers_and_batch_size(tmp_
 
 
 def test_local_fleets_outnumber_the_threads_where_each_keeps_enough_cars():
-    """Local threads take fleets in turn (``interleave``), so a group is cut into two fleets per
-    thread where each keeps 32 cars, into fewer (down to one per thread) where it would not; a Dask
+    """Local threads take fleets in turn (``interleave``), so a group is cut into one fleet more than
+    there are threads where each keeps 32 cars, into one per thread where it would not; a Dask
     cluster gets one per worker; ``--batch-size`` wins. Invalid cases run alone."""
     from suspension.sweep import batches
 
@@ -105,12 +105,13 @@ def test_local_fleets_outnumber_the_threads_where_each_keeps_enough_cars():
         assert out[-1] == [tasks[-1]] and sorted(t[0] for b in out for t in b) == sorted(t[0] for t in tasks)
         return [len(b) for b in out[:-1]]
 
-    assert sizes(256, None, 2, 2) == [64] * 4
-    assert sizes(100, None, 2, 2) == [34, 34, 32]  # four fleets would hold 25 cars
-    assert sizes(27, None, 2, 2) == [14, 13]  # the paper grid: one fleet per thread, as on Dask
+    assert sizes(256, None, 2, 1) == [86, 86, 84]
+    assert sizes(256, None, 4, 1) == [52, 52, 52, 52, 48]
+    assert sizes(95, None, 2, 1) == [48, 47]  # three fleets would hold 31 or 32 cars
+    assert sizes(27, None, 2, 1) == [14, 13]  # the paper grid: one fleet per thread, as on Dask
     assert sizes(256, None, 2) == [128, 128]
-    assert sizes(2000, None, 2, 2) == [256] * 7 + [208]
-    assert sizes(20, 7, 2, 2) == [7, 7, 6]
+    assert sizes(2000, None, 2, 1) == [256] * 7 + [208]
+    assert sizes(20, 7, 2, 1) == [7, 7, 6]
 
 
 def _ctrl_c_default() -> None:
