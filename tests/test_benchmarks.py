@@ -60,3 +60,15 @@ def test_the_fleet_profile_still_finds_every_part_it_takes_out():
     for stage, edits in profile_fleet.STAGES:
         for old, _ in edits:
             assert old in source, (stage, old)
+
+
+def test_the_sweep_timeline_times_every_chunk_of_every_fleet(tmp_path):
+    """``benchmarks.sweep_timeline`` sees each fleet's chunks (a simulated second each) on the
+    threads that ran them: the 256 cases × 2 s on two threads are three fleets of two chunks."""
+    from benchmarks.sweep_timeline import timeline
+
+    t = timeline(1e-3, 2.0, None, tmp_path / "t.parquet", workers=2)
+    threads = t["threads"].values()
+    assert sum(th["chunks"] for th in threads) == 3 * 2 and 1 <= len(t["threads"]) <= 2
+    for th in threads:
+        assert 0.0 < th["first_s"] < th["last_s"] <= t["wall_s"] and 0.0 < th["busy_s"] <= th["last_s"] - th["first_s"]
