@@ -577,29 +577,29 @@ def run_sweep(sweep_path: str | Path, out: str | Path, *, workers: int | None = 
         n = workers or os.cpu_count() or 1
         client = runner = None
         here = code_identity()
-        if dask_address:
-            from dask.distributed import as_completed
-
-            client = _connect(dask_address)
-            n = max(1, len(client.scheduler_info().get("workers", {})))
-            todo_batches = batches(todo, batch_size, n)
-            futures = {client.submit(_run_batch_signed, str(base), _batch_cases(spec, batch),
-                                     key=f"batch-{batch[0][0]}-{len(batch)}", pure=False): batch
-                       for batch in todo_batches}
-            finished = ((futures[fut], _outcome(fut)) for fut in as_completed(futures))
-        else:
-            # Threads of this process: the compiled loop releases the GIL, the code is already warm,
-            # and nothing starts (no cluster, no worker processes, no second numba import). The
-            # fleets advance a simulated second at a time in turn, one more of them than threads.
-            from .interleave import Interleaved
-
-            todo_batches = batches(todo, batch_size, n, EXTRA_LOCAL_FLEETS)
-            runner = Interleaved([(i, functools.partial(batch_chunks, str(base), _batch_cases(spec, batch)))
-                                  for i, batch in enumerate(todo_batches)],
-                                 threads=n, live=n + EXTRA_LOCAL_FLEETS)
-            finished = ((todo_batches[i], value if isinstance(value, BaseException) else (here, value))
-                        for i, value in runner)
         try:
+            if dask_address:
+                from dask.distributed import as_completed
+
+                client = _connect(dask_address)
+                n = max(1, len(client.scheduler_info().get("workers", {})))
+                todo_batches = batches(todo, batch_size, n)
+                futures = {client.submit(_run_batch_signed, str(base), _batch_cases(spec, batch),
+                                         key=f"batch-{batch[0][0]}-{len(batch)}", pure=False): batch
+                           for batch in todo_batches}
+                finished = ((futures[fut], _outcome(fut)) for fut in as_completed(futures))
+            else:
+                # Threads of this process: the compiled loop releases the GIL, the code is already warm,
+                # and nothing starts (no cluster, no worker processes, no second numba import). The
+                # fleets advance a simulated second at a time in turn, one more of them than threads.
+                from .interleave import Interleaved
+
+                todo_batches = batches(todo, batch_size, n, EXTRA_LOCAL_FLEETS)
+                runner = Interleaved([(i, functools.partial(batch_chunks, str(base), _batch_cases(spec, batch)))
+                                      for i, batch in enumerate(todo_batches)],
+                                     threads=n, live=n + EXTRA_LOCAL_FLEETS)
+                finished = ((todo_batches[i], value if isinstance(value, BaseException) else (here, value))
+                            for i, value in runner)
             bar = _bar(progress, len(todo))
             last_write = time.monotonic()
             lost = 0
