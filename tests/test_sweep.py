@@ -142,6 +142,25 @@ def test_interrupted_sweep_keeps_rows_and_resumes(tmp_path):
     assert _strip(read_table(out)) == _strip(read_table(tmp_path / "fresh.parquet"))
 
 
+def test_ctrl_c_stops_a_local_fleet_within_a_chunk(tmp_path):
+    """A local fleet advances a simulated second at a time (``interleave``), so Ctrl-C stops it
+    between two chunks: eight cars × one hour would step for about a minute, and the command ends
+    within seconds with exit 130 and no row."""
+    sweep = _sweep_file(tmp_path, "  eha.peak_torque_nm: {linspace: [8, 20, 8]}\n", duration=3600.0)
+    out = tmp_path / "r.parquet"
+    proc = subprocess.Popen([sys.executable, "-u", "-m", "suspension", "sweep", str(sweep), "--workers", "1",
+                             "--batch-size", "8", "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            start_new_session=True, preexec_fn=_ctrl_c_default, text=True)
+    assert "8 to run" in proc.stdout.readline()  # the fleet is handed out just after this line
+    time.sleep(3.0)  # its set-up (milliseconds) and first chunks
+    os.killpg(proc.pid, signal.SIGINT)
+    t0 = time.monotonic()
+    proc.wait(timeout=120)
+    assert proc.returncode == 130 and time.monotonic() - t0 < 20.0
+    assert "Traceback" not in proc.stderr.read()
+    assert not list(out.with_name(out.name + ".parts").glob("*.json"))
+
+
 def test_rows_of_other_code_are_never_resumed_nor_mixed(tmp_path, monkeypatch):
     """A row's identity names the code that computes it (``provenance.source_fingerprint``: the
     package's sources and MJCF, and MuJoCo's version), not only the package version, which no
