@@ -773,8 +773,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="a fixed override of every case (added to the sweep file's set:)")
     sw.add_argument("--workers", type=int, help="local worker threads (default: all cores)")
     sw.add_argument("--batch-size", type=int, metavar="N",
-                    help="cars per fleet run in lockstep (default: each group shared evenly among the workers, "
-                         "at most 256); the rows do not depend on it")
+                    help="cars per fleet run in lockstep (default: each group cut evenly into one fleet more "
+                         "than the local threads where each keeps 32 cars, else one per thread or Dask worker; "
+                         "at most 256 cars); the rows do not depend on it")
     sw.add_argument("--dask", metavar="ADDRESS", help="a dask.distributed scheduler, e.g. tcp://host:8786")
     sw.add_argument("--out", metavar="RESULTS.parquet", help="results file (its rows also go to RESULTS.parquet.parts/)")
     sw.add_argument("--fresh", action="store_true",
