@@ -21,9 +21,12 @@ Job = tuple[Hashable, Callable[[], Generator[Any, None, Any]]]
 class Interleaved:
     """Run ``jobs`` (key, a function that makes the job's generator) on ``threads`` threads, at most
     ``live`` started at once. Iterate for (key, what the generator returned, or the exception it
-    raised) as each job ends; ``stop`` ends the threads after the chunks they are running."""
+    raised) as each job ends; ``stop`` ends the threads after the chunks they are running.
+    ``on_chunk(key, value)``, if given, is called on the job's thread with what it yielded after
+    each chunk but its last."""
 
-    def __init__(self, jobs: Iterable[Job], threads: int, live: int) -> None:
+    def __init__(self, jobs: Iterable[Job], threads: int, live: int,
+                 on_chunk: Callable[[Hashable, Any], None] | None = None) -> None:
         if threads < 1 or live < threads:
             raise ValueError(f"need threads >= 1 and live >= threads, got threads={threads}, live={live}")
         self._waiting: deque[Job] = deque(jobs)
@@ -33,6 +36,7 @@ class Interleaved:
         self._lock = threading.Lock()
         self._done: queue.SimpleQueue = queue.SimpleQueue()
         self._stop = threading.Event()
+        self._on_chunk = on_chunk
         self._threads = [threading.Thread(target=self._work, name=f"sweep_{i}", daemon=True) for i in range(threads)]
         for t in self._threads:
             t.start()
@@ -55,12 +59,14 @@ class Interleaved:
                 return
             key, job = item
             try:
-                next(job)
+                value = next(job)
             except StopIteration as done:
                 self._end(key, done.value)
             except BaseException as exc:  # noqa: BLE001  (handed to the caller, which decides)
                 self._end(key, exc)
             else:
+                if self._on_chunk is not None:
+                    self._on_chunk(key, value)
                 with self._lock:
                     self._ready.append((key, job))
 

@@ -277,8 +277,9 @@ def run_to_end(chunks):
 def fleet_chunks(cfgs: list[SimConfig], variants: list[Variant], *, keep_traces: bool = False,
                  engine: str = "auto", on_block=None, full_log: bool = False):
     """``simulate_fleet`` as a generator: it yields after each chunk of the run (a simulated second
-    of a fleet) and returns the results, so that a scheduler can interleave fleets on a few threads
-    (any thread may advance it, one at a time). The set-up and its checks run at the first ``next``."""
+    of a fleet) the fraction of the run done, and returns the results, so that a scheduler can
+    interleave fleets on a few threads (any thread may advance it, one at a time). The set-up and
+    its checks run at the first ``next``."""
     if engine not in ("auto", "python", "compiled"):
         raise ValueError(f"engine must be 'auto', 'python' or 'compiled', got {engine!r}")
     if not cfgs or len(cfgs) != len(variants):
@@ -361,7 +362,7 @@ def fleet_chunks(cfgs: list[SimConfig], variants: list[Variant], *, keep_traces:
         step0 += n_chunk
         if bar is not None:
             bar.update(n_chunk)
-        yield
+        yield (chunk0 + m_chunk) / n_log_samples
     if bar is not None:
         bar.close()
     run.write_back()

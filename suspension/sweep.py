@@ -22,6 +22,7 @@ import json
 import math
 import os
 import sys
+import threading
 import time
 from pathlib import Path
 from typing import Any, Literal, Union
@@ -368,8 +369,9 @@ def run_batch(base: str, cases: list[tuple[list[str], str]]) -> list[dict[str, A
 
 def batch_chunks(base: str, cases: list[tuple[list[str], str]]):
     """``run_batch`` as a generator that yields after each chunk of its fleet (``sim.fleet_chunks``)
-    and returns the results. A row's ``wall_s`` is the time spent in this batch (between its yields)
-    over its cases, not the time it waited while other batches ran."""
+    the fraction of the fleet's run done, and returns the results. A row's ``wall_s`` is the time
+    spent in this batch (between its yields) over its cases, not the time it waited while other
+    batches ran."""
     from .sim import fleet_chunks
 
     busy, t0 = 0.0, time.perf_counter()
@@ -383,7 +385,7 @@ def batch_chunks(base: str, cases: list[tuple[list[str], str]]):
         chunks = fleet_chunks([c for _, c, _ in built], [v for _, _, v in built])
         while True:
             try:
-                next(chunks)
+                fraction = next(chunks)
             except StopIteration as done:
                 runs = done.value
                 break
@@ -391,7 +393,7 @@ def batch_chunks(base: str, cases: list[tuple[list[str], str]]):
                 runs = None
                 break
             busy += time.perf_counter() - t0
-            yield
+            yield fraction
             t0 = time.perf_counter()
         wall = (busy + time.perf_counter() - t0) / len(built)
         for i, (k, _, _) in enumerate(built):
@@ -585,9 +587,10 @@ def run_sweep(sweep_path: str | Path, out: str | Path, *, workers: int | None = 
                 n = max(1, len(client.scheduler_info().get("workers", {})))
                 todo_batches = batches(todo, batch_size, n)
                 futures = {client.submit(_run_batch_signed, str(base), _batch_cases(spec, batch),
-                                         key=f"batch-{batch[0][0]}-{len(batch)}", pure=False): batch
-                           for batch in todo_batches}
+                                         key=f"batch-{batch[0][0]}-{len(batch)}", pure=False): i
+                           for i, batch in enumerate(todo_batches)}
                 finished = ((futures[fut], _outcome(fut)) for fut in as_completed(futures))
+                counted = Progress(_bar(progress, len(todo)), [len(b) for b in todo_batches])
             else:
                 # Threads of this process: the compiled loop releases the GIL, the code is already warm,
                 # and nothing starts (no cluster, no worker processes, no second numba import). The
@@ -595,15 +598,15 @@ def run_sweep(sweep_path: str | Path, out: str | Path, *, workers: int | None = 
                 from .interleave import Interleaved
 
                 todo_batches = batches(todo, batch_size, n, EXTRA_LOCAL_FLEETS)
+                counted = Progress(_bar(progress, len(todo)), [len(b) for b in todo_batches])
                 runner = Interleaved([(i, functools.partial(batch_chunks, str(base), _batch_cases(spec, batch)))
                                       for i, batch in enumerate(todo_batches)],
-                                     threads=n, live=n + EXTRA_LOCAL_FLEETS)
-                finished = ((todo_batches[i], value if isinstance(value, BaseException) else (here, value))
-                            for i, value in runner)
-            bar = _bar(progress, len(todo))
+                                     threads=n, live=n + EXTRA_LOCAL_FLEETS, on_chunk=counted.chunk)
+                finished = ((i, value if isinstance(value, BaseException) else (here, value)) for i, value in runner)
             last_write = time.monotonic()
             lost = 0
-            for batch, outcome in finished:
+            for k, outcome in finished:
+                batch = todo_batches[k]
                 if isinstance(outcome, BaseException):  # the worker died under this batch: not the cases' fault
                     lost += len(batch)
                     continue
@@ -615,13 +618,12 @@ def run_sweep(sweep_path: str | Path, out: str | Path, *, workers: int | None = 
                     row = {"case_id": cid, "case_index": index, "variant": v, **case, **result}
                     _write_part(out, row)
                     rows[cid] = row
-                if bar is not None:
-                    bar.update(len(batch))
+                counted.done(k)
                 if time.monotonic() - last_write > 2.0:
                     write_table(out, list(rows.values()))
                     last_write = time.monotonic()
-            if bar is not None:
-                bar.close()
+            if counted.bar is not None:
+                counted.bar.close()
             if lost:
                 log(f"{lost} runs were lost with their workers; run the same command again to compute them")
         finally:
@@ -654,12 +656,38 @@ def _connect(address: str):
                          f"{DASK_CONNECT_TIMEOUT_S:g} s ({reason})") from None
 
 
+class Progress:
+    """A sweep's progress bar (or None), counted in runs: a batch's runs as its fleet's run goes, a
+    fraction at each chunk (``chunk``, called from the worker threads), the rest when it ends
+    (``done``)."""
+
+    def __init__(self, bar, sizes: list[int]) -> None:
+        self.bar, self.sizes = bar, sizes
+        self.counted = [0.0] * len(sizes)  # runs counted so far of each batch
+        self._lock = threading.Lock()
+
+    def chunk(self, index: int, fraction: float) -> None:
+        self._count(index, self.sizes[index] * fraction)
+
+    def done(self, index: int) -> None:
+        self._count(index, float(self.sizes[index]))
+
+    def _count(self, index: int, runs: float) -> None:
+        with self._lock:
+            self.counted[index] = runs
+            if self.bar is not None:  # the sum, not increments: it ends at the runs exactly
+                self.bar.n = sum(self.counted)
+                self.bar.update(0)
+
+
 def _bar(enabled: bool, total: int):
     if not enabled or not sys.stderr.isatty():
         return None
     from tqdm import tqdm
 
-    return tqdm(total=total, unit="run", desc="sweep")
+    # The count moves by fractions of a fleet's runs (``Progress``): shown whole.
+    return tqdm(total=total, unit="run", desc="sweep",
+                bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.0f}/{total_fmt} runs [{elapsed}<{remaining}]")
 
 
 # -- report ------------------------------------------------------------------------------------------------

@@ -107,3 +107,18 @@ def test_stop_drops_unfinished_jobs_after_the_chunks_running():
 def test_bad_thread_counts_are_refused():
     with pytest.raises(ValueError, match="live >= threads"):
         Interleaved([], threads=2, live=1)
+
+
+def test_on_chunk_sees_what_each_chunk_yielded_on_the_jobs_thread():
+    seen: list = []
+
+    def job(key):
+        for k in range(3):
+            yield (key, k)
+        return key
+
+    out = dict(Interleaved([(key, (lambda key=key: job(key))) for key in "ab"], threads=2, live=2,
+                           on_chunk=lambda key, value: seen.append((key, value, threading.current_thread().name))))
+    assert out == {"a": "a", "b": "b"}
+    assert sorted((key, value) for key, value, _ in seen) == [(key, (key, k)) for key in "ab" for k in range(3)]
+    assert all(name.startswith("sweep_") for *_, name in seen)

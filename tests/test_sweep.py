@@ -114,6 +114,39 @@ def test_local_fleets_outnumber_the_threads_where_each_keeps_enough_cars():
     assert sizes(20, 7, 2, 1) == [7, 7, 6]
 
 
+def test_a_sweep_counts_its_runs_as_its_fleets_go():
+    """Each fleet yields the fraction of its run done after each chunk (a simulated second), so a
+    local sweep's progress moves as its fleets step, and ends at the number of runs."""
+    from suspension.sim import fleet_chunks
+    from suspension.sweep import Progress, _case_inputs
+
+    cfg, variant = _case_inputs("iso8608_c_72kmh", ["duration_s=3.0"], "baseline")
+    chunks = fleet_chunks([cfg, cfg], [variant, variant])
+    fractions = []
+    while True:
+        try:
+            fractions.append(next(chunks))
+        except StopIteration as done:
+            assert len(done.value) == 2
+            break
+    assert fractions == [1 / 3, 2 / 3, 1.0]
+
+    class Bar:
+        n = 0.0
+
+        def update(self, runs):
+            self.n += runs
+
+    progress = Progress(Bar(), [3, 5])
+    progress.chunk(0, 0.5)
+    progress.chunk(1, 0.2)
+    assert progress.bar.n == 1.5 + 1.0
+    progress.chunk(0, 1.0)
+    progress.done(0)
+    progress.done(1)
+    assert progress.bar.n == 8.0 and progress.counted == [3.0, 5.0]
+
+
 def _ctrl_c_default() -> None:
     """In the child: Ctrl-C as at a terminal (a background job inherits SIGINT ignored)."""
     signal.signal(signal.SIGINT, signal.SIG_DFL)
