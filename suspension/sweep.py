@@ -454,7 +454,7 @@ def _outcome(future) -> tuple[str, list[dict[str, Any]]] | BaseException:
         return exc
 
 
-MAX_BATCH = 256  # cars per fleet by default: past about 64 the cost per car-step no longer falls
+MAX_BATCH = 256  # cars per fleet at most by default: 256 cost the same per car-step as 128 (below)
 # Local threads take the fleets in turn (``interleave``), a simulated second at a time, so a thread
 # that a slowed core holds back hands its share of chunks to the others: that needs a fleet more
 # than there are threads. More fleets than that would cost more than they balance: a group cut
