@@ -342,12 +342,15 @@ class FleetRun:
     def diverged_car(self) -> int:
         return int(np.flatnonzero(self.state["diverged_at"] >= 0)[0])
 
-    def comfort_signals(self, k: int, start: int, m: int, model: str) -> dict[str, np.ndarray]:
-        """What ``metrics.MetricsAccumulator.update`` reads of car k: its interval-mean body (and
-        pitch; and on the full car the seat's) acceleration, samples ``start`` … ``start + m`` of
-        the chunk (views)."""
-        log = self.log[k]
-        return {key: log[BODY_SIGNALS.index(row), start:start + m] for key, row in comfort_rows(model).items()}
+    def comfort_bank(self, accumulators: list, model: str):
+        """Every car's comfort channels (car k's ``metrics.MetricsAccumulator`` at k) on the log rows
+        of their accelerations (``signals.comfort_rows``), as one ``metrics.ComfortBank``: its
+        ``update(self.log, start, m)`` feeds them samples ``start`` … ``start + m`` of the chunk."""
+        from .metrics import ComfortBank
+
+        rows = comfort_rows(model)
+        return ComfortBank([(k, BODY_SIGNALS.index(row), channel) for k, accumulator in enumerate(accumulators)
+                            for name, row in rows.items() for channel in accumulator.channels(name)])
 
     def signals(self, k: int, start: int, m: int, suffixes: list[str], eha: bool) -> dict[str, np.ndarray]:
         """Car k's traces, samples ``start`` … ``start + m`` of the chunk (views)."""

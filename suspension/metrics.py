@@ -204,6 +204,44 @@ class _Channel:
         }
 
 
+class ComfortBank:
+    """The comfort channels of a fleet's cars as rows of arrays, which one compiled call
+    (``step.comfort_channels``) updates from the fleet's log, a block at a time: one call per block
+    where each channel's ``update`` was a Python call (in a sweep's worker thread, holding the GIL
+    that the other threads' fleets wait for). The channels keep views of their rows, so each one's
+    ``finish`` reads its figures as before; the arithmetic is ``comfort_block``'s, on the same
+    numbers. ``channels``: (car, its log row, channel), the channels still unused."""
+
+    def __init__(self, channels: list[tuple[int, int, _Channel]]) -> None:
+        from . import records
+
+        (window,) = {channel.window for _, _, channel in channels}  # one log rate: one MTVV window
+        n, most = len(channels), max(channel.sos.shape[0] for _, _, channel in channels)
+        self.window = window
+        self.car = np.array([car for car, _, _ in channels], np.int64)
+        self.row = np.array([row for _, row, _ in channels], np.int64)
+        self.sections = np.array([channel.sos.shape[0] for _, _, channel in channels], np.int64)
+        self.sos = np.zeros((n, most, 6))
+        self.state = np.zeros((n, most, 2))
+        self.tail = np.zeros((n, window - 1))
+        self.stats = np.zeros(n, records.COMFORT)
+        self.aw = np.zeros(0)
+        for c, (_, _, channel) in enumerate(channels):
+            k = self.sections[c]
+            self.sos[c, :k] = channel.sos
+            self.state[c, :k], self.tail[c], self.stats[c] = channel.zi, channel.tail, channel.stats[0]
+            channel.zi, channel.tail, channel.stats = self.state[c, :k], self.tail[c], self.stats[c:c + 1]
+
+    def update(self, log: np.ndarray, start: int, m: int) -> None:
+        """Samples ``start`` … ``start + m`` of every channel's row of ``log`` (car × row × sample)."""
+        from . import engine
+
+        if self.aw.shape[0] < m:
+            self.aw = np.zeros(m)
+        engine.fastest().comfort_channels(self.sos, self.sections, self.state, log, self.car, self.row, start, m,
+                                          self.aw, self.tail, self.window, self.stats)
+
+
 @dataclass
 class StrutTotals:
     """Sums over every physics step of one strut corner: its travel (m) and its tyre's load (N)."""
@@ -304,20 +342,27 @@ class MetricsAccumulator:
     # also through Wd (the figure reported before We was: ``pitch_accel_wd_rms``).
     ROTATION_WEIGHTINGS = {"pitch_accel": ("Wd", "We"), "roll_accel": ("We",)}
 
+    SIGNALS = ("body_accel", *ROTATION_WEIGHTINGS, "seat_accel")  # what ``update`` reads, where present
+
+    def channels(self, name: str) -> list[_Channel]:
+        """The channels that signal ``name`` (one of ``SIGNALS``) feeds, made at its first use."""
+        if name == "body_accel":
+            return [self.body]
+        if name == "seat_accel":
+            if self.seat is None:
+                self.seat = _Channel(self.fs, "Wk")
+            return [self.seat]
+        weightings = self.ROTATION_WEIGHTINGS[name]
+        return [c for _, c in self.rotations.setdefault(name, [(w, _Channel(self.fs, w)) for w in weightings])]
+
     def update(self, s: Mapping[str, np.ndarray]) -> None:
         """``s["body_accel"]`` (and ``s["pitch_accel"]`` on a car that pitches, ``s["roll_accel"]``
         and ``s["seat_accel"]``, the vertical acceleration at the seat, on the full car): interval
         means."""
-        self.body.update(s["body_accel"])
-        for name, weightings in self.ROTATION_WEIGHTINGS.items():
+        for name in self.SIGNALS:
             if name in s:
-                channels = self.rotations.setdefault(name, [(w, _Channel(self.fs, w)) for w in weightings])
-                for _, channel in channels:
+                for channel in self.channels(name):
                     channel.update(s[name])
-        if "seat_accel" in s:
-            if self.seat is None:
-                self.seat = _Channel(self.fs, "Wk")
-            self.seat.update(s["seat_accel"])
 
     def finish(self, struts: list[StrutTotals], tyre_static_n: list[float], car: CarTotals, duration_s: float,
                motors: list[Motor] | None = None, suffixes: list[str] | tuple[str, ...] = ("",),

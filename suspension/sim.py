@@ -328,6 +328,8 @@ def fleet_chunks(cfgs: list[SimConfig], variants: list[Variant], *, keep_traces:
                    end_stop_fraction=END_STOP_FRACTION)
     accumulators = [MetricsAccumulator(cfg.log_hz) for _ in range(n_cars)]
     kept: list[list[dict[str, np.ndarray]]] = [[] for _ in range(n_cars)]
+    # Metrics only (a sweep's cars): every car's comfort channels in one compiled call per block.
+    bank = None if keep_traces or on_block or full_log else run.comfort_bank(accumulators, cfg.model)
     bar = progress_bar(cfg.progress, n_log_samples * n_log, variants[0].name)
     step0 = 0
     for chunk0 in range(0, n_log_samples, chunk):
@@ -346,11 +348,11 @@ def fleet_chunks(cfgs: list[SimConfig], variants: list[Variant], *, keep_traces:
                                                      run.own_warning_counts(k)))
         for sub0 in range(0, m_chunk, block):
             m_block = min(block, m_chunk - sub0)
+            if bank is not None:
+                bank.update(run.log, sub0, m_block)
+                continue
             first = chunk0 + sub0
             for k in range(n_cars):
-                if not (keep_traces or on_block or full_log):  # metrics only: the comfort channels
-                    accumulators[k].update(run.comfort_signals(k, sub0, m_block, cfg.model))
-                    continue
                 signals = whole_vehicle_signals(run.signals(k, sub0, m_block, suffixes, variants[k].kind == "eha"),
                                                 cfg.model)
                 accumulators[k].update(signals)

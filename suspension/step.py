@@ -168,6 +168,18 @@ def comfort_block(sos, state, a, aw, tail, window, stats):
     stats["n_tail"] = kept
 
 
+@jit
+def comfort_channels(sos, sections, state, log, car, row, start, m, aw, tail, window, stats):
+    """``comfort_block`` for many channels in one call (a fleet's, ``metrics.ComfortBank``): channel c
+    takes samples ``start`` … ``start + m`` of row ``row[c]`` of car ``car[c]``'s log (car × row ×
+    sample), through the first ``sections[c]`` sections of ``sos[c]`` with ``state[c]``, into its
+    ``tail[c]`` and ``stats[c]``. ``aw``: scratch for the weighted block (at least m long)."""
+    for c in range(sos.shape[0]):
+        k = sections[c]
+        comfort_block(sos[c, :k], state[c, :k], log[car[c], row[c], start:start + m], aw[:m], tail[c], window,
+                      stats[c])
+
+
 # -- the drive (eha.drive.CascadeDrive derives the gains) -----------------------------------------
 @jit
 def drive_update(c, s, l, command, current, speed, pressure, position, velocity, friction):

@@ -60,6 +60,21 @@ def test_each_car_of_a_mixed_fleet_gets_its_own_run(name, sets):
         assert hits > 0  # some car does go through the sub-stepped end stops
 
 
+@pytest.mark.parametrize("name,sets", [FLEETS[0], FLEETS[3], FLEETS[5]], ids=["quarter", "half", "full"])
+def test_a_fleets_comfort_channels_in_one_call_equal_each_channel_fed_alone(name, sets):
+    """A fleet that keeps only metrics feeds every car's comfort channels (body; pitch through Wd and
+    We; roll, seat) in one compiled call per block (``metrics.ComfortBank``); a fleet that keeps traces
+    feeds each channel alone. 1.5 s: the MTVV's 1 s windows span the blocks."""
+    cfgs, variants = _mixed_fleet(name, sets)
+    banked = simulate_fleet(cfgs, variants)
+    alone = simulate_fleet(cfgs, variants, keep_traces=True)
+    for v, a, b in zip(variants, banked, alone):
+        assert _floats(a.metrics) == _floats(b.metrics), v.name
+        assert a.metrics["body_accel_mtvv"] > a.metrics["body_accel_wk_rms"] > 0
+    if "full" in name:
+        assert banked[0].metrics["seat_accel_vdv"] > 0 and banked[0].metrics["roll_accel_we_rms"] > 0
+
+
 def test_fleet_compiled_equals_interpreted_bit_for_bit():
     cfgs, variants = _mixed_fleet("half_car_speed_bump_20kmh", ["road.x_m=5", "duration_s=1.2", "log_hz=1000"])
     fast = simulate_fleet(cfgs, variants, engine="compiled", full_log=True, keep_traces=True)
