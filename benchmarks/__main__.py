@@ -92,7 +92,8 @@ def main(argv: list[str] | None = None) -> int:
     # its median: this VM's speed drifts by 10-25 % over minutes, and a ratio of two cases timed
     # minutes apart would carry that drift.
     paired = [("batch_256", batch_s[256]), ("fleet_floor_256", dp / 4), ("sweep_throughput_default_step", sweep_s),
-              ("fleet_floor_256_all_cores", dp / 4)]
+              ("fleet_floor_256_all_cores", dp / 4), ("fleet_floor_256_positions_fixed", dp / 4),
+              ("fleet_floor_256_positions_fixed_all_cores", dp / 4)]
     results = []
 
     def keep_median(name: str, dur: float, runs: list[dict]) -> None:
@@ -171,6 +172,13 @@ def main(argv: list[str] | None = None) -> int:
     ratios["batch_256_stepping_over_mujoco_floor_256_paired"] = paired_case["ratio_median"]
     ratios["batch_256_stepping_over_mujoco_floor_256_paired_rounds"] = paired_case["ratio_rounds"]
     ratios["batch_256_stepping_over_mujoco_floor_256_paired_best"] = paired_case["ratio_best"]
+    # The same against MuJoCo's cost of the calls our step makes for these cars (the quarter car's
+    # position stage run once, ``vehicle.position_stage_constant``): our own arithmetic's share.
+    fixed_256 = by[("fleet_floor_256_positions_fixed", dp / 4 * 256)]["us_per_step"]
+    ratios["fleet_floor_positions_fixed_us_per_vehicle_step_256"] = fixed_256
+    ratios["batch_256_stepping_over_mujoco_positions_fixed_256"] = stepping_256 / fixed_256
+    ratios["batch_256_stepping_over_mujoco_positions_fixed_256_paired"] = paired_case["ratio_median_positions_fixed"]
+    ratios["batch_256_stepping_over_mujoco_positions_fixed_256_paired_best"] = paired_case["ratio_best_positions_fixed"]
     cpus = os.cpu_count() or 1
     # MuJoCo's own floor for the throughput sweep's cars at 0.2 ms: every core stepping fleets of 256,
     # measured with every core busy at once (this VM's two cores do not give twice one core's
@@ -185,6 +193,10 @@ def main(argv: list[str] | None = None) -> int:
         / by[("sweep_throughput_multirate_one_worker", 256 * sweep_s)]["car_s_per_wall_s"])
     ratios["sweep_default_step_over_mujoco_floor"] = (ratios["sweep_car_s_per_wall_s_default_step"]
                                                       / ratios["mujoco_floor_car_s_per_wall_s_default_step"])
+    fixed_all = by[("fleet_floor_256_positions_fixed_all_cores", dp / 4 * 256 * cpus)]
+    ratios["mujoco_positions_fixed_car_s_per_wall_s_default_step"] = fixed_all["sim_s"] / fixed_all["wall_s"]
+    ratios["sweep_default_step_over_mujoco_positions_fixed"] = (
+        ratios["sweep_car_s_per_wall_s_default_step"] / ratios["mujoco_positions_fixed_car_s_per_wall_s_default_step"])
     ratios["sweep_default_step_over_mujoco_floor_one_core_times_cores"] = (
         ratios["sweep_car_s_per_wall_s_default_step"]
         / ratios["mujoco_floor_car_s_per_wall_s_default_step_one_core_times_cores"])

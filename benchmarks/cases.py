@@ -71,10 +71,12 @@ def floor_python(duration: float) -> dict:
     return {"wall_s": wall, "sim_s": duration, "steps": n, "constraints_active": int(data.nefc)}
 
 
-def _mujoco_steps_alone(model, data, steps: int, threads: int = 1) -> float:
+def _mujoco_steps_alone(model, data, steps: int, threads: int = 1, positions_fixed: bool = False) -> float:
     """Wall time (s) of ``steps`` calls of ``mj_step1`` + ``mj_step2`` from a numba loop (``nogil``),
     as the compiled step calls them, and nothing else; with ``threads`` > 1, that many threads at
-    once, each stepping its own copy of the data."""
+    once, each stepping its own copy of the data. ``positions_fixed``: mj_step1 as the step makes it
+    where the position stage is the same at every qpos (``vehicle.position_stage_constant``, the
+    quarter car): its checks and the velocity stage, the position stage run once before."""
     import threading
 
     import mujoco
@@ -82,20 +84,28 @@ def _mujoco_steps_alone(model, data, steps: int, threads: int = 1) -> float:
 
     from suspension.engine import c_calls
 
-    step1, step2, _ = c_calls()
+    mj = c_calls()
 
     @numba.njit(nogil=True)
-    def loop(f1, f2, m_ptr, d_ptr, n):
+    def loop(f1, f2, check_pos, check_vel, fwd_velocity, fixed, m_ptr, d_ptr, n):
         for _ in range(n):
-            f1(m_ptr, d_ptr)
+            if fixed:
+                check_pos(m_ptr, d_ptr)
+                check_vel(m_ptr, d_ptr)
+                fwd_velocity(m_ptr, d_ptr)
+            else:
+                f1(m_ptr, d_ptr)
             f2(m_ptr, d_ptr)
 
+    calls = (mj.step1, mj.step2, mj.check_pos, mj.check_vel, mj.fwd_velocity, positions_fixed)
     copies = [data] + [mujoco.MjData(model) for _ in range(threads - 1)]
     for d in copies[1:]:
         d.xfrc_applied[:] = data.xfrc_applied
         d.qfrc_applied[:] = data.qfrc_applied
-    loop(step1, step2, model._address, data._address, 1)  # compiles; not timed
-    workers = [threading.Thread(target=loop, args=(step1, step2, model._address, d._address, steps)) for d in copies]
+    for d in copies:
+        mujoco.mj_fwdPosition(model, d)  # (where positions_fixed, the steps skip it)
+    loop(*calls, model._address, data._address, 1)  # compiles; not timed
+    workers = [threading.Thread(target=loop, args=(*calls, model._address, d._address, steps)) for d in copies]
     t0 = time.perf_counter()
     for w in workers:
         w.start()
@@ -274,8 +284,9 @@ def batch_floor_paired(n: int, duration: float) -> dict:
     _mujoco_steps_alone(fleet.model, fleet.data, 1)  # compiles the floor's loop; not timed
     run = _Batch(n, duration)
 
-    def floor_us() -> float:
-        return _mujoco_steps_alone(fleet.model, fleet.data, floor_steps) / (floor_steps * n) * 1e6
+    def floor_us(positions_fixed: bool = False) -> float:
+        return (_mujoco_steps_alone(fleet.model, fleet.data, floor_steps, positions_fixed=positions_fixed)
+                / (floor_steps * n) * 1e6)
 
     walls = []
 
@@ -283,20 +294,28 @@ def batch_floor_paired(n: int, duration: float) -> dict:
         walls.append(run.walls())
         return run.stepping_us(*walls[-1])
 
-    floors, batches = [], []
+    floors, fixed, batches = [], [], []
     t_start = time.perf_counter()
     for r in range(PAIRED_ROUNDS):
         if r % 2 == 0:
             floors.append(floor_us())
+            fixed.append(floor_us(True))
             batches.append(batch_us())
         else:
             batches.append(batch_us())
+            fixed.append(floor_us(True))
             floors.append(floor_us())
     ratios = [b / f for b, f in zip(batches, floors)]
-    return {"wall_s": time.perf_counter() - t_start, "sim_s": 2.0 * duration * n * PAIRED_ROUNDS,
+    ratios_fixed = [b / f for b, f in zip(batches, fixed)]
+    best_batch = run.stepping_us(*np.min(walls, axis=0))
+    return {"wall_s": time.perf_counter() - t_start, "sim_s": 3.0 * duration * n * PAIRED_ROUNDS,
             "vehicles": n, "rounds": PAIRED_ROUNDS, "floor_us_per_step_rounds": floors,
             "batch_us_per_step_stepping_rounds": batches, "ratio_rounds": ratios,
-            "ratio_median": float(np.median(ratios)), "ratio_best": run.stepping_us(*np.min(walls, axis=0)) / min(floors),
+            "ratio_median": float(np.median(ratios)), "ratio_best": best_batch / min(floors),
+            # against MuJoCo's cost of the calls the batch makes (its cars' position stage run once)
+            "positions_fixed_us_per_step_rounds": fixed, "ratio_rounds_positions_fixed": ratios_fixed,
+            "ratio_median_positions_fixed": float(np.median(ratios_fixed)),
+            "ratio_best_positions_fixed": best_batch / min(fixed),
             "floor_us_per_step_median": float(np.median(floors)),
             "batch_us_per_step_stepping_median": float(np.median(batches))}
 
@@ -317,16 +336,18 @@ def _resting_fleet(n: int, physics_dt: float):
     return fleet
 
 
-def fleet_floor(n: int, duration: float, physics_dt: float = 2e-4, threads: int = 1) -> dict:
+def fleet_floor(n: int, duration: float, physics_dt: float = 2e-4, threads: int = 1,
+                positions_fixed: bool = False) -> dict:
     """MuJoCo's own floor for a fleet: N quarter cars at rest (``_resting_fleet``), stepped by
     ``mj_step1`` + ``mj_step2`` from a numba loop and nothing else; ``threads`` such fleets at once
-    (every core busy, as in a sweep), counted together."""
+    (every core busy, as in a sweep), counted together. ``positions_fixed``: the calls our step makes
+    for these cars instead of ``mj_step1`` (``_mujoco_steps_alone``)."""
     fleet = _resting_fleet(n, physics_dt)
     data = fleet.data
     steps = int(round(duration / physics_dt))
-    wall = _mujoco_steps_alone(fleet.model, data, steps, threads)
+    wall = _mujoco_steps_alone(fleet.model, data, steps, threads, positions_fixed)
     return {"wall_s": wall, "sim_s": duration * n * threads, "steps": steps * n * threads, "vehicles": n * threads,
-            "threads": threads, "constraints_active": int(data.nefc)}
+            "threads": threads, "positions_fixed": positions_fixed, "constraints_active": int(data.nefc)}
 
 
 def _command_wall_s(*args: str) -> float:
@@ -430,6 +451,10 @@ def dependency_floor(duration: float) -> dict:
 CASES = {
     **{f"fleet_floor_{n}": (lambda d, n=n: fleet_floor(n, d)) for n in (1, 256)},
     "fleet_floor_256_all_cores": lambda d: fleet_floor(256, d, threads=os.cpu_count() or 1),
+    # MuJoCo's cost of the calls our step makes for these cars (their position stage run once)
+    "fleet_floor_256_positions_fixed": lambda d: fleet_floor(256, d, positions_fixed=True),
+    "fleet_floor_256_positions_fixed_all_cores": lambda d: fleet_floor(256, d, threads=os.cpu_count() or 1,
+                                                                       positions_fixed=True),
     "sweep_throughput_multirate": lambda d: sweep_throughput(d, MULTIRATE_DT_S),
     "sweep_throughput_multirate_one_worker": lambda d: sweep_throughput(d, MULTIRATE_DT_S, workers=1),
     "sweep_throughput_default_step": lambda d: sweep_throughput(d, 2e-4),

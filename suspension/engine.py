@@ -15,6 +15,7 @@ import glob
 import importlib.util
 import os
 import weakref
+from typing import NamedTuple
 from dataclasses import dataclass
 
 import mujoco
@@ -23,7 +24,7 @@ import numpy as np
 from . import records
 from .control import ControllerError, CornerState
 from .signals import BODY_SIGNALS, CORNER_SIGNALS, VEHICLE_CORNER_SIGNALS, comfort_rows
-from .vehicle import WHEEL_DROP_M, Fleet
+from .vehicle import WHEEL_DROP_M, Fleet, position_stage_constant
 
 
 @functools.lru_cache(maxsize=1)
@@ -43,17 +44,30 @@ def _library():
     return lib
 
 
+class CCalls(NamedTuple):
+    """MuJoCo's C functions that the step calls on raw model and data addresses, and ``memmove``."""
+
+    step1: object  # mj_step1
+    step2: object  # mj_step2
+    memmove: object
+    check_pos: object  # mj_checkPos, mj_checkVel, mj_fwdVelocity: mj_step1 without its position stage
+    check_vel: object
+    fwd_velocity: object
+
+
 @functools.lru_cache(maxsize=1)
-def c_calls():
-    """``mj_step1`` and ``mj_step2`` of the C library the ``mujoco`` module loaded, and ``memmove``,
-    as ctypes functions on raw addresses; None when the bindings hide their structs' addresses."""
+def c_calls() -> CCalls | None:
+    """The ``CCalls`` of the C library the ``mujoco`` module loaded, as ctypes functions on raw
+    addresses; None when the bindings hide their structs' addresses."""
     lib = _library()
     if lib is None:
         return None
-    step = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)
+    stage = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)
     move = ctypes.CFUNCTYPE(ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t)
-    return (*(step(ctypes.cast(f, ctypes.c_void_p).value) for f in (lib.mj_step1, lib.mj_step2)),
-            move(ctypes.cast(ctypes.memmove, ctypes.c_void_p).value))
+    mj = {name: stage(ctypes.cast(getattr(lib, name), ctypes.c_void_p).value)
+          for name in ("mj_step1", "mj_step2", "mj_checkPos", "mj_checkVel", "mj_fwdVelocity")}
+    return CCalls(mj["mj_step1"], mj["mj_step2"], move(ctypes.cast(ctypes.memmove, ctypes.c_void_p).value),
+                  mj["mj_checkPos"], mj["mj_checkVel"], mj["mj_fwdVelocity"])
 
 
 # The MjData arrays ``step.move_state`` moves, in the order of its A_* rows; the last row is the
@@ -287,6 +301,10 @@ class FleetRun:
         self.own_ptr = np.array([m._address for m in fleet.own_models], np.int64)
         self.own_data_ptr = self.own_data.pointers
         self.own_warning = np.zeros((n, 2 * d.warning.number.shape[0]), np.int32)
+        # Where the position stage is the same at every qpos, it runs once, here, and the steps skip it.
+        self.positions_fixed = position_stage_constant(fleet.model)
+        if self.positions_fixed:
+            mujoco.mj_fwdPosition(fleet.model, d)
 
     def _pack_ehas(self, n_corners: int) -> None:
         """The cars' EHAs into blocks of ``records.LANES`` lanes, whole cars to a block (the corners of
@@ -328,9 +346,10 @@ class FleetRun:
         """``n_block`` steps from step ``step0``; ``road_z``/``road_v``: road × step (rows as in
         ``road_rows``). Returns -1 or the step at which a car diverged (``diverged_car``)."""
         d, m = self.fleet.data, self.fleet.model
-        step1, step2, move = c_calls()
+        mj = c_calls()
         return int(self.functions.run_fleet(
-            step1, step2, move, m._address, d._address, d.qpos, d.qvel, d.qacc, d.qfrc_applied,
+            mj.step1, mj.step2, mj.memmove, mj.check_pos, mj.check_vel, mj.fwd_velocity, self.positions_fixed,
+            m._address, d._address, d.qpos, d.qvel, d.qacc, d.qfrc_applied,
             d.warning.number, d.warning.lastinfo, self.fleet_addr, self.cars, self.state, self.ehas,
             self.own_ptr, self.own_data_ptr, self.own_addr, self.own_warning, road_z, road_v, step0,
             n_block, self.n_log, self.log, self.full_log))

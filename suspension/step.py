@@ -962,13 +962,16 @@ def diverged(qacc, car, cs, warnings, warning_index, own_warning):
 
 
 @jit
-def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, qfrc, warnings, warning_index,
+def run_fleet(mj_step1, mj_step2, memcpy, mj_check_pos, mj_check_vel, mj_fwd_velocity, positions_fixed, m_ptr, d_ptr,
+              qpos, qvel, qacc, qfrc, warnings, warning_index,
               fleet_addr, cars, car_state, ehas, own_model, own_data, own_addr, own_warning, road_z, road_v, step0,
               n_block, n_log, log, full_log):
     """Advance every car of the fleet ``n_block`` physics steps in lockstep; return -1, or the step
     j at which a car diverged (its ``car_state["diverged_at"]`` says which).
 
-    Each step: the fleet's kinematics (mj_step1); per car its tyres on its roads (``road_z``,
+    Each step: the fleet's kinematics (mj_step1; where ``positions_fixed``, the fleet's position stage
+    is the same at every qpos, ``vehicle.position_stage_constant``, ran once before, and the step
+    makes mj_step1's other calls: the checks and the velocity stage); per car its tyres on its roads (``road_z``,
     ``road_v``: road × step, wheel k of car n on row ``cars[n]["road"][k]``), its controller at its
     rate and its struts' inputs; every EHA of the fleet, a block of lanes at a time (``step_ehas``);
     per car its strut forces; the fleet's integration (mj_step2).
@@ -986,7 +989,12 @@ def run_fleet(mj_step1, mj_step2, memcpy, m_ptr, d_ptr, qpos, qvel, qacc, qfrc, 
     counted = True  # the step before this block, if any, ended one and was counted there
     for j in range(n_block):
         # mj_step1 computes the kinematics only: qpos and qvel are the step's start still below
-        mj_step1(m_ptr, d_ptr)
+        if positions_fixed:  # (mj_step1's sensors and energy: the fleet has none)
+            mj_check_pos(m_ptr, d_ptr)
+            mj_check_vel(m_ptr, d_ptr)
+            mj_fwd_velocity(m_ptr, d_ptr)
+        else:
+            mj_step1(m_ptr, d_ptr)
         for n in range(n_cars):
             car, cs = cars[n], car_state[n]
             if not counted:  # the last step's totals: its end state is this one's start

@@ -249,6 +249,23 @@ def euler_is_exact(model: mujoco.MjModel) -> bool:
     return bool(plain_motors and unconstrained and not model.dof_damping.any() and not model.tendon_damping.any())
 
 
+def position_stage_constant(model: mujoco.MjModel) -> bool:
+    """Whether MuJoCo's position stage (``mj_fwdPosition``: kinematics, inertias, the mass matrix and
+    its factor, collisions, constraints) gives the later stages the same numbers, to the bit, at
+    every ``qpos``, so that a step can skip it once it has run (``step.run_fleet``). It does where
+    every joint slides along a fixed axis (no hinge or ball turns one) and nothing else reads
+    positions: the mass matrix holds sums of masses, each slide's motion axis is fixed, and the
+    inertias' lever arms, which move with the bodies, meet only the rotations that no joint has.
+    The springs read ``qpos`` in the velocity stage, which still runs. So the quarter car; not the
+    half or full car, whose body pitches."""
+    opt = model.opt
+    return bool((model.jnt_type == mujoco.mjtJoint.mjJNT_SLIDE).all() and model.ngeom == 0 and model.nsite == 0
+                and model.nu == 0 and model.nsensor == 0 and model.ntendon == 0 and model.neq == 0
+                and model.nflex == 0 and not model.jnt_limited.any() and not model.body_gravcomp.any()
+                and opt.density == 0 and opt.viscosity == 0 and not np.any(opt.wind)
+                and not opt.enableflags & mujoco.mjtEnableBit.mjENBL_ENERGY)
+
+
 @functools.lru_cache(maxsize=8)
 def _parsed_spec(model: str) -> mujoco.MjSpec:
     """The shipped MJCF parsed once per process (``configured_spec`` works on copies)."""

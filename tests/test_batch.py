@@ -6,11 +6,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from suspension import scenario as sc
+from suspension import engine, scenario as sc
 from suspension.batch import simulate_batch
 from suspension.control import Groundhook, Hybrid, LQR, Skyhook
 from suspension.eha import preset
 from suspension.sim import Variant, simulate, simulate_fleet
+from suspension.vehicle import Fleet, position_stage_constant
 
 
 def _floats(metrics):
@@ -73,6 +74,30 @@ def test_a_fleets_comfort_channels_in_one_call_equal_each_channel_fed_alone(name
         assert a.metrics["body_accel_mtvv"] > a.metrics["body_accel_wk_rms"] > 0
     if "full" in name:
         assert banked[0].metrics["seat_accel_vdv"] > 0 and banked[0].metrics["roll_accel_we_rms"] > 0
+
+
+@pytest.mark.parametrize("name,sets", FLEETS[:3], ids=["default-step", "multirate", "end-stops"])
+def test_a_quarter_car_fleet_that_skips_its_position_stage_steps_as_with_it(name, sets, monkeypatch):
+    """The quarter car's position stage gives the same numbers at every qpos, so its steps skip it
+    (``vehicle.position_stage_constant``): every metric and every logged sample as with mj_step1's
+    position stage at every step, through end-stop impacts and multirate steps."""
+    cfgs, variants = _mixed_fleet(name, sets)
+    assert position_stage_constant(Fleet("quarter_car", [cfgs[0].vehicle], timestep=2e-4, strut_damping=[True]).model)
+    skipping = simulate_fleet(cfgs, variants, keep_traces=True, full_log=True)
+    monkeypatch.setattr(engine, "position_stage_constant", lambda model: False)
+    every_step = simulate_fleet(cfgs, variants, keep_traces=True, full_log=True)
+    for v, a, b in zip(variants, skipping, every_step):
+        assert _floats(a.metrics) == _floats(b.metrics), v.name
+        assert a.signals.keys() == b.signals.keys()
+        for key in a.signals:
+            assert np.array_equal(a.signals[key], b.signals[key]), (v.name, key)
+
+
+@pytest.mark.parametrize("name", ["half_car_iso8608_c_72kmh", "full_car_pothole_left_40kmh"])
+def test_a_car_that_pitches_runs_its_position_stage_every_step(name):
+    spec, _ = sc.load(name, [])
+    vehicle = sc.build_config(spec).vehicle
+    assert not position_stage_constant(Fleet(spec.model, [vehicle], timestep=2e-4, strut_damping=[False]).model)
 
 
 def test_fleet_compiled_equals_interpreted_bit_for_bit():

@@ -22,7 +22,8 @@ def test_benchmark_command_writes_every_figure(tmp_path):
                      "ours_multirate_quarter_improved", "ours_multirate_half_improved",
                      "recording_quarter_improved", "command_run", "command_run_rrd", "hybrid_peer_improved",
                      "peer_lsoda_1e-03_improved", "peer_radau_1e-06_improved", "batch_1", "batch_16", "batch_256",
-                     "fleet_floor_1", "fleet_floor_256", "fleet_floor_256_all_cores", "sweep_throughput_multirate",
+                     "fleet_floor_1", "fleet_floor_256", "fleet_floor_256_all_cores", "fleet_floor_256_positions_fixed",
+                     "fleet_floor_256_positions_fixed_all_cores", "sweep_throughput_multirate",
                      "sweep_throughput_multirate_one_worker",
                      "sweep_throughput_default_step",
                      "sweep_fixed_cost", "sweep_fixed_cost_no_bytecode", "sweep_fixed_cost_warm", "dependency_floor",
@@ -43,11 +44,16 @@ def test_benchmark_command_writes_every_figure(tmp_path):
                 "mujoco_floor_car_s_per_wall_s_default_step_one_core_times_cores",
                 "sweep_default_step_over_mujoco_floor_one_core_times_cores", "sweep_multirate_all_workers_over_one",
                 "sweep_default_step_over_mujoco_floor_bound", "batch_256_stepping_over_mujoco_floor_256_paired",
-                "batch_256_stepping_over_mujoco_floor_256_paired_best"):
+                "batch_256_stepping_over_mujoco_floor_256_paired_best",
+                "fleet_floor_positions_fixed_us_per_vehicle_step_256", "batch_256_stepping_over_mujoco_positions_fixed_256",
+                "batch_256_stepping_over_mujoco_positions_fixed_256_paired",
+                "batch_256_stepping_over_mujoco_positions_fixed_256_paired_best",
+                "mujoco_positions_fixed_car_s_per_wall_s_default_step", "sweep_default_step_over_mujoco_positions_fixed"):
         assert isinstance(ratios[key], float)
     paired = next(c for c in data["cases"] if c["case"] == "batch_floor_paired_256")
     # (at this test's 40 ms rounds the set-up's jitter swamps the steps: a ratio may even be negative)
-    assert len(paired["ratio_rounds"]) == paired["rounds"] and all(math.isfinite(r) for r in paired["ratio_rounds"])
+    for key in ("ratio_rounds", "ratio_rounds_positions_fixed"):
+        assert len(paired[key]) == paired["rounds"] and all(math.isfinite(r) for r in paired[key])
     assert set(ratios["peer_over_ours"]) == {c for c in names if c.startswith("peer_")}
 
 

@@ -168,7 +168,8 @@ def test_a_cars_own_data_from_mj_make_data_steps_as_a_wrapped_mjdata_does(model)
         a["qpos"][-1] = 0.06
         a["qvel"][-1] = -0.5
         a["qfrc_applied"][-1] = 1.0e4
-    step1, step2, _ = c_calls()
+    mj = c_calls()
+    step1, step2 = mj.step1, mj.step2
     for _ in range(3):
         for pointer in own.pointers[:2]:  # the wrapped data's, then the C data's
             step1(int(m._address), int(pointer))
