@@ -989,9 +989,13 @@ def run_fleet(mj_step1, mj_step2, memcpy, mj_check_pos, mj_check_vel, mj_fwd_vel
     counted = True  # the step before this block, if any, ended one and was counted there
     for j in range(n_block):
         # mj_step1 computes the kinematics only: qpos and qvel are the step's start still below
-        if positions_fixed:  # (mj_step1's sensors and energy: the fleet has none)
+        # Where the position stage ran once (``positions_fixed``), mj_step1's checks and its velocity
+        # stage (its sensors and energy: the fleet has none) — until MuJoCo resets the data for a bad
+        # state, which clears the position stage too: from then on, as in a fleet that pitches.
+        if positions_fixed and warnings[WARN_BADQPOS] + warnings[WARN_BADQVEL] + warnings[WARN_BADQACC] == 0:
             mj_check_pos(m_ptr, d_ptr)
             mj_check_vel(m_ptr, d_ptr)
+        if positions_fixed and warnings[WARN_BADQPOS] + warnings[WARN_BADQVEL] + warnings[WARN_BADQACC] == 0:
             mj_fwd_velocity(m_ptr, d_ptr)
         else:
             mj_step1(m_ptr, d_ptr)

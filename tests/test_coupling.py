@@ -203,6 +203,37 @@ def test_a_fleet_names_the_car_that_diverged_not_the_first(engine, bad_first):
         simulate(bad, Variant("bad", "ideal"), engine=engine)
 
 
+@pytest.mark.parametrize("bad", ["velocity", "acceleration"])
+def test_mujocos_reset_ends_a_run_alike_with_the_position_stage_run_once(bad, monkeypatch):
+    """The quarter car's steps skip its position stage (``vehicle.position_stage_constant``). MuJoCo
+    resets a bad state: after a bad acceleration it runs the whole forward pass again, but after a
+    bad position or velocity it leaves the position stage cleared (a zero mass matrix), so from then
+    on the steps run it. Either way the run ends as with mj_step1 at every step: at the same time,
+    with the same warnings and the same state (the body falls from its reset for the rest of the
+    log interval: a zero mass matrix would have held it still)."""
+    from suspension import engine
+
+    sky = 1e20 if bad == "acceleration" else 2e4  # a strut force past MuJoCo's bound at once
+    cfg = SimConfig(model="quarter_car", vehicle=VehicleParams(), controller=Skyhook(sky_damping_n_s_per_m=sky),
+                    road=RoadProfile([ISO8608(seed=1)], -10, 100, fade_in_m=0.0), speed_m_s=20.0, duration_s=1.0)
+    run = engine.FleetRun.run
+
+    def run_from_a_bad_velocity(self, road_z, road_v, step0, n_block):
+        if bad == "velocity" and step0 == 0:
+            self.fleet.data.qvel[0] = math.nan
+        return run(self, road_z, road_v, step0, n_block)
+
+    monkeypatch.setattr(engine.FleetRun, "run", run_from_a_bad_velocity)
+    messages = []
+    for fixed in (True, False):
+        monkeypatch.setattr(engine, "position_stage_constant", lambda model, fixed=fixed: fixed)
+        with pytest.raises(DivergenceError, match=f"MuJoCo: mjWARN_BADQ{bad[0].upper()}") as caught:
+            simulate(cfg, Variant("ideal", "ideal"))
+        messages.append(str(caught.value))
+    assert messages[0] == messages[1]
+    assert "body_z=0 m" not in messages[0]
+
+
 def test_the_step_knows_mujocos_warning_numbers():
     import mujoco
 
