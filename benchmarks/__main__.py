@@ -208,10 +208,12 @@ def main(argv: list[str] | None = None) -> int:
     ratios["dependency_floor_imports_s"] = floor_process["imports_s"]
     ratios["dependency_floor_numba_setup_s"] = floor_process["numba_setup_s"]
     # The most the 0.2 ms sweep could reach of MuJoCo's floor if everything of ours were free: MuJoCo's
-    # steps of its cars at the floor, after the process that only imports the dependencies and sets
-    # numba up (a whole command cannot pay less before its first step).
-    mujoco_s = 256 * sweep_s / ratios["mujoco_floor_car_s_per_wall_s_default_step"]
-    ratios["sweep_default_step_over_mujoco_floor_bound"] = mujoco_s / (mujoco_s + ratios["dependency_floor_s"])
+    # calls for its cars (as the step makes them: their position stage run once) on every core, after
+    # the process that only imports the dependencies and sets numba up (a whole command cannot pay
+    # less before its first step).
+    mujoco_s = 256 * sweep_s / ratios["mujoco_positions_fixed_car_s_per_wall_s_default_step"]
+    ratios["sweep_default_step_over_mujoco_floor_bound"] = (
+        256 * sweep_s / (mujoco_s + ratios["dependency_floor_s"]) / ratios["mujoco_floor_car_s_per_wall_s_default_step"])
     start = startup_s()
     payload = {"machine": {"platform": platform.platform(), "python": platform.python_version(),
                            "cpus": os.cpu_count()},
@@ -241,7 +243,7 @@ def main(argv: list[str] | None = None) -> int:
           f"body-accel RMS {ratios['hybrid_peer_rms_deviation'] * 100:+.3f} % vs ours")
     for n, us in ratios["batch_us_per_vehicle_step"].items():
         print(f"batch of {n:3d}: {us:6.2f} µs per vehicle-step")
-    print(f"batch 256 vs batch 1: {ratios['batch_256_cheaper_than_1']:.1f}× cheaper per vehicle-step (target ≥ 5×); "
+    print(f"batch 256 vs batch 1: {ratios['batch_256_cheaper_than_1']:.1f}× cheaper per vehicle-step; "
           f"vs a single run: {ratios['batch_256_cheaper_than_single_run']:.1f}×")
     print(f"batch 256 vs MuJoCo's own floor for 256 cars ({floor_256:.3f} µs/car-step): its steps "
           f"{stepping_256:.3f} µs/car-step, {ratios['batch_256_stepping_over_mujoco_floor_256']:.2f}× (target ≤ 1.3×); "
@@ -253,6 +255,10 @@ def main(argv: list[str] | None = None) -> int:
           f"apart): median {ratios['batch_256_stepping_over_mujoco_floor_256_paired']:.3f}× (rounds "
           f"{min(paired):.3f}–{max(paired):.3f}×; target ≤ 1.3×); its best rounds "
           f"{ratios['batch_256_stepping_over_mujoco_floor_256_paired_best']:.3f}×")
+    print(f"against MuJoCo's cost of the calls the batch makes for these cars (their position stage run once, "
+          f"{fixed_256:.3f} µs/car-step): {ratios['batch_256_stepping_over_mujoco_positions_fixed_256']:.2f}×, paired "
+          f"{ratios['batch_256_stepping_over_mujoco_positions_fixed_256_paired']:.3f}× (best rounds "
+          f"{ratios['batch_256_stepping_over_mujoco_positions_fixed_256_paired_best']:.3f}×): our arithmetic's share")
     print(f"sweep throughput_256, 1 ms multirate step: {ratios['sweep_car_s_per_wall_s_multirate']:.0f} car-s per "
           f"wall-s (target ≥ 1000); {ratios['sweep_multirate_all_workers_over_one']:.2f}× its rate on one worker")
     print(f"sweep throughput_256, 0.2 ms step: {ratios['sweep_car_s_per_wall_s_default_step']:.0f} car-s per wall-s, "
@@ -261,7 +267,9 @@ def main(argv: list[str] | None = None) -> int:
           f"{ratios['sweep_default_step_over_mujoco_floor_one_core_times_cores'] * 100:.0f} % of one core's floor "
           f"times {cpus} ({ratios['mujoco_floor_car_s_per_wall_s_default_step_one_core_times_cores']:.0f}); at most "
           f"{ratios['sweep_default_step_over_mujoco_floor_bound'] * 100:.0f} % with all of ours free, after the "
-          f"dependencies' import ({ratios['dependency_floor_s']:.2f} s)")
+          f"dependencies' import ({ratios['dependency_floor_s']:.2f} s); "
+          f"{ratios['sweep_default_step_over_mujoco_positions_fixed'] * 100:.0f} % of MuJoCo's rate for the calls the "
+          f"sweep makes ({ratios['mujoco_positions_fixed_car_s_per_wall_s_default_step']:.0f} on {cpus} cores)")
     print(f"sweep fixed cost (2 cases of 10 ms, whole command, our package byte-compiled): "
           f"{ratios['sweep_fixed_cost_s']:.2f} s (target ≤ 1 s); {ratios['sweep_fixed_cost_no_bytecode_s']:.2f} s "
           f"compiling our sources in the command (PYTHONDONTWRITEBYTECODE, a checkout); "
