@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 
 SOURCE = Path(__file__).resolve().parent.parent / "suspension" / "step.py"
-MUJOCO = [("            mj_check_pos(m_ptr, d_ptr)\n            mj_check_vel(m_ptr, d_ptr)\n"
-           "            mj_fwd_velocity(m_ptr, d_ptr)\n", "            pass\n"),
+MUJOCO = [("            mj_check_pos(m_ptr, d_ptr)\n            mj_check_vel(m_ptr, d_ptr)\n", "            pass\n"),
+          ("            mj_fwd_velocity(m_ptr, d_ptr)\n", "            pass\n"),
           ("            mj_step1(m_ptr, d_ptr)\n", "            pass\n"), ("        mj_step2(m_ptr, d_ptr)\n", "")]
 EHA = [("        step_ehas(ehas)\n", "")]
 # the struts' inputs written into the EHAs' lanes and their forces read back (the lanes' phases)
