@@ -101,9 +101,12 @@ def test_a_car_that_pitches_runs_its_position_stage_every_step(name):
 
 
 def test_fleet_compiled_equals_interpreted_bit_for_bit():
-    cfgs, variants = _mixed_fleet("half_car_speed_bump_20kmh", ["road.x_m=5", "duration_s=1.2", "log_hz=1000"])
+    """A mixed half-car fleet over a bump, every car's front strut into its end stop (the impact
+    sub-steps): the compiled run equals the interpreted one, metrics and every logged sample."""
+    cfgs, variants = _mixed_fleet("half_car_speed_bump_20kmh", ["road.x_m=2", "duration_s=0.6", "log_hz=1000"])
     fast = simulate_fleet(cfgs, variants, engine="compiled", full_log=True, keep_traces=True)
     slow = simulate_fleet(cfgs, variants, engine="python", full_log=True, keep_traces=True)
+    assert all(run.metrics["end_stop_time_fraction_front"] > 0.05 for run in fast)
     for a, b in zip(fast, slow):
         assert a.metrics == b.metrics
         assert a.signals.keys() == b.signals.keys()
