@@ -426,14 +426,16 @@ def sweep_fixed_cost_warm(duration: float) -> dict:
 
 def dependency_floor(duration: float) -> dict:
     """What any process of ours pays besides its own work: importing the core dependencies a sweep
-    needs (numpy, scipy.linalg, mujoco, numba, pydantic, pyyaml, pyarrow), numba's first call of
+    needs (numpy, scipy.linalg, mujoco, numba, pydantic's ``BaseModel``, pyyaml, pyarrow; pydantic
+    loads its models' machinery only when that is first asked for), numba's first call of
     a function from its on-disk cache (its one-time target set-up), and an exit like our command
     line's (objects frozen, so no final garbage collections), in a fresh process (the second of
     two, so the cache exists)."""
     import subprocess
 
-    code = ("import gc, time\nt0 = time.perf_counter()\n"
-            "import numpy, scipy.linalg, mujoco, pydantic, yaml, pyarrow.parquet, numba\n"
+    code = ("import gc, os, time\nt0 = time.perf_counter()\n"
+            "os.environ.setdefault('MUJOCO_GL', 'disable')  # as our command line sets it: no GLFW\n"
+            "import numpy, scipy.linalg, mujoco, yaml, pyarrow.parquet, numba\nfrom pydantic import BaseModel\n"
             "t1 = time.perf_counter()\n\n\n@numba.njit(cache=True)\ndef one_more(x):\n    return x + 1.0\n\n\n"
             "one_more(1.0)\nprint(t1 - t0, time.perf_counter() - t1)\n"
             "gc.freeze()  # the exit of our command line (suspension.__main__): no final collections\n")
