@@ -1,8 +1,8 @@
 """``python -m benchmarks [--duration S] [--peer-duration S] [--long] [--json PATH] [--rounds N] [--repeats N]``
 
 Measures, in one run on this machine, each case in a fresh process (so peak RSS is its own; the
-short cases ``--repeats`` times (3), keeping the median, and the cases of the ratios to MuJoCo's fleet floor
-``--rounds`` times in turn; and the batch of 256 against its floor once more, paired in one process):
+short cases ``--repeats`` times (3), keeping the median, and the cases of the ratios to MuJoCo's fleet floor,
+with the sweep's fixed cost and its dependency floor, ``--rounds`` times in turn; and the batch of 256 against its floor once more, paired in one process):
 floor (bare mj_step loop, mujoco.rollout, and MuJoCo's own cost for fleets of 1 and 256 cars), ours (coupled default scenario: quarter and half car,
 baseline and improved; and the improved EHA with a 1 ms multirate physics step), peer (solve_ivp
 LSODA/Radau on a smoothed ODE of the same system, and solve_ivp between the discrete drive's ticks),
@@ -19,6 +19,7 @@ import argparse
 import json
 import os
 import platform
+import statistics
 import subprocess
 import sys
 from pathlib import Path
@@ -82,8 +83,8 @@ def main(argv: list[str] | None = None) -> int:
     cases += [("fleet_floor_1", dp)]
     sweep_s = min(20.0, d)  # simulated seconds per case of the throughput sweep (its file says 20)
     cases += [("sweep_throughput_multirate", sweep_s), ("sweep_throughput_multirate_one_worker", sweep_s),
-              ("sweep_fixed_cost_no_bytecode", 0.01), ("sweep_fixed_cost", 0.01), ("sweep_fixed_cost_warm", 0.01),
-              ("dependency_floor", 0.0), ("batch_floor_paired_256", paired_seconds(dp))]
+              ("sweep_fixed_cost_no_bytecode", 0.01), ("sweep_fixed_cost_warm", 0.01),
+              ("batch_floor_paired_256", paired_seconds(dp))]
     if args.long:
         cases.append(("ours_quarter_improved", 3600.0))
         cases.append(("recording_quarter_improved", 600.0))  # memory of a streamed recording, flat in duration
@@ -93,7 +94,10 @@ def main(argv: list[str] | None = None) -> int:
     # minutes apart would carry that drift.
     paired = [("batch_256", batch_s[256]), ("fleet_floor_256", dp / 4), ("sweep_throughput_default_step", sweep_s),
               ("fleet_floor_256_all_cores", dp / 4), ("fleet_floor_256_positions_fixed", dp / 4),
-              ("fleet_floor_256_positions_fixed_all_cores", dp / 4)]
+              ("fleet_floor_256_positions_fixed_all_cores", dp / 4),
+              # the fixed cost beside the process that only imports the dependencies, each round
+              # seconds apart: their difference, our own share, is the VM's hour taken out
+              ("sweep_fixed_cost", 0.01), ("dependency_floor", 0.0)]
     results = []
 
     def keep_median(name: str, dur: float, runs: list[dict]) -> None:
@@ -207,6 +211,9 @@ def main(argv: list[str] | None = None) -> int:
     ratios["dependency_floor_s"] = floor_process["wall_s"]
     ratios["dependency_floor_imports_s"] = floor_process["imports_s"]
     ratios["dependency_floor_numba_setup_s"] = floor_process["numba_setup_s"]
+    ours_rounds = [f["wall_s"] - p["wall_s"] for f, p in zip(rounds["sweep_fixed_cost"], rounds["dependency_floor"])]
+    ratios["sweep_fixed_cost_beyond_dependencies_s_rounds"] = ours_rounds
+    ratios["sweep_fixed_cost_beyond_dependencies_s"] = statistics.median(ours_rounds)
     # The most the 0.2 ms sweep could reach of MuJoCo's floor if everything of ours were free: MuJoCo's
     # calls for its cars (as the step makes them: their position stage run once) on every core, after
     # the process that only imports the dependencies and sets numba up (a whole command cannot pay
@@ -274,7 +281,10 @@ def main(argv: list[str] | None = None) -> int:
           f"{ratios['sweep_fixed_cost_s']:.2f} s (target ≤ 1 s); {ratios['sweep_fixed_cost_no_bytecode_s']:.2f} s "
           f"compiling our sources in the command (PYTHONDONTWRITEBYTECODE, a checkout); "
           f"of which a process that only imports the dependencies and sets numba up: {ratios['dependency_floor_s']:.2f} s "
-          f"(imports {ratios['dependency_floor_imports_s']:.2f} s, numba {ratios['dependency_floor_numba_setup_s']:.2f} s)")
+          f"(imports {ratios['dependency_floor_imports_s']:.2f} s, numba {ratios['dependency_floor_numba_setup_s']:.2f} s); "
+          f"the command beyond that process, round by round: median "
+          f"{ratios['sweep_fixed_cost_beyond_dependencies_s']:.2f} s (rounds "
+          f"{min(ours_rounds):.2f}–{max(ours_rounds):.2f} s)")
     print(f"sweep fixed cost in a warm process (sweep.run_sweep, second sweep): {ratios['sweep_fixed_cost_warm_s']:.3f} s")
     print(f"start-up, `suspension run` of 1 s: {start:.2f} s wall (target < 2 s)")
     print(f"wrote {args.json}")

@@ -40,6 +40,7 @@ def test_benchmark_command_writes_every_figure(tmp_path):
                 "batch_256_stepping_over_mujoco_floor_256", "batch_256_stepping_cheaper_than_single_run", "sweep_car_s_per_wall_s_multirate",
                 "sweep_car_s_per_wall_s_default_step", "sweep_default_step_over_mujoco_floor", "sweep_fixed_cost_s",
                 "sweep_fixed_cost_no_bytecode_s", "sweep_fixed_cost_warm_s", "dependency_floor_s",
+                "sweep_fixed_cost_beyond_dependencies_s",
                 "dependency_floor_imports_s", "dependency_floor_numba_setup_s",
                 "mujoco_floor_car_s_per_wall_s_default_step_one_core_times_cores",
                 "sweep_default_step_over_mujoco_floor_one_core_times_cores", "sweep_multirate_all_workers_over_one",
@@ -50,6 +51,7 @@ def test_benchmark_command_writes_every_figure(tmp_path):
                 "batch_256_stepping_over_mujoco_positions_fixed_256_paired_best",
                 "mujoco_positions_fixed_car_s_per_wall_s_default_step", "sweep_default_step_over_mujoco_positions_fixed"):
         assert isinstance(ratios[key], float)
+    assert len(ratios["sweep_fixed_cost_beyond_dependencies_s_rounds"]) == 1  # a round each, as --rounds says
     paired = next(c for c in data["cases"] if c["case"] == "batch_floor_paired_256")
     # (at this test's 40 ms rounds the set-up's jitter swamps the steps: a ratio may even be negative)
     for key in ("ratio_rounds", "ratio_rounds_positions_fixed"):
