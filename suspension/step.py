@@ -931,6 +931,13 @@ def log_sample(qpos, qvel, car, cs, ehas, road_z, j, log, i, full_log):
 
 
 @jit
+def position_stage_kept(positions_fixed, warnings):
+    """Whether the fleet's position stage, run once (``positions_fixed``), still holds: MuJoCo's
+    reset of the data for a bad position, velocity or acceleration clears it, for good."""
+    return positions_fixed and warnings[WARN_BADQPOS] + warnings[WARN_BADQVEL] + warnings[WARN_BADQACC] == 0
+
+
+@jit
 def warning_is_cars(w, index, car):
     """Whether MuJoCo's fleet warning ``w`` concerns this car: a bad position, velocity or
     acceleration names the first bad element (``index``: a qpos or dof index of the fleet), which
@@ -992,10 +999,10 @@ def run_fleet(mj_step1, mj_step2, memcpy, mj_check_pos, mj_check_vel, mj_fwd_vel
         # Where the position stage ran once (``positions_fixed``), mj_step1's checks and its velocity
         # stage (its sensors and energy: the fleet has none) — until MuJoCo resets the data for a bad
         # state, which clears the position stage too: from then on, as in a fleet that pitches.
-        if positions_fixed and warnings[WARN_BADQPOS] + warnings[WARN_BADQVEL] + warnings[WARN_BADQACC] == 0:
+        if position_stage_kept(positions_fixed, warnings):
             mj_check_pos(m_ptr, d_ptr)
             mj_check_vel(m_ptr, d_ptr)
-        if positions_fixed and warnings[WARN_BADQPOS] + warnings[WARN_BADQVEL] + warnings[WARN_BADQACC] == 0:
+        if position_stage_kept(positions_fixed, warnings):  # again: the checks may have just reset the data
             mj_fwd_velocity(m_ptr, d_ptr)
         else:
             mj_step1(m_ptr, d_ptr)
