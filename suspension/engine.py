@@ -15,8 +15,8 @@ import glob
 import importlib.util
 import os
 import weakref
-from typing import NamedTuple
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
