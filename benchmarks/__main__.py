@@ -2,7 +2,7 @@
 
 Measures, in one run on this machine, each case in a fresh process (so peak RSS is its own; the
 short cases ``--repeats`` times (3), keeping the median, and the cases of the ratios to MuJoCo's fleet floor,
-with the sweep's fixed cost and its dependency floor, ``--rounds`` times in turn; and the batch of 256 against its floor once more, paired in one process):
+with the sweep's fixed cost and its dependency floor and the recording beside its unrecorded twin, ``--rounds`` times in turn; and the batch of 256 against its floor once more, paired in one process):
 floor (bare mj_step loop, mujoco.rollout, and MuJoCo's own cost for fleets of 1 and 256 cars), ours (coupled default scenario: quarter and half car,
 baseline and improved; and the improved EHA with a 1 ms multirate physics step), peer (solve_ivp
 LSODA/Radau on a smoothed ODE of the same system, and solve_ivp between the discrete drive's ticks),
@@ -75,7 +75,6 @@ def main(argv: list[str] | None = None) -> int:
              ("ours_quarter_baseline", d), ("ours_quarter_improved", d), ("ours_half_baseline", d), ("ours_half_improved", d),
              ("ours_full_improved", d), ("ours_multirate_quarter_improved", d), ("ours_multirate_half_improved", d),
              ("ours_python_quarter_improved", d), ("ours_python_half_improved", d),
-             ("recording_quarter_improved", d), ("command_run", d), ("command_run_rrd", d),
              ("ours_quarter_improved", dp), ("ours_multirate_quarter_improved", dp),
              ("hybrid_peer_improved", dp)]
     cases += [(f"peer_{m}_{r}_improved", dp) for m in ("lsoda", "radau") for r in PEER_RTOLS]
@@ -97,7 +96,11 @@ def main(argv: list[str] | None = None) -> int:
               ("fleet_floor_256_positions_fixed_all_cores", dp / 4),
               # the fixed cost beside the process that only imports the dependencies, each round
               # seconds apart: their difference, our own share, is the VM's hour taken out
-              ("sweep_fixed_cost", 0.01), ("dependency_floor", 0.0)]
+              ("sweep_fixed_cost", 0.01), ("dependency_floor", 0.0),
+              # the recording beside the same run unrecorded, and the command with --rrd beside it
+              # without: minutes apart, a slow hour once gave the recording a negative overhead
+              ("recording_quarter_improved", d), ("ours_quarter_improved_unrecorded", d),
+              ("command_run_rrd", d), ("command_run", d)]
     results = []
 
     def keep_median(name: str, dur: float, runs: list[dict]) -> None:
@@ -140,8 +143,6 @@ def main(argv: list[str] | None = None) -> int:
         "python_loop_over_floor": by[("ours_python_quarter_improved", d)]["wall_s"] / floor["wall_s"],
         "python_loop_over_compiled": by[("ours_python_quarter_improved", d)]["wall_s"] / ours_q["wall_s"],
         "ours_baseline_over_floor": by[("ours_quarter_baseline", d)]["wall_s"] / floor["wall_s"],
-        "recording_overhead": by[("recording_quarter_improved", d)]["wall_s"] / ours_q["wall_s"] - 1,
-        "recording_overhead_command": by[("command_run_rrd", d)]["wall_s"] / by[("command_run", d)]["wall_s"] - 1,
         "peer_over_ours": {r["case"]: r["wall_s"] / ours_p["wall_s"] for r in peers},
         "hybrid_peer_over_ours": by[("hybrid_peer_improved", dp)]["wall_s"] / ours_p["wall_s"],
         "peer_rms_deviation": {r["case"]: r["body_accel_rms"] / ours_p["body_accel_rms"] - 1 for r in peers},
@@ -214,6 +215,11 @@ def main(argv: list[str] | None = None) -> int:
     ours_rounds = [f["wall_s"] - p["wall_s"] for f, p in zip(rounds["sweep_fixed_cost"], rounds["dependency_floor"])]
     ratios["sweep_fixed_cost_beyond_dependencies_s_rounds"] = ours_rounds
     ratios["sweep_fixed_cost_beyond_dependencies_s"] = statistics.median(ours_rounds)
+    # each round's recorded wall over its unrecorded one, seconds apart; the median of the rounds
+    for key, (recorded, bare) in {"recording_overhead": ("recording_quarter_improved", "ours_quarter_improved_unrecorded"),
+                                  "recording_overhead_command": ("command_run_rrd", "command_run")}.items():
+        ratios[f"{key}_rounds"] = [r["wall_s"] / b["wall_s"] - 1 for r, b in zip(rounds[recorded], rounds[bare])]
+        ratios[key] = statistics.median(ratios[f"{key}_rounds"])
     # The most the 0.2 ms sweep could reach of MuJoCo's floor if everything of ours were free: MuJoCo's
     # calls for its cars (as the step makes them: their position stage run once) on every core, after
     # the process that only imports the dependencies and sets numba up (a whole command cannot pay
@@ -237,7 +243,11 @@ def main(argv: list[str] | None = None) -> int:
     print(f"full car / half car:           {ratios['full_over_half_per_sim_s']:.2f}× per simulated second "
           f"(improved EHA; target ≤ 2.5×)")
     print(f"recording overhead:            {ratios['recording_overhead'] * 100:.0f} % of the run, "
-          f"{ratios['recording_overhead_command'] * 100:.0f} % of the whole `suspension run` command (target ≤ 25 %)")
+          f"{ratios['recording_overhead_command'] * 100:.0f} % of the whole `suspension run` command (target ≤ 25 %; "
+          f"medians of {len(ratios['recording_overhead_rounds'])} rounds, each beside its unrecorded twin: "
+          f"{min(ratios['recording_overhead_rounds']) * 100:.0f}…{max(ratios['recording_overhead_rounds']) * 100:.0f} % "
+          f"and {min(ratios['recording_overhead_command_rounds']) * 100:.0f}…"
+          f"{max(ratios['recording_overhead_command_rounds']) * 100:.0f} %)")
     for case, ratio in ratios["peer_over_ours"].items():
         print(f"{case:32s} {ratio:6.2f}× our time, body-accel RMS {ratios['peer_rms_deviation'][case] * 100:+.2f} % vs ours")
     print(f"loosest peer within 1 % of the tight reference: {ratios['loosest_peer_within_1pct']}, "

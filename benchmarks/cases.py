@@ -480,6 +480,8 @@ CASES = {
     "ours_python_quarter_improved": lambda d: ours("quarter_car", "improved", d, engine="python"),
     "ours_python_half_improved": lambda d: ours("half_car", "improved", d, engine="python"),
     "recording_quarter_improved": lambda d: ours("quarter_car", "improved", d, record=True),
+    # the recording's twin in the benchmark's rounds (the same run as ``ours_quarter_improved``)
+    "ours_quarter_improved_unrecorded": lambda d: ours("quarter_car", "improved", d),
     "command_run": lambda d: command_run(d, record=False),
     "command_run_rrd": lambda d: command_run(d, record=True),
     "hybrid_peer_improved": lambda d: hybrid_peer("improved", d),

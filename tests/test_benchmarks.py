@@ -20,7 +20,7 @@ def test_benchmark_command_writes_every_figure(tmp_path):
     for expected in ("floor_python", "floor_rollout", "floor_compiled", "ours_quarter_baseline", "ours_quarter_improved",
                      "ours_half_baseline", "ours_half_improved", "ours_full_improved", "ours_python_quarter_improved",
                      "ours_multirate_quarter_improved", "ours_multirate_half_improved",
-                     "recording_quarter_improved", "command_run", "command_run_rrd", "hybrid_peer_improved",
+                     "recording_quarter_improved", "ours_quarter_improved_unrecorded", "command_run", "command_run_rrd", "hybrid_peer_improved",
                      "peer_lsoda_1e-03_improved", "peer_radau_1e-06_improved", "batch_1", "batch_16", "batch_256",
                      "fleet_floor_1", "fleet_floor_256", "fleet_floor_256_all_cores", "fleet_floor_256_positions_fixed",
                      "fleet_floor_256_positions_fixed_all_cores", "sweep_throughput_multirate",
@@ -51,7 +51,9 @@ def test_benchmark_command_writes_every_figure(tmp_path):
                 "batch_256_stepping_over_mujoco_positions_fixed_256_paired_best",
                 "mujoco_positions_fixed_car_s_per_wall_s_default_step", "sweep_default_step_over_mujoco_positions_fixed"):
         assert isinstance(ratios[key], float)
-    assert len(ratios["sweep_fixed_cost_beyond_dependencies_s_rounds"]) == 1  # a round each, as --rounds says
+    for key in ("sweep_fixed_cost_beyond_dependencies_s", "recording_overhead", "recording_overhead_command"):
+        assert len(ratios[f"{key}_rounds"]) == 1  # a round each, as --rounds says
+        assert ratios[key] == ratios[f"{key}_rounds"][0]  # the median of the rounds
     paired = next(c for c in data["cases"] if c["case"] == "batch_floor_paired_256")
     # (at this test's 40 ms rounds the set-up's jitter swamps the steps: a ratio may even be negative)
     for key in ("ratio_rounds", "ratio_rounds_positions_fixed"):
