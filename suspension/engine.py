@@ -151,13 +151,25 @@ def _delete_data(lib, pointers: list[int]) -> None:
 
 
 @functools.lru_cache(maxsize=1)
+def jit_step():
+    """``step`` compiled by numba's JIT (numba imported now)."""
+    from . import step
+
+    return step
+
+
+@functools.lru_cache(maxsize=1)
 def compiled():
-    """``step`` compiled by numba, or None without numba or a loadable libmujoco."""
-    try:
-        from . import step
-    except ImportError:
+    """``step`` compiled by numba, its entry points linked as machine code without importing numba
+    (``machine_code.MachineCode``), or through numba's JIT alone where ``SUSPENSION_MACHINE_CODE=0``;
+    None without numba or a loadable libmujoco."""
+    if importlib.util.find_spec("numba") is None or c_calls() is None:
         return None
-    return step if c_calls() is not None else None
+    if os.environ.get("SUSPENSION_MACHINE_CODE", "1") == "0":
+        return jit_step()
+    from .machine_code import MachineCode
+
+    return MachineCode(jit_step)
 
 
 def fastest():

@@ -180,14 +180,17 @@ class _Channel:
         self.window = max(1, int(round(window_s * fs_hz)))
         self.tail = np.zeros(self.window - 1)  # the last aw² values, for the windows that span blocks
         self.stats = np.zeros(1, records.COMFORT)
+        self.running = np.empty(0)  # scratch for the MTVV's running sums (``comfort_block``)
 
     def update(self, a: np.ndarray) -> None:
         from . import engine
 
         a = np.ascontiguousarray(a, float)
         self.last_weighted = np.empty_like(a)
+        if self.running.shape[0] < self.window + a.shape[0]:
+            self.running = np.empty(self.window + a.shape[0])
         engine.fastest().comfort_block(self.sos, self.zi, a, self.last_weighted, self.tail, self.window,
-                                       self.stats[0])
+                                       self.stats[0], self.running)
 
     def finish(self, prefix: str, w: str) -> dict[str, float]:
         st = self.stats[0]
@@ -225,7 +228,7 @@ class ComfortBank:
         self.state = np.zeros((n, most, 2))
         self.tail = np.zeros((n, window - 1))
         self.stats = np.zeros(n, records.COMFORT)
-        self.aw = np.zeros(0)
+        self.aw = self.running = np.zeros(0)
         for c, (_, _, channel) in enumerate(channels):
             k = self.sections[c]
             self.sos[c, :k] = channel.sos
@@ -237,9 +240,9 @@ class ComfortBank:
         from . import engine
 
         if self.aw.shape[0] < m:
-            self.aw = np.zeros(m)
+            self.aw, self.running = np.zeros(m), np.zeros(self.window + m)
         engine.fastest().comfort_channels(self.sos, self.sections, self.state, log, self.car, self.row, start, m,
-                                          self.aw, self.tail, self.window, self.stats)
+                                          self.aw, self.tail, self.window, self.stats, self.running)
 
 
 @dataclass

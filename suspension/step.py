@@ -120,13 +120,15 @@ def biquad_cascade(sos, x, state, y):
 
 
 @jit
-def comfort_block(sos, state, a, aw, tail, window, stats):
+def comfort_block(sos, state, a, aw, tail, window, stats, running):
     """One block ``a`` (m/s² or rad/s²) of a comfort channel (``metrics._Channel``): ``aw`` = a
     through the ISO 2631-1 weighting (``biquad_cascade``, ``state`` carried), and into ``stats`` (a
     ``records.COMFORT`` record): the sums of a², aw² and aw⁴, the peaks of |a| and |aw|, and the peak
     of the mean of aw² over ``window`` consecutive samples (the MTVV's), the first windows reaching
     back into ``tail``: the last ``window`` − 1 values of aw² before this block, oldest first, of which
-    ``stats["n_tail"]`` are filled (fewer at the start of a run). One pass over the block."""
+    ``stats["n_tail"]`` are filled (fewer at the start of a run). One pass over the block.
+    ``running``: scratch, at least ``window`` + the block long (the caller's: nothing is allocated
+    here, so the compiled code needs no allocator, ``machine_code``)."""
     biquad_cascade(sos, a, state, aw)
     n = a.shape[0]
     sum_sq = sum_w_sq = sum_w4 = 0.0
@@ -144,40 +146,39 @@ def comfort_block(sos, state, a, aw, tail, window, stats):
     stats["sum_w_sq"] += sum_w_sq
     stats["sum_w4"] += sum_w4
     stats["peak"], stats["peak_w"] = peak, peak_w
-    # The squares of the tail and this block in a row, their running sum (as np.cumsum gives it), and
-    # each window's sum as the difference of two running sums.
+    # The squares of the tail and this block in a row (tail, then aw²), their running sum (as np.cumsum
+    # gives it), and each window's sum as the difference of two running sums.
     n_tail = stats["n_tail"]
     total = n_tail + n
-    joined = np.empty(total)
-    for i in range(n_tail):
-        joined[i] = tail[i]
-    for i in range(n):
-        joined[n_tail + i] = aw[i] * aw[i]
     if total >= window:
-        running = np.empty(total + 1)
         running[0] = 0.0
-        for i in range(total):
-            running[i + 1] = running[i] + joined[i]
+        for i in range(n_tail):
+            running[i + 1] = running[i] + tail[i]
+        for i in range(n):
+            running[n_tail + i + 1] = running[n_tail + i] + aw[i] * aw[i]
         best = running[window] - running[0]
         for i in range(1, total - window + 1):
             best = max(best, running[i + window] - running[i])
         stats["mtvv_sq"] = max(stats["mtvv_sq"], best / window)
+    # The new tail: the last ``kept`` of the row. Its entries from the old tail move towards the
+    # front, each read before it is overwritten (index total − kept + i ≥ i).
     kept = min(total, window - 1)
     for i in range(kept):
-        tail[i] = joined[total - kept + i]
+        j = total - kept + i
+        tail[i] = tail[j] if j < n_tail else aw[j - n_tail] * aw[j - n_tail]
     stats["n_tail"] = kept
 
 
 @jit
-def comfort_channels(sos, sections, state, log, car, row, start, m, aw, tail, window, stats):
+def comfort_channels(sos, sections, state, log, car, row, start, m, aw, tail, window, stats, running):
     """``comfort_block`` for many channels in one call (a fleet's, ``metrics.ComfortBank``): channel c
     takes samples ``start`` … ``start + m`` of row ``row[c]`` of car ``car[c]``'s log (car × row ×
     sample), through the first ``sections[c]`` sections of ``sos[c]`` with ``state[c]``, into its
-    ``tail[c]`` and ``stats[c]``. ``aw``: scratch for the weighted block (at least m long)."""
+    ``tail[c]`` and ``stats[c]``. ``aw``, ``running``: scratch, at least m and window + m long."""
     for c in range(sos.shape[0]):
         k = sections[c]
         comfort_block(sos[c, :k], state[c, :k], log[car[c], row[c], start:start + m], aw[:m], tail[c], window,
-                      stats[c])
+                      stats[c], running)
 
 
 # -- the drive (eha.drive.CascadeDrive derives the gains) -----------------------------------------
