@@ -211,7 +211,7 @@ def main(argv: list[str] | None = None) -> int:
     floor_process = by[("dependency_floor", 0.0)]
     ratios["dependency_floor_s"] = floor_process["wall_s"]
     ratios["dependency_floor_imports_s"] = floor_process["imports_s"]
-    ratios["dependency_floor_numba_setup_s"] = floor_process["numba_setup_s"]
+    ratios["dependency_floor_llvmlite_setup_s"] = floor_process["llvmlite_setup_s"]
     ours_rounds = [f["wall_s"] - p["wall_s"] for f, p in zip(rounds["sweep_fixed_cost"], rounds["dependency_floor"])]
     ratios["sweep_fixed_cost_beyond_dependencies_s_rounds"] = ours_rounds
     ratios["sweep_fixed_cost_beyond_dependencies_s"] = statistics.median(ours_rounds)
@@ -222,7 +222,7 @@ def main(argv: list[str] | None = None) -> int:
         ratios[key] = statistics.median(ratios[f"{key}_rounds"])
     # The most the 0.2 ms sweep could reach of MuJoCo's floor if everything of ours were free: MuJoCo's
     # calls for its cars (as the step makes them: their position stage run once) on every core, after
-    # the process that only imports the dependencies and sets numba up (a whole command cannot pay
+    # the process that only imports the dependencies and sets llvmlite up (a whole command cannot pay
     # less before its first step).
     mujoco_s = 256 * sweep_s / ratios["mujoco_positions_fixed_car_s_per_wall_s_default_step"]
     ratios["sweep_default_step_over_mujoco_floor_bound"] = (
@@ -290,8 +290,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"sweep fixed cost (2 cases of 10 ms, whole command, our package byte-compiled): "
           f"{ratios['sweep_fixed_cost_s']:.2f} s (target ≤ 1 s); {ratios['sweep_fixed_cost_no_bytecode_s']:.2f} s "
           f"compiling our sources in the command (PYTHONDONTWRITEBYTECODE, a checkout); "
-          f"of which a process that only imports the dependencies and sets numba up: {ratios['dependency_floor_s']:.2f} s "
-          f"(imports {ratios['dependency_floor_imports_s']:.2f} s, numba {ratios['dependency_floor_numba_setup_s']:.2f} s); "
+          f"of which a process that only imports the dependencies and sets llvmlite up: {ratios['dependency_floor_s']:.2f} s "
+          f"(imports {ratios['dependency_floor_imports_s']:.2f} s, llvmlite {ratios['dependency_floor_llvmlite_setup_s']:.2f} s); "
           f"the command beyond that process, round by round: median "
           f"{ratios['sweep_fixed_cost_beyond_dependencies_s']:.2f} s (rounds "
           f"{min(ours_rounds):.2f}–{max(ours_rounds):.2f} s)")

@@ -146,7 +146,7 @@ def ours(model: str, variant: str, duration: float, record: bool = False, engine
     ``physics_dt`` (s) replaces the scenario's MuJoCo step (the multirate cases).
 
     ``setup_s`` covers loading the scenario and, for the compiled loop, a 10 ms warm-up run that
-    imports numba and loads the compiled code from its cache (``warmup_s``); ``wall_s`` is the run.
+    links the compiled step's machine code (or imports numba and loads its cached code) (``warmup_s``); ``wall_s`` is the run.
     With ``record``, the recording's child starts before the set-up, as ``suspension run --rrd``
     starts it before its own."""
     t_start = time.perf_counter()
@@ -225,7 +225,7 @@ def _batch_variants(n: int) -> list:
 
 class _Batch:
     """The batch cases' fleet of ``_batch_variants(n)`` on the default road for ``duration``, and the
-    same batch of ``SETUP_PROBE_S``, after a warm-up (one car, one log interval: numba's import and
+    same batch of ``SETUP_PROBE_S``, after a warm-up (one car, one log interval: linking the machine code, or numba's import and its
     cached code, which the ``ours`` cases leave out too; its wall is ``warmup_s``)."""
 
     def __init__(self, n: int, duration: float) -> None:
@@ -426,28 +426,29 @@ def sweep_fixed_cost_warm(duration: float) -> dict:
 
 def dependency_floor(duration: float) -> dict:
     """What any process of ours pays besides its own work: importing the core dependencies a sweep
-    needs (numpy, scipy.linalg, mujoco, numba, pydantic's ``BaseModel``, pyyaml, pyarrow; pydantic
-    loads its models' machinery only when that is first asked for), numba's first call of
-    a function from its on-disk cache (its one-time target set-up), and an exit like our command
-    line's (objects frozen, so no final garbage collections), in a fresh process (the second of
-    two, so the cache exists)."""
+    needs (numpy, scipy.linalg, mujoco, pydantic's ``BaseModel``, pyyaml, pyarrow; pydantic loads its
+    models' machinery only when that is first asked for), and llvmlite's native target (its set-up
+    before it links the step's machine code, ``suspension.machine_code``), and an exit like our
+    command line's (objects frozen, so no final garbage collections), in a fresh process. numba is
+    not among them: a process that has the step's object files never imports it."""
     import subprocess
 
     code = ("import gc, os, time\nt0 = time.perf_counter()\n"
             "os.environ.setdefault('MUJOCO_GL', 'disable')  # as our command line sets it: no GLFW\n"
-            "import numpy, scipy.linalg, mujoco, yaml, pyarrow.parquet, numba\nfrom pydantic import BaseModel\n"
-            "t1 = time.perf_counter()\n\n\n@numba.njit(cache=True)\ndef one_more(x):\n    return x + 1.0\n\n\n"
-            "one_more(1.0)\nprint(t1 - t0, time.perf_counter() - t1)\n"
+            "import numpy, scipy.linalg, mujoco, yaml, pyarrow.parquet\nfrom pydantic import BaseModel\n"
+            "t1 = time.perf_counter()\nimport llvmlite.binding as llvm\n"
+            "llvm.initialize_native_target()\nllvm.initialize_native_asmprinter()\nllvm.create_lljit_compiler()\n"
+            "print(t1 - t0, time.perf_counter() - t1)\n"
             "gc.freeze()  # the exit of our command line (suspension.__main__): no final collections\n")
     with tempfile.TemporaryDirectory() as d:
         script = Path(d) / "floor.py"
         script.write_text(code)
-        subprocess.run([sys.executable, str(script)], check=True, capture_output=True)  # fills the cache
+        subprocess.run([sys.executable, str(script)], check=True, capture_output=True)  # the files cached
         t0 = time.perf_counter()
         out = subprocess.run([sys.executable, str(script)], check=True, capture_output=True, text=True)
         wall = time.perf_counter() - t0
-    imports, numba_setup = map(float, out.stdout.split())
-    return {"wall_s": wall, "sim_s": 0.0, "imports_s": imports, "numba_setup_s": numba_setup}
+    imports, llvmlite_setup = map(float, out.stdout.split())
+    return {"wall_s": wall, "sim_s": 0.0, "imports_s": imports, "llvmlite_setup_s": llvmlite_setup}
 
 
 CASES = {

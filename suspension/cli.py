@@ -188,7 +188,7 @@ def _run_variants(args: argparse.Namespace, names: list[str] | None) -> int:
     if not args.rrd:
         return _load_and_run(args, names, None)
     # The recording's child imports Rerun and warms it up (~0.7 s, on the other core). Started
-    # before this process's own imports, the scenario and numba's set-up, it is nearly ready when
+    # before this process's own imports, the scenario and the compiled step's load, it is nearly ready when
     # the run's first block comes, and holds up the end of a short run far less (docs/performance.md,
     # the recording target).
     from .recording import RecordingWriter

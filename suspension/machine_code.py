@@ -251,6 +251,10 @@ class MachineCode:
             raise AttributeError(name)
         return getattr(self._jit_step(), name)
 
+    def linked(self) -> list[tuple[str, tuple[str, ...]]]:
+        """The (entry, argument types) whose machine code this process has linked."""
+        return [key for key, function in self._functions.items() if function is not None]
+
     def _entry(self, name: str):
         def call(*args):
             try:
@@ -286,7 +290,8 @@ class MachineCode:
                 if self._linker is None:
                     self._linker = _Linker()
                 function = self._linker.link(image, symbol.decode(), f"{name}-{digest}")
-            except (NotLinkable, OSError) as exc:
-                print(f"suspension: step.{name} runs through numba's JIT here ({exc})", file=sys.stderr)
+            except Exception as exc:  # noqa: BLE001 — whatever stops the build or the link, the JIT runs it, and says so
+                reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+                print(f"suspension: step.{name} runs through numba's JIT here ({reason})", file=sys.stderr)
             self._functions[key] = function
             return function

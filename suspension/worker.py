@@ -1,10 +1,11 @@
 """Warm Dask workers for sweeps: ``dask worker SCHEDULER --preload suspension.worker``.
 
-A worker's first batch would otherwise pay for importing numba, MuJoCo and the rest, numba's
-one-time set-up, and loading the compiled step from its on-disk cache — about a second, once per
-worker process. With this preload the worker does all of it as it starts, before it takes a task:
-a 10 ms run of the default scenario's baseline EHA car, whose compiled functions are the ones every
-model and variant uses. ``LocalCluster(preload=["suspension.worker"])`` does the same.
+A worker's first batch would otherwise pay for importing MuJoCo and the rest and linking the
+compiled step's machine code (``machine_code``; on a machine that has not built it yet, numba's
+import and compile too), once per worker process. With this preload the worker does all of it as
+it starts, before it takes a task: a 10 ms run of the default scenario's baseline EHA car (another
+model's step links in milliseconds at its first batch). ``LocalCluster(preload=["suspension.worker"])``
+does the same.
 """
 
 from __future__ import annotations

@@ -41,7 +41,7 @@ def test_benchmark_command_writes_every_figure(tmp_path):
                 "sweep_car_s_per_wall_s_default_step", "sweep_default_step_over_mujoco_floor", "sweep_fixed_cost_s",
                 "sweep_fixed_cost_no_bytecode_s", "sweep_fixed_cost_warm_s", "dependency_floor_s",
                 "sweep_fixed_cost_beyond_dependencies_s",
-                "dependency_floor_imports_s", "dependency_floor_numba_setup_s",
+                "dependency_floor_imports_s", "dependency_floor_llvmlite_setup_s",
                 "mujoco_floor_car_s_per_wall_s_default_step_one_core_times_cores",
                 "sweep_default_step_over_mujoco_floor_one_core_times_cores", "sweep_multirate_all_workers_over_one",
                 "sweep_default_step_over_mujoco_floor_bound", "batch_256_stepping_over_mujoco_floor_256_paired",

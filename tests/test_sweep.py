@@ -430,10 +430,12 @@ def test_a_preloaded_dask_worker_is_warm_before_its_first_task(tmp_path):
     from dask.distributed import Client, LocalCluster
 
     def loaded() -> list[str]:
-        import sys
+        from suspension import engine
 
-        step = sys.modules.get("suspension.step")
-        return [] if step is None else [str(s) for s in step.run_fleet.signatures]
+        code = engine.compiled()  # the process's one (cached): what the preload linked, if it ran
+        if hasattr(code, "linked"):  # machine code: the run_fleet specializations linked
+            return [str(types) for name, types in code.linked() if name == "run_fleet"]
+        return [str(s) for s in code.run_fleet.signatures]  # numba's JIT alone (SUSPENSION_MACHINE_CODE=0)
 
     sweep = _sweep_file(tmp_path, AXES)
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None,
