@@ -36,8 +36,8 @@ ENTRIES = ("run_fleet", "comfort_channels", "comfort_block", "biquad_cascade", "
 LIBM = ("exp", "expm1", "log", "log1p", "log2", "log10", "pow", "sin", "cos", "tan", "asin", "acos", "atan",
         "atan2", "sinh", "cosh", "tanh", "asinh", "acosh", "atanh", "hypot", "fmod", "cbrt", "exp2", "erf", "erfc",
         "lgamma", "tgamma", "round", "trunc", "floor", "ceil", "nextafter")
-# Python's C API that a numba cfunc's error path names (an exception in the entry, which the step
-# never raises: it is reported as unraisable and the call returns).
+# Python's C API that a numba cfunc's error path names (an exception in the entry; reached only
+# through ``numba_gil_ensure``, below, so never in fact).
 PYTHON_FUNCTIONS = ("PyErr_Clear", "PyErr_SetNone", "PyErr_SetString", "PyErr_WriteUnraisable",
                     "PyUnicode_FromString", "Py_DecRef")
 PYTHON_DATA = ("PyExc_StopIteration", "PyExc_SystemError", "PyExc_RuntimeError")
