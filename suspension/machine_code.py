@@ -24,6 +24,7 @@ import ctypes.util
 import functools
 import hashlib
 import importlib.util
+import json
 import os
 import sys
 import threading
@@ -33,20 +34,16 @@ import numpy as np
 
 ENTRIES = ("run_fleet", "comfort_channels", "comfort_block", "biquad_cascade", "bench_run")
 # The C math library's functions that compiled code may call (LLVM lowers its intrinsics to them).
-LIBM = ("exp", "expm1", "log", "log1p", "log2", "log10", "pow", "sin", "cos", "tan", "asin", "acos", "atan",
+LIBM = ("sqrt", "exp", "expm1", "log", "log1p", "log2", "log10", "pow", "sin", "cos", "tan", "asin", "acos", "atan",
         "atan2", "sinh", "cosh", "tanh", "asinh", "acosh", "atanh", "hypot", "fmod", "cbrt", "exp2", "erf", "erfc",
         "lgamma", "tgamma", "round", "trunc", "floor", "ceil", "nextafter")
-# Python's C API that a numba cfunc's error path names (an exception in the entry; reached only
-# through ``numba_gil_ensure``, below, so never in fact).
-PYTHON_FUNCTIONS = ("PyErr_Clear", "PyErr_SetNone", "PyErr_SetString", "PyErr_WriteUnraisable",
-                    "PyUnicode_FromString", "Py_DecRef")
-PYTHON_DATA = ("PyExc_StopIteration", "PyExc_SystemError", "PyExc_RuntimeError")
 # numba's helpers for the same error path and for freeing arrays that own memory (views of the
 # caller's arrays own none). The step raises no exception and allocates nothing, so none is reached;
 # if one were, the process stops with a message (``_unreachable``) rather than go on.
 UNREACHABLE = ("numba_gil_ensure", "numba_gil_release", "NRT_MemInfo_call_dtor", "NRT_Free", "numba_unpickle",
                "numba_do_raise", "numba_runtime_build_excinfo_struct")
 SOURCES = ("step.py", "signals.py", "records.py")  # what the compiled code is made of
+FORMAT = "2"  # of the files: a line of JSON (the entry's symbol, the external symbols), then the object
 
 
 class NotLinkable(Exception):
@@ -150,19 +147,36 @@ class _Linker:
         llvm = _llvm()
         self._jit = llvm.create_lljit_compiler()
         self._trackers: list = []  # the linked code lives as long as these
-        libm, api = ctypes.CDLL(ctypes.util.find_library("m")), ctypes.pythonapi
-        address = lambda f: ctypes.cast(f, ctypes.c_void_p).value  # noqa: E731
-        self._symbols = {name: address(getattr(libm, name)) for name in LIBM if hasattr(libm, name)}
-        self._symbols.update({name: address(getattr(api, name)) for name in PYTHON_FUNCTIONS})
-        self._symbols.update({name: ctypes.addressof(ctypes.c_void_p.in_dll(api, name)) for name in PYTHON_DATA})
+        self._libm, self._api = ctypes.CDLL(ctypes.util.find_library("m")), ctypes.pythonapi
         self._unreachable = ctypes.CFUNCTYPE(None)(_unreachable)  # held: its address is in the code
-        self._symbols.update({name: address(self._unreachable) for name in UNREACHABLE})
 
-    def link(self, image: bytes, entry: str, name: str):
-        """The C function ``entry`` of the object file ``image``, as ``int64 entry(int64 *slots)``."""
+    def address(self, symbol: str, data: bool) -> int:
+        """Where an external ``symbol`` of the compiled code is in this process: the C math library's
+        function, Python's C API (a function, or ``data``: an object such as ``PyExc_SystemError``),
+        or, for numba's runtime helpers, ``_unreachable``."""
+        if symbol in UNREACHABLE:
+            return ctypes.cast(self._unreachable, ctypes.c_void_p).value
+        if not data and not symbol.startswith(("Py", "_Py")) and hasattr(self._libm, symbol):
+            return ctypes.cast(getattr(self._libm, symbol), ctypes.c_void_p).value
+        if symbol.startswith(("Py", "_Py")):
+            try:
+                if data:
+                    return ctypes.addressof(ctypes.c_void_p.in_dll(self._api, symbol))
+                return ctypes.cast(getattr(self._api, symbol), ctypes.c_void_p).value
+            except (AttributeError, ValueError):
+                pass
+        raise NotLinkable(f"the compiled code needs {symbol}, which this process does not resolve")
+
+    def link(self, image: bytes, entry: str, name: str, functions: list[str], data: list[str]):
+        """The C function ``entry`` of the object file ``image``, as ``int64 entry(int64 *slots)``;
+        ``functions``, ``data``: the external symbols the object names (the math library's besides)."""
         builder = _llvm().JITLibraryBuilder().add_object_img(image)
-        for symbol, addr in self._symbols.items():
-            builder.import_symbol(symbol, addr)
+        for symbol in LIBM:
+            if hasattr(self._libm, symbol):  # LLVM lowers its intrinsics to these: not in the IR's list
+                builder.import_symbol(symbol, self.address(symbol, False))
+        for symbols, is_data in ((functions, False), (data, True)):
+            for symbol in symbols:
+                builder.import_symbol(symbol, self.address(symbol, is_data))
         builder.export_symbol(entry)
         try:
             tracker = builder.link(self._jit, name)
@@ -187,10 +201,14 @@ def build(jit_function, args, path: Path) -> str:
     machine = llvm.Target.from_triple(llvm.get_process_triple()).create_target_machine(
         cpu=llvm.get_host_cpu_name(), features=llvm.get_host_cpu_features().flatten(), opt=3, reloc="pic",
         codemodel="small")
+    # the external symbols the linker must resolve (LLVM's own intrinsics are not symbols)
+    header = {"entry": wrapper.native_name,
+              "functions": sorted(f.name for f in module.functions if f.is_declaration and not f.name.startswith("llvm.")),
+              "data": sorted(g.name for g in module.global_variables if g.is_declaration)}
     path.parent.mkdir(parents=True, exist_ok=True)
     image = machine.emit_object(module)
     part = path.with_name(f"{path.name}.{os.getpid()}.{threading.get_ident()}.part")
-    part.write_bytes(wrapper.native_name.encode() + b"\n" + image)
+    part.write_bytes(json.dumps(header).encode() + b"\n" + image)
     os.replace(part, path)
     return wrapper.native_name
 
@@ -282,14 +300,16 @@ class MachineCode:
                 return self._functions[key]
             function = None
             try:
-                digest = hashlib.sha256("\n".join((fingerprint(),) + types_).encode()).hexdigest()[:24]
+                digest = hashlib.sha256("\n".join((FORMAT, fingerprint()) + types_).encode()).hexdigest()[:24]
                 path = cache_dir() / f"{name}-{digest}.o"
                 if not path.is_file():
                     build(getattr(self._jit_step(), name), args, path)
-                symbol, _, image = path.read_bytes().partition(b"\n")
+                header, _, image = path.read_bytes().partition(b"\n")
+                header = json.loads(header)
                 if self._linker is None:
                     self._linker = _Linker()
-                function = self._linker.link(image, symbol.decode(), f"{name}-{digest}")
+                function = self._linker.link(image, header["entry"], f"{name}-{digest}", header["functions"],
+                                             header["data"])
             except Exception as exc:  # noqa: BLE001 — whatever stops the build or the link, the JIT runs it, and says so
                 reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
                 print(f"suspension: step.{name} runs through numba's JIT here ({reason})", file=sys.stderr)
