@@ -429,8 +429,8 @@ def dependency_floor(duration: float) -> dict:
     needs (numpy, scipy.linalg, mujoco, pydantic's ``BaseModel``, pyyaml, pyarrow; pydantic loads its
     models' machinery only when that is first asked for), and llvmlite's native target (its set-up
     before it links the step's machine code, ``suspension.machine_code``), and an exit like our
-    command line's (objects frozen, so no final garbage collections), in a fresh process. numba is
-    not among them: a process that has the step's object files never imports it."""
+    command line's (objects frozen, so no final garbage collections), in a fresh process (the second
+    of two). numba is not among them: a process that has the step's object files never imports it."""
     import subprocess
 
     code = ("import gc, os, time\nt0 = time.perf_counter()\n"
@@ -443,7 +443,7 @@ def dependency_floor(duration: float) -> dict:
     with tempfile.TemporaryDirectory() as d:
         script = Path(d) / "floor.py"
         script.write_text(code)
-        subprocess.run([sys.executable, str(script)], check=True, capture_output=True)  # the files cached
+        subprocess.run([sys.executable, str(script)], check=True, capture_output=True)  # the files read once, as a command's are
         t0 = time.perf_counter()
         out = subprocess.run([sys.executable, str(script)], check=True, capture_output=True, text=True)
         wall = time.perf_counter() - t0

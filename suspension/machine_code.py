@@ -98,12 +98,21 @@ def _layout(a: np.ndarray) -> str:
     return "C" if a.flags.c_contiguous else ("F" if a.flags.f_contiguous else "A")
 
 
+@functools.lru_cache(maxsize=None)
+def _dtype_key(dtype: np.dtype, aligned_struct: bool) -> str:
+    """A dtype as ``arg_key`` names it, once per dtype: the ``repr`` of a car's or an EHA block's
+    record type takes 0.2–0.7 ms, and every call of an entry names several. (Equal dtypes can differ
+    in ``isalignedstruct``, which numba's record type reads: it is part of the cache's key.)"""
+    return f"{dtype!r}|{dtype.itemsize}"
+
+
 def arg_key(x) -> str:
     """The argument's type as numba would type it, as a string (no numba needed)."""
     if isinstance(x, np.ndarray):
-        return f"array|{x.dtype!r}|{x.dtype.itemsize}|{x.ndim}|{_layout(x)}|{x.flags.writeable}|{x.flags.aligned}"
+        dtype = _dtype_key(x.dtype, x.dtype.isalignedstruct)
+        return f"array|{dtype}|{x.ndim}|{_layout(x)}|{x.flags.writeable}|{x.flags.aligned}"
     if isinstance(x, np.void):
-        return f"record|{x.dtype!r}|{x.dtype.itemsize}"
+        return f"record|{_dtype_key(x.dtype, x.dtype.isalignedstruct)}"
     if isinstance(x, (bool, np.bool_)):
         return "bool"
     if isinstance(x, int):
@@ -156,8 +165,6 @@ class _Linker:
         or, for numba's runtime helpers, ``_unreachable``."""
         if symbol in UNREACHABLE:
             return ctypes.cast(self._unreachable, ctypes.c_void_p).value
-        if not data and not symbol.startswith(("Py", "_Py")) and hasattr(self._libm, symbol):
-            return ctypes.cast(getattr(self._libm, symbol), ctypes.c_void_p).value
         if symbol.startswith(("Py", "_Py")):
             try:
                 if data:
@@ -165,18 +172,18 @@ class _Linker:
                 return ctypes.cast(getattr(self._api, symbol), ctypes.c_void_p).value
             except (AttributeError, ValueError):
                 pass
+        elif not data and hasattr(self._libm, symbol):
+            return ctypes.cast(getattr(self._libm, symbol), ctypes.c_void_p).value
         raise NotLinkable(f"the compiled code needs {symbol}, which this process does not resolve")
 
     def link(self, image: bytes, entry: str, name: str, functions: list[str], data: list[str]):
         """The C function ``entry`` of the object file ``image``, as ``int64 entry(int64 *slots)``;
         ``functions``, ``data``: the external symbols the object names (the math library's besides)."""
         builder = _llvm().JITLibraryBuilder().add_object_img(image)
-        for symbol in LIBM:
-            if hasattr(self._libm, symbol):  # LLVM lowers its intrinsics to these: not in the IR's list
-                builder.import_symbol(symbol, self.address(symbol, False))
-        for symbols, is_data in ((functions, False), (data, True)):
-            for symbol in symbols:
-                builder.import_symbol(symbol, self.address(symbol, is_data))
+        # LLVM lowers its math intrinsics to the math library's functions, which the IR's list lacks
+        lowered = {symbol for symbol in LIBM if hasattr(self._libm, symbol)}
+        for symbol, is_data in [(symbol, False) for symbol in lowered.union(functions)] + [(s, True) for s in data]:
+            builder.import_symbol(symbol, self.address(symbol, is_data))
         builder.export_symbol(entry)
         try:
             tracker = builder.link(self._jit, name)
@@ -186,9 +193,10 @@ class _Linker:
         return ctypes.CFUNCTYPE(ctypes.c_int64, ctypes.c_void_p)(tracker[entry])
 
 
-def build(jit_function, args, path: Path) -> str:
+def build(jit_function, args, path: Path) -> None:
     """Compile the C-ABI wrapper of ``jit_function`` for ``args``' types with numba and write its
-    machine code to ``path`` (atomically); returns the wrapper's symbol."""
+    machine code to ``path`` (atomically), after a line of JSON: the wrapper's symbol and the external
+    symbols it names."""
     import numba
 
     llvm = _llvm()
@@ -210,7 +218,6 @@ def build(jit_function, args, path: Path) -> str:
     part = path.with_name(f"{path.name}.{os.getpid()}.{threading.get_ident()}.part")
     part.write_bytes(json.dumps(header).encode() + b"\n" + image)
     os.replace(part, path)
-    return wrapper.native_name
 
 
 def _wrapper_source(jit_function, argtypes, returns):
